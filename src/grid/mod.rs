@@ -1,0 +1,1 @@
+//! Sparse volume data: brick grid, transforms, sources. (being written)

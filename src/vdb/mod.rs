@@ -1,0 +1,1 @@
+//! The OpenVDB reader. (being written)
