@@ -22,7 +22,8 @@ pub mod math;
 pub mod medium;
 pub mod render;
 pub mod sampler;
-pub mod vdb;
 pub mod scene;
+pub mod shape;
+pub mod vdb;
 
 pub use error::{Error, Result};

@@ -1,1 +1,246 @@
-//! (being written)
+//! The render loop: whole-image passes of one sample per pixel, tiles on rayon, deterministic
+//! per-pixel seeding, a time limit and a stop flag checked between passes.
+//!
+//! Determinism: the sample `s` of pixel `(x, y)` depends only on `(seed, x, y, s)`, and each
+//! pixel's samples are summed in sample order, so the image is bit-identical whatever the thread
+//! count or the tile schedule.
+
+use crate::film::{Film, SampleValue};
+use crate::math;
+use crate::sampler::{mix64, Sampler};
+use crate::scene::Scene;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Edge length of a square tile, pixels.
+pub const TILE: u32 = 16;
+
+/// How to render.
+#[derive(Clone, Debug, Default)]
+pub struct RenderOptions {
+    /// Samples per pixel to reach.
+    pub spp: u32,
+    pub seed: u64,
+    /// Worker threads (`None`: all cores).
+    pub threads: Option<usize>,
+    /// Stop before a pass that would end after this many seconds (at least one pass runs).
+    pub time_limit: Option<f64>,
+    /// Show a progress bar on stderr (hidden when stderr is not a terminal).
+    pub progress: bool,
+    /// Set from outside (Ctrl-C) to stop at the next pass boundary.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+/// What a render produced.
+#[derive(Clone, Debug)]
+pub struct RenderOutput {
+    pub film: Film,
+    /// Samples per pixel actually reached.
+    pub spp: u32,
+    pub seconds: f64,
+    /// Camera samples taken.
+    pub samples: u64,
+    /// Samples whose value was NaN or infinite (discarded: they add zero).
+    pub nonfinite: u64,
+    /// Whether the render stopped before reaching `spp` (time limit or stop flag).
+    pub interrupted: bool,
+}
+
+/// A bijection on `[0, n)` keyed by `key` (cycle-walking over a mixing permutation of the
+/// enclosing power of two).
+fn permute(i: u32, n: u32, key: u64) -> u32 {
+    if n <= 1 {
+        return 0;
+    }
+    let bits = 32 - (n - 1).leading_zeros();
+    let mask = if bits == 32 {
+        u32::MAX
+    } else {
+        (1u32 << bits) - 1
+    };
+    let k = mix64(key);
+    let (k0, k1) = ((k as u32) | 1, (k >> 32) as u32);
+    let mut x = i;
+    loop {
+        // Each step is invertible on `bits` bits: xor with a key, multiply by an odd
+        // number, xor-shift right.
+        x ^= k1 & mask;
+        x = x.wrapping_mul(k0) & mask;
+        x ^= x >> (bits / 2).max(1);
+        x = x.wrapping_mul(0x2c1b_3c6d | 1) & mask;
+        x ^= x >> (bits / 3).max(1);
+        if x < n {
+            return x;
+        }
+    }
+}
+
+/// The sub-pixel position of sample `s` of `total` in pixel `(x, y)`: a jittered stratum of an
+/// `nx × ny ≥ total` grid, strata assigned by a per-pixel permutation so every sample is
+/// uniformly distributed over the pixel on its own (the box filter stays unbiased whatever
+/// sample count a time limit stops at).
+#[inline]
+pub fn subpixel(
+    seed: u64,
+    x: u32,
+    y: u32,
+    s: u32,
+    total: u32,
+    sampler: &mut Sampler,
+) -> (f64, f64) {
+    let total = total.max(1);
+    let nx = (total as f64).sqrt().ceil() as u32;
+    let ny = total.div_ceil(nx);
+    let key = seed ^ ((y as u64) << 32 | x as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    let cell = if s < nx * ny {
+        permute(s, nx * ny, key)
+    } else {
+        s % (nx * ny)
+    };
+    let (cx, cy) = (cell % nx, cell / nx);
+    let (u, v) = sampler.next_2d();
+    ((cx as f64 + u) / nx as f64, (cy as f64 + v) / ny as f64)
+}
+
+/// One camera sample of pixel `(x, y)`.
+#[inline]
+pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32) -> SampleValue {
+    let mut sampler = Sampler::for_pixel(seed, x, y, s);
+    let (u, v) = subpixel(seed, x, y, s, total, &mut sampler);
+    let ray = scene
+        .camera
+        .ray(x as f64 + u, y as f64 + v, scene.width, scene.height);
+    scene.integrator.radiance(scene, &ray, &mut sampler)
+}
+
+fn run_pass(scene: &Scene, seed: u64, s: u32, total: u32, film: &mut Film) -> u64 {
+    let (w, h) = (scene.width, scene.height);
+    let tiles_x = w.div_ceil(TILE);
+    let tiles_y = h.div_ceil(TILE);
+    let results: Vec<(u32, Vec<SampleValue>)> = (0..tiles_x * tiles_y)
+        .into_par_iter()
+        .map(|t| {
+            let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
+            let mut v = Vec::with_capacity((TILE * TILE) as usize);
+            for y in y0..(y0 + TILE).min(h) {
+                for x in x0..(x0 + TILE).min(w) {
+                    v.push(pixel_sample(scene, seed, x, y, s, total));
+                }
+            }
+            (t, v)
+        })
+        .collect();
+    let mut nonfinite = 0;
+    for (t, values) in results {
+        let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
+        let mut it = values.into_iter();
+        for y in y0..(y0 + TILE).min(h) {
+            for x in x0..(x0 + TILE).min(w) {
+                let mut v = it.next().unwrap_or_default();
+                if !(math::is_finite(v.rgb) && v.alpha.is_finite()) {
+                    nonfinite += 1;
+                    v = SampleValue::default();
+                }
+                film.add(x, y, v);
+            }
+        }
+    }
+    nonfinite
+}
+
+/// Render `scene` under `opts`.
+pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = opts.threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder
+        .build()
+        .map_err(|e| crate::Error::Invalid(format!("cannot start worker threads: {e}")))?;
+    let total = opts.spp.max(1);
+    let pixels = scene.width as u64 * scene.height as u64;
+    let bar = if opts.progress {
+        let b = indicatif::ProgressBar::new(total as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} spp  {msg}  ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let start = Instant::now();
+    let mut film = Film::new(scene.width, scene.height);
+    let mut nonfinite = 0;
+    let mut done = 0u32;
+    let mut interrupted = false;
+    pool.install(|| {
+        for s in 0..total {
+            if s > 0 {
+                let elapsed = start.elapsed().as_secs_f64();
+                let per_pass = elapsed / s as f64;
+                let over_time = opts.time_limit.is_some_and(|l| elapsed + per_pass > l);
+                let stopped = opts
+                    .stop
+                    .as_ref()
+                    .is_some_and(|f| f.load(Ordering::Relaxed));
+                if over_time || stopped {
+                    interrupted = true;
+                    break;
+                }
+            }
+            nonfinite += run_pass(scene, opts.seed, s, total, &mut film);
+            done = s + 1;
+            let secs = start.elapsed().as_secs_f64().max(1e-9);
+            bar.set_position(done as u64);
+            bar.set_message(format!(
+                "{:.2} Msamples/s",
+                (done as u64 * pixels) as f64 / secs / 1e6
+            ));
+        }
+    });
+    bar.finish_and_clear();
+    Ok(RenderOutput {
+        film,
+        spp: done,
+        seconds: start.elapsed().as_secs_f64(),
+        samples: done as u64 * pixels,
+        nonfinite,
+        interrupted,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permute_is_a_bijection() {
+        for n in [1u32, 2, 3, 7, 16, 17, 100, 1000] {
+            let mut seen = vec![false; n as usize];
+            for i in 0..n {
+                let p = permute(i, n, 12345 + n as u64);
+                assert!(p < n);
+                assert!(!seen[p as usize], "n={n} i={i}");
+                seen[p as usize] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn subpixel_samples_cover_strata() {
+        // 16 samples → 4×4 strata, each hit exactly once.
+        let mut hit = [0; 16];
+        for s in 0..16 {
+            let mut smp = Sampler::for_pixel(3, 5, 7, s);
+            let (u, v) = subpixel(3, 5, 7, s, 16, &mut smp);
+            assert!((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v));
+            hit[(u * 4.0) as usize + 4 * (v * 4.0) as usize] += 1;
+        }
+        assert!(hit.iter().all(|&h| h == 1), "{hit:?}");
+    }
+}

@@ -38,7 +38,12 @@ mod tests {
 
     #[test]
     fn orthonormal() {
-        for n in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.4, 0.1).normalize()] {
+        for n in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.3, -0.4, 0.1).normalize(),
+        ] {
             let f = Frame::from_z(n);
             assert!((f.s.length() - 1.0).abs() < 1e-12);
             assert!((f.t.length() - 1.0).abs() < 1e-12);

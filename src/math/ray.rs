@@ -13,7 +13,10 @@ impl Ray {
     /// A ray from `o` along `d` (normalised here).
     #[inline]
     pub fn new(o: Vec3, d: Vec3) -> Self {
-        Ray { o, d: d.normalize() }
+        Ray {
+            o,
+            d: d.normalize(),
+        }
     }
 
     /// The point at parameter `t`.

@@ -1,1 +1,63 @@
-//! (being written)
+//! Scenes: parse → validate → build.
+//!
+//! - [`desc`]: the TOML as serde types (unknown keys rejected, nearest key suggested);
+//! - [`validate`]: ranges and consistency, each problem reported with its key path and line;
+//! - [`build`]: the immutable [`Scene`] the renderer reads (paths resolved against the scene
+//!   file's folder, data loaded once).
+
+mod build;
+pub mod desc;
+mod locate;
+mod validate;
+
+pub use locate::{line_of_key, parse_toml};
+
+use crate::camera::Camera;
+use crate::film::ToneSettings;
+use crate::integrator::Integrator;
+use crate::math::Rgb;
+use crate::medium::Medium;
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// A ready-to-render scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The scene's name (default output `NAME.exr`).
+    pub name: String,
+    /// The file it was read from (for messages and EXR metadata).
+    pub source: PathBuf,
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub seed: u64,
+    /// Output paths from the scene file, already resolved against its folder.
+    pub output: Option<PathBuf>,
+    pub preview: Option<PathBuf>,
+    pub camera: Camera,
+    pub integrator: Integrator,
+    pub media: Vec<Medium>,
+    pub background: Rgb,
+    pub tone: ToneSettings,
+}
+
+impl Scene {
+    /// Read, validate and build the scene in `path`.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Scene::from_str(&text, path)
+    }
+
+    /// Build a scene from TOML `text` as if it were the file `path` (relative paths resolve
+    /// against `path`'s folder).
+    pub fn from_str(text: &str, path: &Path) -> Result<Scene> {
+        let desc: desc::SceneDesc = parse_toml(path, text)?;
+        validate::validate(&desc).map_err(|p| Error::Scene {
+            file: path.to_path_buf(),
+            line: line_of_key(text, &p.key),
+            key: p.key,
+            message: p.message,
+        })?;
+        build::build(desc, path)
+    }
+}

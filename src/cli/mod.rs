@@ -1,0 +1,3 @@
+//! Subcommands of the `brume` binary.
+
+pub mod render;

@@ -1,0 +1,145 @@
+//! `brume render SCENE.toml [-o OUT.exr] [--spp N] [--seed N] [--threads N]
+//! [--time-limit SECONDS] [--preview OUT.png] [--quiet]`
+
+use anyhow::{Context, Result};
+use brume::film::{write_exr, write_png, ExrImage, ExrMeta};
+use brume::render::{render, RenderOptions};
+use brume::scene::Scene;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::Arc;
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Output EXR (default: the scene's `render.output`, else NAME.exr in the current folder).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Samples per pixel (overrides `render.spp`).
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Random seed (overrides `render.seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores). The image does not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Stop at a whole-pass boundary before this many seconds have passed; the EXR header
+    /// records the spp reached.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Also write a tone-mapped PNG preview here (overrides `render.preview`).
+    #[arg(long, value_name = "OUT.png")]
+    pub preview: Option<PathBuf>,
+    /// No progress bar and no summary line.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Install a Ctrl-C handler that sets `flag` (first press) and exits (second press).
+fn install_interrupt(flag: Arc<AtomicBool>) {
+    let presses = AtomicU32::new(0);
+    let _ = ctrlc::set_handler(move || {
+        if presses.fetch_add(1, Ordering::SeqCst) == 0 {
+            eprintln!("\ninterrupted: finishing the current pass and writing the image (press again to abort)");
+            flag.store(true, Ordering::SeqCst);
+        } else {
+            std::process::exit(130);
+        }
+    });
+}
+
+pub fn run(args: RenderArgs) -> Result<()> {
+    let scene = Scene::load(&args.scene)?;
+    if let Some(t) = args.time_limit {
+        anyhow::ensure!(
+            t.is_finite() && t > 0.0,
+            "--time-limit must be a positive number of seconds, got {t}"
+        );
+    }
+    if let Some(0) = args.spp {
+        anyhow::bail!("--spp must be ≥ 1");
+    }
+    if let Some(0) = args.threads {
+        anyhow::bail!("--threads must be ≥ 1");
+    }
+    let output = args
+        .output
+        .clone()
+        .or_else(|| scene.output.clone())
+        .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
+    let preview = args.preview.clone().or_else(|| scene.preview.clone());
+    let stop = Arc::new(AtomicBool::new(false));
+    install_interrupt(stop.clone());
+    let opts = RenderOptions {
+        spp: args.spp.unwrap_or(scene.spp),
+        seed: args.seed.unwrap_or(scene.seed),
+        threads: args.threads,
+        time_limit: args.time_limit,
+        progress: !args.quiet && std::io::stderr().is_terminal(),
+        stop: Some(stop),
+    };
+    let out = render(&scene, &opts)?;
+    let (w, h) = (scene.width as usize, scene.height as usize);
+    let rgba = out.film.rgba_f32();
+    let channel = |i: usize| rgba.iter().map(|p| p[i]).collect::<Vec<f32>>();
+    let scene_file = args
+        .scene
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let img = ExrImage {
+        width: w,
+        height: h,
+        channels: vec![
+            ("R".into(), channel(0)),
+            ("G".into(), channel(1)),
+            ("B".into(), channel(2)),
+            ("A".into(), channel(3)),
+        ],
+        attributes: vec![
+            ("brume/spp".into(), ExrMeta::Int(out.spp as i32)),
+            ("brume/seed".into(), ExrMeta::Text(opts.seed.to_string())),
+            ("brume/render_seconds".into(), ExrMeta::Float(out.seconds)),
+            (
+                "brume/version".into(),
+                ExrMeta::Text(env!("CARGO_PKG_VERSION").into()),
+            ),
+            ("brume/scene".into(), ExrMeta::Text(scene_file)),
+        ],
+    };
+    write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
+    if let Some(p) = &preview {
+        write_png(&out.film, &scene.tone, p).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if out.nonfinite > 0 {
+        eprintln!(
+            "warning: {} samples were NaN or infinite and were discarded",
+            out.nonfinite
+        );
+    }
+    if !args.quiet {
+        let stopped = if out.interrupted {
+            " (stopped early)"
+        } else {
+            ""
+        };
+        println!(
+            "{}: {}×{}, {} spp{}, {:.2} s, {:.2} Msamples/s → {}{}",
+            scene.name,
+            w,
+            h,
+            out.spp,
+            stopped,
+            out.seconds,
+            out.samples as f64 / out.seconds.max(1e-9) / 1e6,
+            output.display(),
+            preview
+                .map(|p| format!(", {}", p.display()))
+                .unwrap_or_default()
+        );
+    }
+    Ok(())
+}

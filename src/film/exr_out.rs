@@ -1,0 +1,120 @@
+//! Linear OpenEXR output (and input, for tests and tools): float32 channels with named header
+//! attributes. Channels are flat and may carry a layer prefix (`depth.Z`, `R.stderr`), the
+//! convention Nuke and Blender read as layers.
+
+use super::write_atomically;
+use exr::prelude::*;
+use std::path::Path;
+
+/// A header attribute value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExrMeta {
+    Int(i32),
+    Float(f64),
+    Text(String),
+}
+
+/// A float32 image: named channels of `width × height` samples, row-major, top row first.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExrImage {
+    pub width: usize,
+    pub height: usize,
+    pub channels: Vec<(String, Vec<f32>)>,
+    pub attributes: Vec<(String, ExrMeta)>,
+}
+
+impl ExrImage {
+    /// The samples of channel `name`, if present.
+    pub fn channel(&self, name: &str) -> Option<&[f32]> {
+        self.channels
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+
+    /// The attribute `name`, if present.
+    pub fn attribute(&self, name: &str) -> Option<&ExrMeta> {
+        self.attributes
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v)
+    }
+}
+
+/// Write `img` to `path` (atomically), ZIP-compressed (lossless).
+pub fn write_exr(img: &ExrImage, path: &Path) -> crate::Result<()> {
+    let err = |e: exr::error::Error| crate::Error::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    for (name, data) in &img.channels {
+        if data.len() != img.width * img.height {
+            return Err(crate::Error::Invalid(format!(
+                "EXR channel {name}: {} samples for a {}×{} image",
+                data.len(),
+                img.width,
+                img.height
+            )));
+        }
+    }
+    let channels: Vec<AnyChannel<FlatSamples>> = img
+        .channels
+        .iter()
+        .map(|(n, d)| AnyChannel::new(n.as_str(), FlatSamples::F32(d.clone())))
+        .collect();
+    let mut attrs = LayerAttributes::default();
+    for (k, v) in &img.attributes {
+        let value = match v {
+            ExrMeta::Int(i) => AttributeValue::I32(*i),
+            ExrMeta::Float(f) => AttributeValue::F64(*f),
+            ExrMeta::Text(t) => AttributeValue::Text(Text::from(t.as_str())),
+        };
+        attrs.other.insert(Text::from(k.as_str()), value);
+    }
+    let layer = Layer::new(
+        (img.width, img.height),
+        attrs,
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(channels.into()),
+    );
+    let image = Image::from_layer(layer);
+    write_atomically(path, |tmp| image.write().to_file(tmp).map_err(err))
+}
+
+/// Read every float channel and the custom attributes of the first layer of an EXR file.
+pub fn read_exr(path: &Path) -> crate::Result<ExrImage> {
+    let err = |e: exr::error::Error| crate::Error::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let image = read_all_flat_layers_from_file(path).map_err(err)?;
+    let layer = image
+        .layer_data
+        .first()
+        .ok_or_else(|| crate::Error::Image {
+            path: path.to_path_buf(),
+            message: "the file has no layers".into(),
+        })?;
+    let size = layer.size;
+    let mut out = ExrImage {
+        width: size.0,
+        height: size.1,
+        ..Default::default()
+    };
+    for ch in &layer.channel_data.list {
+        let data: Vec<f32> = ch.sample_data.values_as_f32().collect();
+        out.channels.push((ch.name.to_string(), data));
+    }
+    for (k, v) in &layer.attributes.other {
+        let value = match v {
+            AttributeValue::I32(i) => ExrMeta::Int(*i),
+            AttributeValue::F64(f) => ExrMeta::Float(*f),
+            AttributeValue::F32(f) => ExrMeta::Float(*f as f64),
+            AttributeValue::Text(t) => ExrMeta::Text(t.to_string()),
+            _ => continue,
+        };
+        out.attributes.push((k.to_string(), value));
+    }
+    out.attributes.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(out)
+}

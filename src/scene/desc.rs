@@ -1,0 +1,224 @@
+//! The scene file format as serde types: a direct image of the TOML, before validation.
+//! Every table rejects unknown keys; tagged enums use `type = "..."`. `docs/scene-format.md`
+//! documents each key (type, default, range, units).
+
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::Deserialize;
+use std::path::PathBuf;
+
+/// An RGB triple written either as one number (grey) or as `[r, g, b]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RgbDesc(pub [f64; 3]);
+
+impl<'de> Deserialize<'de> for RgbDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RgbDesc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an array of three numbers [r, g, b]")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RgbDesc, E> {
+                Ok(RgbDesc([v; 3]))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RgbDesc, E> {
+                Ok(RgbDesc([v as f64; 3]))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RgbDesc, E> {
+                Ok(RgbDesc([v as f64; 3]))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RgbDesc, A::Error> {
+                let mut out = [0.0; 3];
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = seq
+                        .next_element::<f64>()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                }
+                if seq.next_element::<de::IgnoredAny>()?.is_some() {
+                    return Err(de::Error::invalid_length(4, &self));
+                }
+                Ok(RgbDesc(out))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl From<RgbDesc> for crate::math::Rgb {
+    fn from(c: RgbDesc) -> Self {
+        crate::math::Rgb::from_array(c.0)
+    }
+}
+
+/// The whole scene file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    /// Name of the scene; the default output is `NAME.exr`. Defaults to the file stem.
+    pub name: Option<String>,
+    #[serde(default)]
+    pub render: RenderDesc,
+    #[serde(default)]
+    pub integrator: IntegratorDesc,
+    pub camera: CameraDesc,
+    #[serde(default)]
+    pub film: FilmDesc,
+    #[serde(default)]
+    pub background: BackgroundDesc,
+    /// `[[medium]]` tables.
+    #[serde(default, rename = "medium")]
+    pub media: Vec<MediumDesc>,
+}
+
+/// `[render]`: sampling and output settings (CLI flags override them).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    #[serde(default = "default_spp")]
+    pub spp: u32,
+    #[serde(default)]
+    pub seed: u64,
+    /// Relative to the scene file; default `NAME.exr` beside it.
+    pub output: Option<PathBuf>,
+    /// Relative to the scene file; no PNG preview by default.
+    pub preview: Option<PathBuf>,
+}
+
+fn default_spp() -> u32 {
+    16
+}
+
+impl Default for RenderDesc {
+    fn default() -> Self {
+        RenderDesc {
+            spp: default_spp(),
+            seed: 0,
+            output: None,
+            preview: None,
+        }
+    }
+}
+
+/// `[integrator]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum IntegratorDesc {
+    /// Emission and absorption only, closed form per homogeneous segment.
+    EmissionAbsorption {},
+}
+
+impl Default for IntegratorDesc {
+    fn default() -> Self {
+        IntegratorDesc::EmissionAbsorption {}
+    }
+}
+
+fn default_up() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+fn default_fov() -> f64 {
+    40.0
+}
+
+/// `[camera]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CameraDesc {
+    Perspective {
+        position: [f64; 3],
+        look_at: [f64; 3],
+        #[serde(default = "default_up")]
+        up: [f64; 3],
+        /// Vertical field of view, degrees.
+        #[serde(default = "default_fov")]
+        fov: f64,
+    },
+    Orthographic {
+        position: [f64; 3],
+        look_at: [f64; 3],
+        #[serde(default = "default_up")]
+        up: [f64; 3],
+        /// Horizontal extent of the view, world units.
+        width: f64,
+    },
+}
+
+/// `[film]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilmDesc {
+    #[serde(default = "default_resolution")]
+    pub resolution: [u32; 2],
+    /// Preview exposure in stops.
+    #[serde(default)]
+    pub exposure: f64,
+    #[serde(default)]
+    pub tonemap: crate::film::Tonemap,
+}
+
+fn default_resolution() -> [u32; 2] {
+    [320, 240]
+}
+
+impl Default for FilmDesc {
+    fn default() -> Self {
+        FilmDesc {
+            resolution: default_resolution(),
+            exposure: 0.0,
+            tonemap: Default::default(),
+        }
+    }
+}
+
+/// `[background]`: radiance seen by rays that leave the scene.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BackgroundDesc {
+    #[serde(default = "zero_rgb")]
+    pub color: RgbDesc,
+}
+
+fn zero_rgb() -> RgbDesc {
+    RgbDesc([0.0; 3])
+}
+
+impl Default for BackgroundDesc {
+    fn default() -> Self {
+        BackgroundDesc { color: zero_rgb() }
+    }
+}
+
+/// A region of space.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ShapeDesc {
+    #[serde(rename = "box")]
+    Cuboid {
+        min: [f64; 3],
+        max: [f64; 3],
+    },
+    Sphere {
+        center: [f64; 3],
+        radius: f64,
+    },
+    Everywhere {},
+}
+
+/// `[[medium]]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MediumDesc {
+    Homogeneous {
+        shape: ShapeDesc,
+        /// Absorption coefficient, per unit length.
+        #[serde(default = "zero_rgb")]
+        sigma_a: RgbDesc,
+        /// Scattering coefficient, per unit length.
+        #[serde(default = "zero_rgb")]
+        sigma_s: RgbDesc,
+        /// Emitted radiance Le; the source term is σa·Le.
+        #[serde(default = "zero_rgb")]
+        emission: RgbDesc,
+    },
+}

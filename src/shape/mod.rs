@@ -1,0 +1,50 @@
+//! Regions of space: where a medium lives (and, later, simple surfaces).
+//!
+//! A shape answers one question for volumes: over which parameter interval is a ray inside it.
+//!
+//! Scene snippets:
+//! `shape = { type = "box", min = [-1, 0, -1], max = [1, 2, 1] }`,
+//! `shape = { type = "sphere", center = [0, 1, 0], radius = 1 }`, `shape = { type = "everywhere" }`.
+
+mod cuboid;
+mod sphere;
+
+pub use cuboid::Cuboid;
+pub use sphere::Sphere;
+
+use crate::math::{Aabb, Ray};
+
+/// A closed set of shapes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// An axis-aligned box.
+    Cuboid(Cuboid),
+    /// A sphere.
+    Sphere(Sphere),
+    /// All of space.
+    Everywhere,
+}
+
+impl Shape {
+    /// The interval `[t0, t1] ⊂ [tmin, tmax]` of the ray inside the shape, if any.
+    #[inline]
+    pub fn interval(&self, ray: &Ray, tmin: f64, tmax: f64) -> Option<(f64, f64)> {
+        match self {
+            Shape::Cuboid(c) => c.interval(ray, tmin, tmax),
+            Shape::Sphere(s) => s.interval(ray, tmin, tmax),
+            Shape::Everywhere => (tmin <= tmax).then_some((tmin, tmax)),
+        }
+    }
+
+    /// A bounding box (infinite for `Everywhere`).
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Shape::Cuboid(c) => c.aabb,
+            Shape::Sphere(s) => s.bounds(),
+            Shape::Everywhere => Aabb {
+                min: crate::math::Vec3::splat(f64::NEG_INFINITY),
+                max: crate::math::Vec3::splat(f64::INFINITY),
+            },
+        }
+    }
+}
