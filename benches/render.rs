@@ -9,15 +9,22 @@ fn passes(c: &mut Criterion) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let mut group = c.benchmark_group("pass");
     group.sample_size(10);
-    for name in ["glow"] {
-        let mut scene = Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    for file in files {
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        let mut scene = Scene::load(&file).unwrap();
         scene.width = 160;
         scene.height = 120;
         let opts = RenderOptions {
             spp: 1,
             ..Default::default()
         };
-        group.bench_function(name, |b| b.iter(|| render(&scene, &opts).unwrap().spp));
+        group.bench_function(&name, |b| b.iter(|| render(&scene, &opts).unwrap().spp));
     }
     group.finish();
 }
