@@ -20,9 +20,10 @@ pub mod grid;
 pub mod integrator;
 pub mod math;
 pub mod medium;
+pub mod phase;
 pub mod render;
 pub mod sampler;
-pub mod vdb;
 pub mod scene;
+pub mod vdb;
 
 pub use error::{Error, Result};

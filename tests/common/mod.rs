@@ -1,0 +1,4 @@
+//! Shared helpers for the integration tests (each test binary uses a subset).
+#![allow(dead_code)]
+
+pub mod chi2;
