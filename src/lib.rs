@@ -23,7 +23,7 @@ pub mod medium;
 pub mod phase;
 pub mod render;
 pub mod sampler;
-pub mod scene;
 pub mod vdb;
+pub mod scene;
 
 pub use error::{Error, Result};
