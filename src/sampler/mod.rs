@@ -3,6 +3,7 @@
 //! Every pixel sample owns a small-state PCG generator seeded from (scene seed, pixel, sample
 //! index) only, so an image is bit-identical whatever the thread count or tile order.
 
+pub mod distribution;
 pub mod warp;
 
 use rand::{Rng, SeedableRng};
