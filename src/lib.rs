@@ -23,6 +23,7 @@ pub mod medium;
 pub mod phase;
 pub mod render;
 pub mod sampler;
+pub mod spectrum;
 pub mod vdb;
 pub mod scene;
 
