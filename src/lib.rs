@@ -20,10 +20,12 @@ pub mod grid;
 pub mod integrator;
 pub mod math;
 pub mod medium;
+pub mod phase;
 pub mod render;
 pub mod sampler;
 pub mod scene;
 pub mod shape;
+pub mod spectrum;
 pub mod vdb;
 
 pub use error::{Error, Result};
