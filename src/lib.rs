@@ -18,6 +18,7 @@ pub mod error;
 pub mod film;
 pub mod grid;
 pub mod integrator;
+pub mod light;
 pub mod math;
 pub mod medium;
 pub mod phase;
@@ -26,6 +27,9 @@ pub mod sampler;
 pub mod scene;
 pub mod shape;
 pub mod spectrum;
+pub mod stats;
+pub mod surface;
+pub mod tracking;
 pub mod vdb;
 
 pub use error::{Error, Result};

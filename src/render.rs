@@ -108,6 +108,11 @@ pub fn subpixel(
 #[inline]
 pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32) -> SampleValue {
     let mut sampler = Sampler::for_pixel(seed, x, y, s);
+    if let crate::camera::Camera::IrradianceMeter { position, normal } = scene.camera {
+        return scene
+            .integrator
+            .irradiance(scene, position, normal, &mut sampler);
+    }
     let (u, v) = subpixel(seed, x, y, s, total, &mut sampler);
     let ray = scene
         .camera

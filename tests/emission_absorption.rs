@@ -151,7 +151,9 @@ fn overlapping_media_add_coefficients() {
     let base = slab_scene([0.6, 0.8, 1.0], 0.0, [1.0, 0.5, 0.25], [0.1; 3], 1.5);
     let mut doubled = base.clone();
     let half = |m: &brume::medium::Medium| {
-        let brume::medium::Medium::Homogeneous(h) = m;
+        let brume::medium::Medium::Homogeneous(h) = m else {
+            unreachable!()
+        };
         let mut h = h.clone();
         h.coeffs.sigma_a *= 0.5;
         brume::medium::Medium::Homogeneous(h)

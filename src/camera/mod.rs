@@ -37,11 +37,20 @@ impl LookAt {
     }
 }
 
-/// The closed set of cameras.
+/// The closed set of cameras and measurement sensors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Camera {
     Perspective(Perspective),
     Orthographic(Orthographic),
+    /// Radiance along one ray (every pixel sample traces the same ray).
+    RadianceMeter {
+        ray: Ray,
+    },
+    /// Irradiance at a point on a surface facing `normal` (cosine-weighted hemisphere).
+    IrradianceMeter {
+        position: Vec3,
+        normal: Vec3,
+    },
 }
 
 impl Camera {
@@ -55,6 +64,11 @@ impl Camera {
         match self {
             Camera::Perspective(c) => c.ray(sx, sy),
             Camera::Orthographic(c) => c.ray(sx, sy, w / h),
+            Camera::RadianceMeter { ray } => *ray,
+            Camera::IrradianceMeter { position, normal } => Ray {
+                o: *position,
+                d: *normal,
+            },
         }
     }
 
@@ -63,6 +77,8 @@ impl Camera {
         match self {
             Camera::Perspective(c) => c.frame.position,
             Camera::Orthographic(c) => c.frame.position,
+            Camera::RadianceMeter { ray } => ray.o,
+            Camera::IrradianceMeter { position, .. } => *position,
         }
     }
 }

@@ -120,6 +120,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
             out.nonfinite
         );
     }
+    if matches!(
+        scene.camera,
+        brume::camera::Camera::RadianceMeter { .. } | brume::camera::Camera::IrradianceMeter { .. }
+    ) {
+        let (m, _) = out.film.mean(0, 0);
+        let se = out.film.std_error(0, 0);
+        let what = if matches!(scene.camera, brume::camera::Camera::IrradianceMeter { .. }) {
+            "irradiance"
+        } else {
+            "radiance"
+        };
+        println!(
+            "{what}: R {:.6} ± {:.6}  G {:.6} ± {:.6}  B {:.6} ± {:.6}  (± one standard error, {} samples)",
+            m.x, se.x, m.y, se.y, m.z, se.z, out.spp
+        );
+    }
     if !args.quiet {
         let stopped = if out.interrupted {
             " (stopped early)"

@@ -16,6 +16,8 @@ use crate::math::Rgb;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelSum {
     pub rgb: Rgb,
+    /// Sum of squared radiance samples (per channel), for the naive standard error.
+    pub rgb2: Rgb,
     pub alpha: f64,
     pub n: u32,
 }
@@ -51,6 +53,7 @@ impl Film {
     pub fn add(&mut self, x: u32, y: u32, v: SampleValue) {
         let p = &mut self.pixels[(y * self.width + x) as usize];
         p.rgb += v.rgb;
+        p.rgb2 += v.rgb * v.rgb;
         p.alpha += v.alpha;
         p.n += 1;
     }
@@ -74,6 +77,19 @@ impl Film {
             let inv = 1.0 / p.n as f64;
             (p.rgb * inv, p.alpha * inv)
         }
+    }
+
+    /// Standard error of the mean radiance of pixel `(x, y)` from the sample variance.
+    pub fn std_error(&self, x: u32, y: u32) -> Rgb {
+        let p = self.sum(x, y);
+        if p.n < 2 {
+            return Rgb::splat(f64::INFINITY);
+        }
+        let n = p.n as f64;
+        let mean = p.rgb / n;
+        let var = ((p.rgb2 / n - mean * mean) * (n / (n - 1.0))).max(Rgb::ZERO);
+        let v = var / n;
+        Rgb::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt())
     }
 
     /// Mean RGBA as f32, row-major, top row first.

@@ -3,7 +3,7 @@
 use super::Vec3;
 
 /// Orthonormal basis `(s, t, n)`; `to_world(v) = v.x·s + v.y·t + v.z·n`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Frame {
     pub s: Vec3,
     pub t: Vec3,

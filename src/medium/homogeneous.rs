@@ -1,10 +1,14 @@
-//! A homogeneous medium filling a shape: constant σa, σs and Le.
+//! A homogeneous medium filling a shape: constant σa, σs, Le and one phase function.
 //!
 //! Parameters:
 //! - `shape` (table, required): `box` {min, max}, `sphere` {center, radius} or `everywhere`.
 //! - `sigma_a` (RGB or number, default 0, ≥ 0, per unit length): absorption coefficient.
 //! - `sigma_s` (RGB or number, default 0, ≥ 0, per unit length): scattering coefficient.
 //! - `emission` (RGB or number, default 0, ≥ 0, radiance): Le; the source term is σa·Le.
+//! - `phase` (table, default isotropic): `{ type = "hg", g = 0.8 }` etc.
+//!
+//! Its majorant is exact (σmaj = σt), so delta tracking samples free flights in closed form and
+//! never meets a null collision; transmittance is closed form.
 //!
 //! Scene snippet:
 //! ```toml
@@ -16,8 +20,9 @@
 //! emission = [4, 2, 1]
 //! ```
 
-use super::{Coefficients, ConstantSpan};
-use crate::math::Ray;
+use super::{Coefficients, ConstantSpan, PointProperties, Segment};
+use crate::math::{Ray, Rgb, Vec3};
+use crate::phase::Phase;
 use crate::shape::Shape;
 
 /// Constant coefficients inside a shape.
@@ -25,6 +30,7 @@ use crate::shape::Shape;
 pub struct Homogeneous {
     pub shape: Shape,
     pub coeffs: Coefficients,
+    pub phase: Phase,
 }
 
 impl Homogeneous {
@@ -37,5 +43,45 @@ impl Homogeneous {
             t1,
             coeffs: self.coeffs,
         })
+    }
+
+    #[inline]
+    pub fn properties(&self, p: Vec3) -> PointProperties {
+        if self.shape.contains(p) {
+            PointProperties {
+                sigma_a: self.coeffs.sigma_a,
+                sigma_s: self.coeffs.sigma_s,
+                source: self.coeffs.sigma_a * self.coeffs.emission,
+                phase: self.phase,
+            }
+        } else {
+            PointProperties {
+                sigma_a: Rgb::ZERO,
+                sigma_s: Rgb::ZERO,
+                source: Rgb::ZERO,
+                phase: self.phase,
+            }
+        }
+    }
+
+    #[inline]
+    pub fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {
+        if let Some((t0, t1)) = self.shape.interval(ray, tmin, tmax) {
+            let st = self.coeffs.sigma_t();
+            out.push(Segment {
+                t0,
+                t1,
+                sigma_maj: st,
+                sigma_min: st,
+            });
+        }
+    }
+
+    #[inline]
+    pub fn optical_depth(&self, ray: &Ray, t0: f64, t1: f64) -> Rgb {
+        match self.shape.interval(ray, t0, t1) {
+            Some((a, b)) => crate::tracking::tau(self.coeffs.sigma_t(), b - a),
+            None => Rgb::ZERO,
+        }
     }
 }

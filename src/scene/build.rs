@@ -4,10 +4,15 @@ use super::desc::*;
 use super::Scene;
 use crate::camera::{Camera, LookAt, Orthographic, Perspective};
 use crate::film::ToneSettings;
-use crate::integrator::{EmissionAbsorption, Integrator};
+use crate::integrator::{EmissionAbsorption, Integrator, PathTracer};
+use crate::light::environment::EnvMap;
+use crate::light::{Directional, Environment, Light, Point, Spot};
 use crate::math::{Aabb, Rgb, Vec3};
-use crate::medium::{Coefficients, Homogeneous, Medium};
+use crate::medium::{Coefficients, HeightFog, Homogeneous, Medium};
+use crate::phase::{Hg, Isotropic, Phase, TwoLobe};
 use crate::shape::{Cuboid, Shape, Sphere};
+use crate::surface::{Geometry, Surface};
+use crate::tracking::TransmittanceOptions;
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -26,6 +31,34 @@ fn shape(s: &ShapeDesc) -> Shape {
         }),
         ShapeDesc::Everywhere {} => Shape::Everywhere,
     }
+}
+
+fn phase(p: &PhaseDesc) -> Result<Phase> {
+    Ok(match p {
+        PhaseDesc::Isotropic => Phase::Isotropic(Isotropic),
+        PhaseDesc::Hg { g } => Phase::HenyeyGreenstein(Hg::new(*g)?),
+        PhaseDesc::TwoLobeHg { g1, g2, w } => Phase::TwoLobeHg(TwoLobe::new(*g1, *g2, *w)?),
+    })
+}
+
+/// Read an equirectangular environment map from an EXR file (R, G, B channels, or Y).
+pub fn load_env_map(path: &Path) -> Result<EnvMap> {
+    let img = crate::film::read_exr(path)?;
+    let n = img.width * img.height;
+    let get = |names: &[&str]| names.iter().find_map(|c| img.channel(c));
+    let texels: Vec<Rgb> = match (get(&["R"]), get(&["G"]), get(&["B"]), get(&["Y"])) {
+        (Some(r), Some(g), Some(b), _) => (0..n)
+            .map(|i| Rgb::new(r[i] as f64, g[i] as f64, b[i] as f64))
+            .collect(),
+        (_, _, _, Some(y)) => (0..n).map(|i| Rgb::splat(y[i] as f64)).collect(),
+        _ => {
+            return Err(Error::format(
+                path,
+                "an environment map needs R, G and B channels (or Y)",
+            ));
+        }
+    };
+    EnvMap::new(img.width, img.height, texels).map_err(|e| Error::format(path, e.to_string()))
 }
 
 /// Resolve `p` against the folder of the scene file.
@@ -59,21 +92,58 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
             up,
             width,
         } => Camera::Orthographic(Orthographic::new(frame(position, look_at, up)?, *width)),
+        CameraDesc::RadianceMeter {
+            position,
+            direction,
+        } => Camera::RadianceMeter {
+            ray: crate::math::Ray::new(v3(*position), v3(*direction)),
+        },
+        CameraDesc::IrradianceMeter { position, normal } => Camera::IrradianceMeter {
+            position: v3(*position),
+            normal: v3(*normal).normalize(),
+        },
     };
+    let meter = matches!(
+        camera,
+        Camera::RadianceMeter { .. } | Camera::IrradianceMeter { .. }
+    );
     let integrator = match d.integrator {
         IntegratorDesc::EmissionAbsorption {} => {
             Integrator::EmissionAbsorption(EmissionAbsorption::default())
         }
+        IntegratorDesc::Path {
+            max_depth,
+            rr_depth,
+            transmittance,
+            closed_form,
+        } => Integrator::Path(PathTracer {
+            max_depth,
+            rr_depth,
+            transmittance: TransmittanceOptions {
+                estimator: transmittance,
+                closed_form,
+                ..Default::default()
+            },
+        }),
     };
-    let media = d
-        .media
-        .iter()
-        .map(|m| match m {
+    let scene_err = |key: String, message: String| Error::Scene {
+        file: file.to_path_buf(),
+        line: None,
+        key,
+        message,
+    };
+    let mut media = Vec::with_capacity(d.media.len());
+    for (i, m) in d.media.iter().enumerate() {
+        let ph = |p: &PhaseDesc| {
+            phase(p).map_err(|e| scene_err(format!("medium[{i}].phase"), e.to_string()))
+        };
+        media.push(match m {
             MediumDesc::Homogeneous {
                 shape: s,
                 sigma_a,
                 sigma_s,
                 emission,
+                phase: p,
             } => Medium::Homogeneous(Homogeneous {
                 shape: shape(s),
                 coeffs: Coefficients {
@@ -81,7 +151,102 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
                     sigma_s: Rgb::from(*sigma_s),
                     emission: Rgb::from(*emission),
                 },
+                phase: ph(p)?,
             }),
+            MediumDesc::HeightFog {
+                density,
+                falloff,
+                ground,
+                sigma_a,
+                sigma_s,
+                phase: p,
+            } => Medium::HeightFog(HeightFog {
+                density: *density,
+                falloff: *falloff,
+                ground: *ground,
+                sigma_a: Rgb::from(*sigma_a),
+                sigma_s: Rgb::from(*sigma_s),
+                phase: ph(p)?,
+            }),
+        });
+    }
+    let mut lights = Vec::with_capacity(d.lights.len());
+    for (i, l) in d.lights.iter().enumerate() {
+        lights.push(match l {
+            LightDesc::Directional {
+                direction,
+                irradiance,
+                angular_radius,
+            } => Light::Directional(Directional::new(
+                v3(*direction),
+                Rgb::from(*irradiance),
+                angular_radius.to_radians(),
+            )),
+            LightDesc::Point {
+                position,
+                intensity,
+            } => Light::Point(Point {
+                position: v3(*position),
+                intensity: Rgb::from(*intensity),
+            }),
+            LightDesc::Spot {
+                position,
+                look_at,
+                intensity,
+                cone_angle,
+                cone_delta,
+            } => Light::Spot(Spot::new(
+                v3(*position),
+                v3(*look_at),
+                Rgb::from(*intensity),
+                cone_angle.to_radians(),
+                cone_delta.to_radians(),
+            )),
+            LightDesc::Environment { radiance, map } => {
+                let map = match map {
+                    None => None,
+                    Some(p) => Some(
+                        load_env_map(&resolve(file, p))
+                            .map_err(|e| scene_err(format!("light[{i}].map"), e.to_string()))?,
+                    ),
+                };
+                Light::Environment(Environment {
+                    radiance: Rgb::from(*radiance),
+                    map,
+                })
+            }
+        });
+    }
+    let surfaces = d
+        .surfaces
+        .iter()
+        .map(|s| match s {
+            SurfaceDesc::Plane {
+                point,
+                normal,
+                albedo,
+            } => Surface {
+                geometry: Geometry::Plane {
+                    point: v3(*point),
+                    normal: v3(*normal).normalize(),
+                },
+                albedo: Rgb::from(*albedo),
+            },
+            SurfaceDesc::Cuboid { min, max, albedo } => Surface {
+                geometry: Geometry::Cuboid(Aabb::new(v3(*min), v3(*max))),
+                albedo: Rgb::from(*albedo),
+            },
+            SurfaceDesc::Sphere {
+                center,
+                radius,
+                albedo,
+            } => Surface {
+                geometry: Geometry::Sphere(Sphere {
+                    center: v3(*center),
+                    radius: *radius,
+                }),
+                albedo: Rgb::from(*albedo),
+            },
         })
         .collect();
     let name = d.name.clone().unwrap_or_else(|| {
@@ -92,8 +257,8 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
     Ok(Scene {
         name,
         source: file.to_path_buf(),
-        width: d.film.resolution[0],
-        height: d.film.resolution[1],
+        width: if meter { 1 } else { d.film.resolution[0] },
+        height: if meter { 1 } else { d.film.resolution[1] },
         spp: d.render.spp,
         seed: d.render.seed,
         output: d.render.output.as_deref().map(|p| resolve(file, p)),
@@ -101,6 +266,8 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
         camera,
         integrator,
         media,
+        lights,
+        surfaces,
         background: Rgb::from(d.background.color),
         tone: ToneSettings {
             exposure: d.film.exposure,

@@ -68,6 +68,12 @@ pub struct SceneDesc {
     /// `[[medium]]` tables.
     #[serde(default, rename = "medium")]
     pub media: Vec<MediumDesc>,
+    /// `[[light]]` tables.
+    #[serde(default, rename = "light")]
+    pub lights: Vec<LightDesc>,
+    /// `[[surface]]` tables.
+    #[serde(default, rename = "surface")]
+    pub surfaces: Vec<SurfaceDesc>,
 }
 
 /// `[render]`: sampling and output settings (CLI flags override them).
@@ -105,6 +111,29 @@ impl Default for RenderDesc {
 pub enum IntegratorDesc {
     /// Emission and absorption only, closed form per homogeneous segment.
     EmissionAbsorption {},
+    /// The volumetric path tracer.
+    Path {
+        #[serde(default = "default_max_depth")]
+        max_depth: u32,
+        #[serde(default = "default_rr_depth")]
+        rr_depth: u32,
+        #[serde(default)]
+        transmittance: crate::tracking::Estimator,
+        #[serde(default = "default_true")]
+        closed_form: bool,
+    },
+}
+
+fn default_max_depth() -> u32 {
+    128
+}
+
+fn default_rr_depth() -> u32 {
+    3
+}
+
+fn default_true() -> bool {
+    true
 }
 
 impl Default for IntegratorDesc {
@@ -141,6 +170,16 @@ pub enum CameraDesc {
         up: [f64; 3],
         /// Horizontal extent of the view, world units.
         width: f64,
+    },
+    /// Radiance along one ray; the film is 1×1.
+    RadianceMeter {
+        position: [f64; 3],
+        direction: [f64; 3],
+    },
+    /// Irradiance at a point on a surface facing `normal`; the film is 1×1.
+    IrradianceMeter {
+        position: [f64; 3],
+        normal: [f64; 3],
     },
 }
 
@@ -220,5 +259,126 @@ pub enum MediumDesc {
         /// Emitted radiance Le; the source term is σa·Le.
         #[serde(default = "zero_rgb")]
         emission: RgbDesc,
+        #[serde(default)]
+        phase: PhaseDesc,
+    },
+    HeightFog {
+        #[serde(default = "one")]
+        density: f64,
+        #[serde(default = "one")]
+        falloff: f64,
+        #[serde(default)]
+        ground: f64,
+        #[serde(default = "zero_rgb")]
+        sigma_a: RgbDesc,
+        #[serde(default = "one_rgb")]
+        sigma_s: RgbDesc,
+        #[serde(default)]
+        phase: PhaseDesc,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn one_rgb() -> RgbDesc {
+    RgbDesc([1.0; 3])
+}
+
+fn half_rgb() -> RgbDesc {
+    RgbDesc([0.5; 3])
+}
+
+/// A phase function.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PhaseDesc {
+    #[default]
+    Isotropic,
+    Hg {
+        g: f64,
+    },
+    TwoLobeHg {
+        g1: f64,
+        g2: f64,
+        w: f64,
+    },
+}
+
+fn default_cone() -> f64 {
+    30.0
+}
+
+fn default_cone_delta() -> f64 {
+    5.0
+}
+
+/// `[[light]]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LightDesc {
+    Directional {
+        direction: [f64; 3],
+        #[serde(default = "one_rgb")]
+        irradiance: RgbDesc,
+        /// Degrees.
+        #[serde(default)]
+        angular_radius: f64,
+    },
+    Point {
+        position: [f64; 3],
+        #[serde(default = "one_rgb")]
+        intensity: RgbDesc,
+    },
+    Spot {
+        position: [f64; 3],
+        look_at: [f64; 3],
+        #[serde(default = "one_rgb")]
+        intensity: RgbDesc,
+        #[serde(default = "default_cone")]
+        cone_angle: f64,
+        #[serde(default = "default_cone_delta")]
+        cone_delta: f64,
+    },
+    Environment {
+        #[serde(default = "one_rgb")]
+        radiance: RgbDesc,
+        map: Option<PathBuf>,
+    },
+}
+
+fn origin() -> [f64; 3] {
+    [0.0; 3]
+}
+
+fn up() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+/// `[[surface]]`: an opaque Lambertian surface.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SurfaceDesc {
+    Plane {
+        #[serde(default = "origin")]
+        point: [f64; 3],
+        #[serde(default = "up")]
+        normal: [f64; 3],
+        #[serde(default = "half_rgb")]
+        albedo: RgbDesc,
+    },
+    #[serde(rename = "box")]
+    Cuboid {
+        min: [f64; 3],
+        max: [f64; 3],
+        #[serde(default = "half_rgb")]
+        albedo: RgbDesc,
+    },
+    Sphere {
+        center: [f64; 3],
+        radius: f64,
+        #[serde(default = "half_rgb")]
+        albedo: RgbDesc,
     },
 }

@@ -37,6 +37,8 @@ pub struct Scene {
     pub camera: Camera,
     pub integrator: Integrator,
     pub media: Vec<Medium>,
+    pub lights: Vec<crate::light::Light>,
+    pub surfaces: Vec<crate::surface::Surface>,
     pub background: Rgb,
     pub tone: ToneSettings,
 }

@@ -61,6 +61,58 @@ fn validate_shape(key: &str, s: &ShapeDesc) -> Result<(), Problem> {
     Ok(())
 }
 
+fn validate_phase(key: &str, p: &PhaseDesc) -> Result<(), Problem> {
+    let inside = |k: &str, g: f64| {
+        if g.is_finite() && g > -1.0 && g < 1.0 {
+            Ok(())
+        } else {
+            Err(problem(
+                format!("{key}.{k}"),
+                format!("must be in (−1, 1), got {g}"),
+            ))
+        }
+    };
+    match p {
+        PhaseDesc::Isotropic => Ok(()),
+        PhaseDesc::Hg { g } => inside("g", *g),
+        PhaseDesc::TwoLobeHg { g1, g2, w } => {
+            inside("g1", *g1)?;
+            inside("g2", *g2)?;
+            if !(w.is_finite() && (0.0..=1.0).contains(w)) {
+                return Err(problem(
+                    format!("{key}.w"),
+                    format!("must be in [0, 1], got {w}"),
+                ));
+            }
+            Ok(())
+        }
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), Problem> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(problem(key, format!("must be finite and > 0, got {v}")))
+    }
+}
+
+fn unit_rgb(key: &str, c: &RgbDesc) -> Result<(), Problem> {
+    if c.0.iter().all(|x| x.is_finite() && (0.0..=1.0).contains(x)) {
+        Ok(())
+    } else {
+        Err(problem(key, format!("must be in [0, 1], got {:?}", c.0)))
+    }
+}
+
+fn nonzero_direction(key: &str, v: &[f64; 3]) -> Result<(), Problem> {
+    finite3(key, v)?;
+    if v.iter().all(|x| *x == 0.0) {
+        return Err(problem(key, "must not be the zero vector"));
+    }
+    Ok(())
+}
+
 /// Check everything that serde cannot: ranges, finiteness, degenerate cameras.
 pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
     if d.render.spp == 0 {
@@ -76,7 +128,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
     if !d.film.exposure.is_finite() {
         return Err(problem("film.exposure", "must be finite"));
     }
-    let (position, look_at, up) = match &d.camera {
+    let frame = match &d.camera {
         CameraDesc::Perspective {
             position,
             look_at,
@@ -89,7 +141,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                     format!("must be in (0, 180) degrees, got {fov}"),
                 ));
             }
-            (position, look_at, up)
+            Some((position, look_at, up))
         }
         CameraDesc::Orthographic {
             position,
@@ -103,20 +155,41 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                     format!("must be finite and > 0, got {width}"),
                 ));
             }
-            (position, look_at, up)
+            Some((position, look_at, up))
+        }
+        CameraDesc::RadianceMeter {
+            position,
+            direction,
+        } => {
+            finite3("camera.position", position)?;
+            nonzero_direction("camera.direction", direction)?;
+            None
+        }
+        CameraDesc::IrradianceMeter { position, normal } => {
+            finite3("camera.position", position)?;
+            nonzero_direction("camera.normal", normal)?;
+            if !matches!(d.integrator, IntegratorDesc::Path { .. }) {
+                return Err(problem(
+                    "camera.type",
+                    "an irradiance meter needs integrator type = \"path\"",
+                ));
+            }
+            None
         }
     };
-    finite3("camera.position", position)?;
-    finite3("camera.look_at", look_at)?;
-    finite3("camera.up", up)?;
-    let p = glam::DVec3::from_array(*position);
-    let l = glam::DVec3::from_array(*look_at);
-    let u = glam::DVec3::from_array(*up);
-    if crate::camera::LookAt::new(p, l, u).is_none() {
-        return Err(problem(
-            "camera.look_at",
-            "must differ from position, and up must not be parallel to the view direction",
-        ));
+    if let Some((position, look_at, up)) = frame {
+        finite3("camera.position", position)?;
+        finite3("camera.look_at", look_at)?;
+        finite3("camera.up", up)?;
+        let p = glam::DVec3::from_array(*position);
+        let l = glam::DVec3::from_array(*look_at);
+        let u = glam::DVec3::from_array(*up);
+        if crate::camera::LookAt::new(p, l, u).is_none() {
+            return Err(problem(
+                "camera.look_at",
+                "must differ from position, and up must not be parallel to the view direction",
+            ));
+        }
     }
     non_negative_rgb("background.color", &d.background.color)?;
     for (i, m) in d.media.iter().enumerate() {
@@ -127,13 +200,149 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 sigma_a,
                 sigma_s,
                 emission,
+                phase,
             } => {
                 validate_shape(&format!("{k}.shape"), shape)?;
                 non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
                 non_negative_rgb(&format!("{k}.emission"), emission)?;
+                validate_phase(&format!("{k}.phase"), phase)?;
+            }
+            MediumDesc::HeightFog {
+                density,
+                falloff,
+                ground,
+                sigma_a,
+                sigma_s,
+                phase,
+            } => {
+                positive(&format!("{k}.density"), *density)?;
+                positive(&format!("{k}.falloff"), *falloff)?;
+                if !ground.is_finite() {
+                    return Err(problem(format!("{k}.ground"), "must be finite"));
+                }
+                non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
+                non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
+                validate_phase(&format!("{k}.phase"), phase)?;
+                if matches!(d.integrator, IntegratorDesc::EmissionAbsorption {}) {
+                    return Err(problem(
+                        format!("{k}.type"),
+                        "height_fog needs integrator type = \"path\" (emission_absorption handles homogeneous media only so far)",
+                    ));
+                }
             }
         }
+    }
+    if let IntegratorDesc::Path { max_depth, .. } = d.integrator {
+        if max_depth == 0 {
+            return Err(problem("integrator.max_depth", "must be ≥ 1"));
+        }
+    }
+    for (i, l) in d.lights.iter().enumerate() {
+        let k = format!("light[{i}]");
+        match l {
+            LightDesc::Directional {
+                direction,
+                irradiance,
+                angular_radius,
+            } => {
+                nonzero_direction(&format!("{k}.direction"), direction)?;
+                non_negative_rgb(&format!("{k}.irradiance"), irradiance)?;
+                if !(angular_radius.is_finite() && (0.0..90.0).contains(angular_radius)) {
+                    return Err(problem(
+                        format!("{k}.angular_radius"),
+                        format!("must be in [0, 90) degrees, got {angular_radius}"),
+                    ));
+                }
+            }
+            LightDesc::Point {
+                position,
+                intensity,
+            } => {
+                finite3(&format!("{k}.position"), position)?;
+                non_negative_rgb(&format!("{k}.intensity"), intensity)?;
+            }
+            LightDesc::Spot {
+                position,
+                look_at,
+                intensity,
+                cone_angle,
+                cone_delta,
+            } => {
+                finite3(&format!("{k}.position"), position)?;
+                finite3(&format!("{k}.look_at"), look_at)?;
+                if position == look_at {
+                    return Err(problem(format!("{k}.look_at"), "must differ from position"));
+                }
+                non_negative_rgb(&format!("{k}.intensity"), intensity)?;
+                if !(cone_angle.is_finite() && *cone_angle > 0.0 && *cone_angle <= 90.0) {
+                    return Err(problem(
+                        format!("{k}.cone_angle"),
+                        format!("must be in (0, 90] degrees, got {cone_angle}"),
+                    ));
+                }
+                if !(cone_delta.is_finite() && *cone_delta >= 0.0 && cone_delta <= cone_angle) {
+                    return Err(problem(
+                        format!("{k}.cone_delta"),
+                        format!("must be in [0, cone_angle], got {cone_delta}"),
+                    ));
+                }
+            }
+            LightDesc::Environment { radiance, .. } => {
+                non_negative_rgb(&format!("{k}.radiance"), radiance)?;
+            }
+        }
+    }
+    for (i, s) in d.surfaces.iter().enumerate() {
+        let k = format!("surface[{i}]");
+        match s {
+            SurfaceDesc::Plane {
+                point,
+                normal,
+                albedo,
+            } => {
+                finite3(&format!("{k}.point"), point)?;
+                nonzero_direction(&format!("{k}.normal"), normal)?;
+                unit_rgb(&format!("{k}.albedo"), albedo)?;
+            }
+            SurfaceDesc::Cuboid { min, max, albedo } => {
+                validate_shape(
+                    &k,
+                    &ShapeDesc::Cuboid {
+                        min: *min,
+                        max: *max,
+                    },
+                )?;
+                unit_rgb(&format!("{k}.albedo"), albedo)?;
+            }
+            SurfaceDesc::Sphere {
+                center,
+                radius,
+                albedo,
+            } => {
+                validate_shape(
+                    &k,
+                    &ShapeDesc::Sphere {
+                        center: *center,
+                        radius: *radius,
+                    },
+                )?;
+                unit_rgb(&format!("{k}.albedo"), albedo)?;
+            }
+        }
+    }
+    if matches!(d.integrator, IntegratorDesc::EmissionAbsorption {})
+        && (!d.lights.is_empty() || !d.surfaces.is_empty())
+    {
+        let key = if d.lights.is_empty() {
+            "surface"
+        } else {
+            "light"
+        };
+        return Err(problem(
+            key,
+            "lights and surfaces need integrator type = \"path\" (emission_absorption ignores them)",
+        ));
     }
     Ok(())
 }

@@ -36,6 +36,16 @@ impl Shape {
         }
     }
 
+    /// Whether `p` is inside (boundary included).
+    #[inline]
+    pub fn contains(&self, p: crate::math::Vec3) -> bool {
+        match self {
+            Shape::Cuboid(c) => c.aabb.contains(p),
+            Shape::Sphere(s) => (p - s.center).length_squared() <= s.radius * s.radius,
+            Shape::Everywhere => true,
+        }
+    }
+
     /// A bounding box (infinite for `Everywhere`).
     pub fn bounds(&self) -> Aabb {
         match self {

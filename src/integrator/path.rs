@@ -1,0 +1,354 @@
+//! The volumetric path tracer (`integrator = "path"`): delta tracking with a hero channel and
+//! spectral MIS over the RGB channels (the null-scattering path integral of Miller et al. 2019),
+//! emission estimated at every tentative collision, next-event estimation by ratio tracking
+//! (residual ratio or delta tracking on request) combined with phase / BSDF sampling by MIS
+//! wherever both can reach a light, Lambert surfaces, and Russian roulette on throughput.
+//!
+//! Weights. A camera sample picks a hero channel `h` uniformly. Tentative collisions are
+//! sampled with the hero's majorant and events with the hero's probabilities
+//! (σa/σmaj, σs/σmaj, σn/σmaj). `beta` holds f/p_h per channel, `r_u` holds p_c/p_h; the
+//! one-sample MIS estimate over hero choices is `beta / mean(r_u)`, which removes chromatic
+//! noise without bias. Light directions are combined by the balance heuristic on solid-angle
+//! pdfs (`w = p_a / (p_a + p_b)`); the two weights of a direction sum to one, so the result is
+//! unbiased whatever the transmittance estimator.
+//!
+//! Parameters (`[integrator]`):
+//! - `max_depth` (u32, default 128): scattering/bounce events per path.
+//! - `rr_depth` (u32, default 3): Russian roulette on throughput after this many events.
+//! - `transmittance` (`"ratio"` default, `"residual_ratio"`, `"delta"`): shadow-ray estimator.
+//! - `closed_form` (bool, default true): closed-form transmittance when every medium on a shadow
+//!   ray has one (homogeneous, height fog).
+//!
+//! Scene snippet: `[integrator] type = "path", max_depth = 128, transmittance = "ratio"`.
+
+use crate::film::SampleValue;
+use crate::math::{average, max_component, Frame, Ray, Rgb, Vec3};
+use crate::medium::Segment;
+use crate::sampler::warp::cosine_hemisphere;
+use crate::sampler::Sampler;
+use crate::scene::Scene;
+use crate::surface;
+use crate::tracking::{free_flight, transmittance, TransmittanceOptions};
+
+/// The path tracer's settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathTracer {
+    pub max_depth: u32,
+    pub rr_depth: u32,
+    pub transmittance: TransmittanceOptions,
+}
+
+impl Default for PathTracer {
+    fn default() -> Self {
+        PathTracer {
+            max_depth: 128,
+            rr_depth: 3,
+            transmittance: TransmittanceOptions::default(),
+        }
+    }
+}
+
+/// Offset for rays leaving a surface, relative to the scene's scale.
+const EPS: f64 = 1e-7;
+
+/// What the last vertex sampled its direction with: its solid-angle pdf, or none (camera).
+#[derive(Clone, Copy, Debug)]
+enum Prev {
+    Camera,
+    Sampled(f64),
+}
+
+impl PathTracer {
+    /// Transmittance from `p` towards a light sample (zero when a surface blocks it).
+    fn shadow(
+        &self,
+        scene: &Scene,
+        p: Vec3,
+        wi: Vec3,
+        dist: f64,
+        sampler: &mut Sampler,
+        segs: &mut Vec<Segment>,
+    ) -> Rgb {
+        let ray = Ray { o: p, d: wi };
+        if surface::occluded(&scene.surfaces, &ray, EPS, dist) {
+            return Rgb::ZERO;
+        }
+        if scene.media.is_empty() {
+            return Rgb::ONE;
+        }
+        transmittance(
+            scene.media.as_slice(),
+            &ray,
+            dist,
+            &self.transmittance,
+            sampler,
+            segs,
+        )
+    }
+
+    /// Next-event estimation at a vertex: Σ over lights of f · Li · T / pdf, MIS-weighted
+    /// against the vertex's own direction sampling (`own_pdf`); `f` returns (value, pdf).
+    fn next_event(
+        &self,
+        scene: &Scene,
+        p: Vec3,
+        sampler: &mut Sampler,
+        segs: &mut Vec<Segment>,
+        f: impl Fn(Vec3) -> (Rgb, f64),
+    ) -> Rgb {
+        let mut sum = Rgb::ZERO;
+        for light in &scene.lights {
+            let u = sampler.next_2d();
+            let Some(ls) = light.sample(p, u) else {
+                continue;
+            };
+            if ls.pdf <= 0.0 || ls.li == Rgb::ZERO {
+                continue;
+            }
+            let (fv, own_pdf) = f(ls.wi);
+            if fv == Rgb::ZERO {
+                continue;
+            }
+            let tr = self.shadow(scene, p, ls.wi, ls.dist, sampler, segs);
+            if tr == Rgb::ZERO {
+                continue;
+            }
+            let w = if ls.delta {
+                1.0
+            } else {
+                ls.pdf / (ls.pdf + own_pdf)
+            };
+            sum += fv * ls.li * tr * (w / ls.pdf);
+        }
+        sum
+    }
+
+    /// Radiance of lights seen by a ray escaping along `d`, MIS-weighted against light sampling.
+    fn escaped(&self, scene: &Scene, d: Vec3, prev: Prev) -> Rgb {
+        let mut l = scene.background;
+        for light in scene.lights.iter().filter(|l| l.at_infinity()) {
+            let le = light.le(d);
+            if le == Rgb::ZERO {
+                continue;
+            }
+            let w = match prev {
+                Prev::Camera => 1.0,
+                Prev::Sampled(p) => {
+                    let pl = light.pdf(d);
+                    if p + pl > 0.0 {
+                        p / (p + pl)
+                    } else {
+                        0.0
+                    }
+                }
+            };
+            l += le * w;
+        }
+        l
+    }
+
+    /// Radiance and alpha along a camera ray.
+    pub fn radiance(&self, scene: &Scene, camera_ray: &Ray, sampler: &mut Sampler) -> SampleValue {
+        self.trace(scene, camera_ray, Prev::Camera, sampler)
+    }
+
+    /// One sample of the irradiance at `p` on a surface facing `n`: next-event estimation of
+    /// every light plus a cosine-weighted direction traced by the path tracer (MIS-combined).
+    /// `alpha` is unused (0).
+    pub fn irradiance(
+        &self,
+        scene: &Scene,
+        p: Vec3,
+        n: Vec3,
+        sampler: &mut Sampler,
+    ) -> SampleValue {
+        let mut segs = Vec::new();
+        let direct = self.next_event(scene, p, sampler, &mut segs, |wi| {
+            let c = wi.dot(n);
+            if c <= 0.0 {
+                (Rgb::ZERO, 0.0)
+            } else {
+                (Rgb::splat(c), c / std::f64::consts::PI)
+            }
+        });
+        let (u1, u2) = sampler.next_2d();
+        let local = cosine_hemisphere(u1, u2);
+        let pdf = local.z / std::f64::consts::PI;
+        let mut rgb = direct;
+        if pdf > 0.0 {
+            let wi = Frame::from_z(n).to_world(local).normalize();
+            let l = self
+                .trace(scene, &Ray { o: p, d: wi }, Prev::Sampled(pdf), sampler)
+                .rgb;
+            rgb += l * std::f64::consts::PI; // cos/pdf = π
+        }
+        SampleValue { rgb, alpha: 0.0 }
+    }
+
+    fn trace(
+        &self,
+        scene: &Scene,
+        camera_ray: &Ray,
+        first: Prev,
+        sampler: &mut Sampler,
+    ) -> SampleValue {
+        let hero = ((sampler.next_f64() * 3.0) as usize).min(2);
+        let mut segs: Vec<Segment> = Vec::new();
+        let mut shadow_segs: Vec<Segment> = Vec::new();
+        let mut ray = *camera_ray;
+        let mut l = Rgb::ZERO;
+        let mut beta = Rgb::ONE;
+        let mut r_u = Rgb::ONE;
+        let mut depth = 0u32;
+        let mut prev = first;
+        let mut alpha_t: Option<Rgb> = None; // transmittance estimate of the camera ray
+        let media = scene.media.as_slice();
+        loop {
+            let hit = surface::nearest(&scene.surfaces, &ray, EPS, f64::INFINITY);
+            let tmax = hit.map_or(f64::INFINITY, |h| h.t);
+            let mut scattered: Option<(Vec3, crate::phase::Phase)> = None;
+            let mut terminated = false;
+            if !media.is_empty() {
+                let max_depth = self.max_depth;
+                let t_maj_end =
+                    free_flight(media, &ray, tmax, hero, sampler, &mut segs, |c, smp| {
+                        let pdf_h = c.t_maj[hero] * c.sigma_maj[hero];
+                        if pdf_h <= 0.0 {
+                            terminated = true;
+                            return false;
+                        }
+                        // Emission at every tentative collision.
+                        if depth < max_depth && c.props.source != Rgb::ZERO {
+                            let beta_e = beta * c.t_maj / pdf_h;
+                            let r_e = r_u * c.t_maj * c.sigma_maj / pdf_h;
+                            let m = average(r_e);
+                            if m > 0.0 {
+                                l += beta_e * c.props.source / m;
+                            }
+                        }
+                        let sm = c.sigma_maj[hero];
+                        let pa = c.props.sigma_a[hero] / sm;
+                        let ps = c.props.sigma_s[hero] / sm;
+                        let u = smp.next_f64();
+                        if u < pa {
+                            terminated = true;
+                            false
+                        } else if u < pa + ps {
+                            let pdf = c.t_maj[hero] * c.props.sigma_s[hero];
+                            beta *= c.t_maj * c.props.sigma_s / pdf;
+                            r_u *= c.t_maj * c.props.sigma_s / pdf;
+                            scattered = Some((ray.at(c.t), c.props.phase));
+                            false
+                        } else {
+                            let sigma_n =
+                                (c.sigma_maj - c.props.sigma_a - c.props.sigma_s).max(Rgb::ZERO);
+                            let pdf = c.t_maj[hero] * sigma_n[hero];
+                            if pdf <= 0.0 {
+                                beta = Rgb::ZERO;
+                                return false;
+                            }
+                            beta *= c.t_maj * sigma_n / pdf;
+                            r_u *= c.t_maj * sigma_n / pdf;
+                            beta != Rgb::ZERO && r_u != Rgb::ZERO
+                        }
+                    });
+                if terminated || beta == Rgb::ZERO || r_u == Rgb::ZERO {
+                    alpha_t.get_or_insert(Rgb::ZERO);
+                    break;
+                }
+                if scattered.is_none() {
+                    let th = t_maj_end[hero];
+                    if th <= 0.0 {
+                        alpha_t.get_or_insert(Rgb::ZERO);
+                        break;
+                    }
+                    beta *= t_maj_end / th;
+                    r_u *= t_maj_end / th;
+                }
+            }
+            if let Some((p, phase)) = scattered {
+                alpha_t.get_or_insert(Rgb::ZERO);
+                if depth >= self.max_depth {
+                    break;
+                }
+                depth += 1;
+                let wo = -ray.d;
+                let m = average(r_u);
+                let ld = self.next_event(scene, p, sampler, &mut shadow_segs, |wi| {
+                    let v = phase.eval(wo, wi);
+                    (Rgb::splat(v), v)
+                });
+                l += beta * ld / m;
+                let Some(ps) = phase.sample(wo, sampler.next_2d()) else {
+                    break;
+                };
+                if ps.pdf <= 0.0 {
+                    break;
+                }
+                beta *= ps.value / ps.pdf;
+                prev = Prev::Sampled(ps.pdf);
+                ray = Ray { o: p, d: ps.wi };
+            } else if let Some(h) = hit {
+                alpha_t.get_or_insert(Rgb::ZERO);
+                if depth >= self.max_depth {
+                    break;
+                }
+                depth += 1;
+                let s = &scene.surfaces[h.index];
+                let p = ray.at(h.t) + h.normal * (EPS * (1.0 + ray.at(h.t).abs().max_element()));
+                let n = h.normal;
+                let albedo = s.albedo;
+                let m = average(r_u);
+                let ld = self.next_event(scene, p, sampler, &mut shadow_segs, |wi| {
+                    let c = wi.dot(n);
+                    if c <= 0.0 {
+                        (Rgb::ZERO, 0.0)
+                    } else {
+                        (
+                            albedo * (c / std::f64::consts::PI),
+                            c / std::f64::consts::PI,
+                        )
+                    }
+                });
+                l += beta * ld / m;
+                let (u1, u2) = sampler.next_2d();
+                let local = cosine_hemisphere(u1, u2);
+                let wi = Frame::from_z(n).to_world(local).normalize();
+                let pdf = local.z / std::f64::consts::PI;
+                if pdf <= 0.0 {
+                    break;
+                }
+                beta *= albedo;
+                prev = Prev::Sampled(pdf);
+                ray = Ray { o: p, d: wi };
+            } else {
+                let m = average(r_u);
+                if m > 0.0 {
+                    l += beta * self.escaped(scene, ray.d, prev) / m;
+                    if alpha_t.is_none() {
+                        alpha_t = Some(beta / m);
+                    }
+                }
+                break;
+            }
+            // Russian roulette on the MIS-weighted throughput.
+            let m = average(r_u);
+            if m <= 0.0 {
+                break;
+            }
+            let rr = max_component(beta / m);
+            if depth > self.rr_depth && rr < 1.0 {
+                let q = (1.0 - rr).max(0.0);
+                if sampler.next_f64() < q {
+                    break;
+                }
+                beta /= 1.0 - q;
+            }
+        }
+        let t = alpha_t.unwrap_or(Rgb::ZERO);
+        SampleValue {
+            rgb: l,
+            alpha: 1.0 - average(t),
+        }
+    }
+}

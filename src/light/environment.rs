@@ -1,0 +1,220 @@
+//! An environment light: radiance arriving from infinitely far away in every direction, either
+//! constant or from an equirectangular (latitude–longitude) HDR EXR map, importance-sampled in
+//! proportion to luminance × sin θ.
+//!
+//! Map convention: +y is up; θ is measured from +y (v = θ/π, top row = up) and the azimuth
+//! φ = atan2(x, −z) (u = ½ + φ/2π, so the image centre looks along −z and u grows towards +x).
+//! Pixels are piecewise constant; the direction pdf is pdf(u, v) / (2π² sin θ).
+//!
+//! Parameters:
+//! - `radiance` (RGB ≥ 0, default 1): the constant radiance, or the map's multiplier.
+//! - `map` (path to an `.exr`, optional): channels R, G, B (a Y-only map is used as grey).
+//!
+//! Scene snippets: `[[light]] type = "environment", radiance = 1` and
+//! `[[light]] type = "environment", map = "sky.exr", radiance = 0.5`.
+
+use super::LightSample;
+use crate::math::{luminance, Rgb, Vec3};
+use crate::sampler::distribution::Distribution2D;
+use crate::sampler::warp::{uniform_sphere, UNIFORM_SPHERE_PDF};
+use std::f64::consts::PI;
+
+/// An equirectangular map and its sampling distribution.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvMap {
+    pub width: usize,
+    pub height: usize,
+    pub texels: Vec<Rgb>,
+    distribution: Option<Distribution2D>,
+}
+
+impl EnvMap {
+    /// A map from `width × height` texels (row-major, top row = up). Errors on negative or
+    /// non-finite texels.
+    pub fn new(width: usize, height: usize, texels: Vec<Rgb>) -> crate::Result<Self> {
+        if width == 0 || height == 0 || texels.len() != width * height {
+            return Err(crate::Error::Invalid(format!(
+                "environment map: {width}×{height} does not match {} texels",
+                texels.len()
+            )));
+        }
+        if let Some(i) = texels
+            .iter()
+            .position(|t| !(crate::math::is_finite(*t) && t.min_element() >= 0.0))
+        {
+            return Err(crate::Error::Invalid(format!(
+                "environment map texel ({}, {}) is negative or not finite: {:?}",
+                i % width,
+                i / width,
+                texels[i]
+            )));
+        }
+        let weights: Vec<f64> = texels
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let theta = PI * ((i / width) as f64 + 0.5) / height as f64;
+                luminance(*t).max(0.0) * theta.sin()
+            })
+            .collect();
+        let distribution = Distribution2D::new(width, height, &weights).ok();
+        Ok(EnvMap {
+            width,
+            height,
+            texels,
+            distribution,
+        })
+    }
+
+    #[inline]
+    fn lookup(&self, u: f64, v: f64) -> Rgb {
+        let x = ((u * self.width as f64) as usize).min(self.width - 1);
+        let y = ((v * self.height as f64) as usize).min(self.height - 1);
+        self.texels[y * self.width + x]
+    }
+}
+
+/// The environment light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Environment {
+    pub radiance: Rgb,
+    pub map: Option<EnvMap>,
+}
+
+/// Direction → (u, v).
+#[inline]
+pub fn dir_to_uv(d: Vec3) -> (f64, f64) {
+    let theta = d.y.clamp(-1.0, 1.0).acos();
+    let phi = d.x.atan2(-d.z);
+    let u = (0.5 + phi / (2.0 * PI)).rem_euclid(1.0);
+    (u, theta / PI)
+}
+
+/// (u, v) → direction.
+#[inline]
+pub fn uv_to_dir(u: f64, v: f64) -> Vec3 {
+    let phi = (u - 0.5) * 2.0 * PI;
+    let theta = v * PI;
+    let (st, ct) = theta.sin_cos();
+    Vec3::new(st * phi.sin(), ct, -st * phi.cos())
+}
+
+impl Environment {
+    #[inline]
+    pub fn le(&self, dir: Vec3) -> Rgb {
+        match &self.map {
+            None => self.radiance,
+            Some(m) => {
+                let (u, v) = dir_to_uv(dir);
+                m.lookup(u, v) * self.radiance
+            }
+        }
+    }
+
+    #[inline]
+    pub fn pdf(&self, dir: Vec3) -> f64 {
+        match self.map.as_ref().and_then(|m| m.distribution.as_ref()) {
+            None if self.map.is_some() => 0.0,
+            None => UNIFORM_SPHERE_PDF,
+            Some(d) => {
+                let (u, v) = dir_to_uv(dir);
+                let st = (v * PI).sin();
+                if st <= 0.0 {
+                    0.0
+                } else {
+                    d.pdf((u, v)) / (2.0 * PI * PI * st)
+                }
+            }
+        }
+    }
+
+    #[inline]
+    pub fn sample(&self, u: (f64, f64)) -> Option<LightSample> {
+        match &self.map {
+            None => {
+                let wi = uniform_sphere(u.0, u.1);
+                Some(LightSample {
+                    wi,
+                    li: self.radiance,
+                    pdf: UNIFORM_SPHERE_PDF,
+                    dist: f64::INFINITY,
+                    delta: false,
+                })
+            }
+            Some(m) => {
+                let s = m.distribution.as_ref()?.sample(u.0, u.1)?;
+                let (uu, vv) = s.uv;
+                let st = (vv * PI).sin();
+                if st <= 0.0 || s.pdf <= 0.0 {
+                    return None;
+                }
+                Some(LightSample {
+                    wi: uv_to_dir(uu, vv),
+                    li: m.lookup(uu, vv) * self.radiance,
+                    pdf: s.pdf / (2.0 * PI * PI * st),
+                    dist: f64::INFINITY,
+                    delta: false,
+                })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uv_and_directions_round_trip() {
+        for (u, v) in [(0.1, 0.2), (0.5, 0.5), (0.9, 0.75), (0.3, 0.99)] {
+            let (a, b) = dir_to_uv(uv_to_dir(u, v));
+            assert!((a - u).abs() < 1e-12 && (b - v).abs() < 1e-12);
+        }
+        assert!((uv_to_dir(0.5, 0.5) - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-12);
+        assert!((uv_to_dir(0.5, 0.0) - Vec3::Y).length() < 1e-12);
+    }
+
+    #[test]
+    fn map_sampling_pdf_matches_pdf_and_estimates_the_integral() {
+        // A map with a bright patch: ∫ Le dω estimated by importance sampling equals the
+        // quadrature over texels.
+        let (w, h) = (16, 8);
+        let texels: Vec<Rgb> = (0..w * h)
+            .map(|i| {
+                if i % w == 3 && i / w == 2 {
+                    Rgb::splat(50.0)
+                } else {
+                    Rgb::splat(0.5 + (i % 5) as f64 * 0.1)
+                }
+            })
+            .collect();
+        let env = Environment {
+            radiance: Rgb::ONE,
+            map: Some(EnvMap::new(w, h, texels.clone()).unwrap()),
+        };
+        let mut exact = 0.0;
+        for (i, t) in texels.iter().enumerate() {
+            let (y0, y1) = (
+                PI * (i / w) as f64 / h as f64,
+                PI * (i / w + 1) as f64 / h as f64,
+            );
+            exact += t.x * 2.0 * PI / w as f64 * (y0.cos() - y1.cos());
+        }
+        let mut s = crate::sampler::Sampler::from_seed(5);
+        let n = 200_000;
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        for _ in 0..n {
+            let ls = env.sample(s.next_2d()).unwrap();
+            assert!((env.pdf(ls.wi) - ls.pdf).abs() <= 1e-6 * ls.pdf);
+            let f = ls.li.x / ls.pdf;
+            sum += f;
+            sum2 += f * f;
+        }
+        let mean = sum / n as f64;
+        let se = ((sum2 / n as f64 - mean * mean) / n as f64).sqrt();
+        assert!(
+            (mean - exact).abs() < 5.0 * se + 1e-9,
+            "{mean} ± {se} vs {exact}"
+        );
+    }
+}

@@ -1,0 +1,86 @@
+//! Lights: directional (sun or side light, optional angular radius), point, spot and
+//! environment (constant or an equirectangular HDR map, importance-sampled).
+//!
+//! `sample` returns a direction `wi` from the shading point towards the light, the radiance
+//! (or, for delta lights, the irradiance-like quantity) `li` arriving along it before any
+//! attenuation, its solid-angle pdf (`1` and `delta = true` for delta lights) and the distance
+//! to the light (`∞` for distant lights). Lights that a ray can hit by escaping (environment, a
+//! directional light with an angular radius) answer `le(dir)` and `pdf(dir)` for MIS.
+
+mod directional;
+pub mod environment;
+mod point;
+mod spot;
+
+pub use directional::Directional;
+pub use environment::Environment;
+pub use point::Point;
+pub use spot::Spot;
+
+use crate::math::{Rgb, Vec3};
+
+/// A sampled light direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSample {
+    /// Unit direction from the shading point towards the light.
+    pub wi: Vec3,
+    /// Radiance arriving along `wi` (for delta lights: the incident quantity itself).
+    pub li: Rgb,
+    /// Solid-angle pdf of `wi` (1 for delta lights).
+    pub pdf: f64,
+    /// Distance to the light along `wi` (`f64::INFINITY` for distant lights).
+    pub dist: f64,
+    /// Whether `wi` was the only possible direction.
+    pub delta: bool,
+}
+
+/// The closed set of lights.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Light {
+    Directional(Directional),
+    Point(Point),
+    Spot(Spot),
+    Environment(Environment),
+}
+
+impl Light {
+    /// Sample a direction towards the light from `p`.
+    #[inline]
+    pub fn sample(&self, p: Vec3, u: (f64, f64)) -> Option<LightSample> {
+        match self {
+            Light::Directional(l) => l.sample(u),
+            Light::Point(l) => l.sample(p),
+            Light::Spot(l) => l.sample(p),
+            Light::Environment(l) => l.sample(u),
+        }
+    }
+
+    /// Radiance seen by a ray escaping along `dir` (zero for lights a ray cannot hit).
+    #[inline]
+    pub fn le(&self, dir: Vec3) -> Rgb {
+        match self {
+            Light::Directional(l) => l.le(dir),
+            Light::Environment(l) => l.le(dir),
+            Light::Point(_) | Light::Spot(_) => Rgb::ZERO,
+        }
+    }
+
+    /// Solid-angle pdf with which `sample` would return `dir` (0 for delta lights).
+    #[inline]
+    pub fn pdf(&self, dir: Vec3) -> f64 {
+        match self {
+            Light::Directional(l) => l.pdf(dir),
+            Light::Environment(l) => l.pdf(dir),
+            Light::Point(_) | Light::Spot(_) => 0.0,
+        }
+    }
+
+    /// Whether escaping rays can see this light.
+    pub fn at_infinity(&self) -> bool {
+        match self {
+            Light::Directional(l) => !l.is_delta(),
+            Light::Environment(_) => true,
+            Light::Point(_) | Light::Spot(_) => false,
+        }
+    }
+}

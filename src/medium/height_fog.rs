@@ -1,0 +1,215 @@
+//! Exponential height fog: density ρ(h) = a·e^(−(h−h0)/H) above a ground height h0 (none below),
+//! with h the world y coordinate; σa = ρ·sigma_a, σs = ρ·sigma_s.
+//!
+//! Optical depth is closed form, τ(t0, t1) = a·e^(−(h(t0)−h0)/H)·ℓ·(1 − e^(−x))/x with
+//! ℓ = t1 − t0 and x = d_y·ℓ/H. For delta tracking the ray is cut into pieces spanning at most
+//! H·ln 2 of height, each bounded by its density at its lowest point (so σt/σmaj ≥ ½). The fog is
+//! truncated at h0 + 28·H, where the density has fallen below 10⁻¹² a (a relative bias below
+//! 10⁻¹², documented so nothing is hidden).
+//!
+//! Parameters:
+//! - `density` (f64 > 0, default 1): a, the density at the ground.
+//! - `falloff` (f64 > 0, world units, default 1): H, the height over which density drops by e.
+//! - `ground` (f64, world units, default 0): h0.
+//! - `sigma_a`, `sigma_s` (RGB ≥ 0, per unit length at density 1, defaults 0 and 1).
+//! - `phase` (table, default isotropic).
+//!
+//! Scene snippet:
+//! ```toml
+//! [[medium]]
+//! type = "height_fog"
+//! density = 0.3
+//! falloff = 2.0
+//! ground = 0.0
+//! sigma_s = [0.9, 0.95, 1.0]
+//! sigma_a = 0.02
+//! phase = { type = "hg", g = 0.6 }
+//! ```
+
+use super::{PointProperties, Segment};
+use crate::math::{Ray, Rgb, Vec3};
+use crate::phase::Phase;
+
+/// Heights above h0 beyond which the fog is cut (density < 1e-12·a).
+const TOP_FALLOFFS: f64 = 28.0;
+/// Height span of one majorant piece, in units of H (ln 2: density halves at most).
+const PIECE: f64 = std::f64::consts::LN_2;
+/// At most this many pieces per ray; the last takes the rest of the ray.
+const MAX_PIECES: usize = 48;
+
+/// Exponential height fog.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightFog {
+    pub density: f64,
+    pub falloff: f64,
+    pub ground: f64,
+    pub sigma_a: Rgb,
+    pub sigma_s: Rgb,
+    pub phase: Phase,
+}
+
+/// `(1 − e^(−x))/x`, stable for small |x|.
+#[inline]
+fn one_minus_exp_over(x: f64) -> f64 {
+    if x.abs() < 1e-9 {
+        1.0 - 0.5 * x
+    } else {
+        -(-x).exp_m1() / x
+    }
+}
+
+impl HeightFog {
+    /// ρ at height `h`.
+    #[inline]
+    pub fn density_at(&self, h: f64) -> f64 {
+        let z = (h - self.ground) / self.falloff;
+        if (0.0..=TOP_FALLOFFS).contains(&z) {
+            self.density * (-z).exp()
+        } else {
+            0.0
+        }
+    }
+
+    #[inline]
+    pub fn properties(&self, p: Vec3) -> PointProperties {
+        let rho = self.density_at(p.y);
+        PointProperties {
+            sigma_a: self.sigma_a * rho,
+            sigma_s: self.sigma_s * rho,
+            source: Rgb::ZERO,
+            phase: self.phase,
+        }
+    }
+
+    /// The part of `[tmin, tmax]` where the ray is inside the fog band `[h0, h0 + 28H]`.
+    fn clip(&self, ray: &Ray, tmin: f64, tmax: f64) -> Option<(f64, f64)> {
+        let lo = self.ground;
+        let hi = self.ground + TOP_FALLOFFS * self.falloff;
+        let (oy, dy) = (ray.o.y, ray.d.y);
+        let (mut t0, mut t1) = (tmin, tmax);
+        if dy == 0.0 {
+            if oy < lo || oy > hi {
+                return None;
+            }
+        } else {
+            let (ta, tb) = ((lo - oy) / dy, (hi - oy) / dy);
+            let (ta, tb) = if ta < tb { (ta, tb) } else { (tb, ta) };
+            t0 = t0.max(ta);
+            t1 = t1.min(tb);
+        }
+        (t0 < t1).then_some((t0, t1))
+    }
+
+    /// Closed-form σt optical depth over `[t0, t1]`.
+    pub fn optical_depth(&self, ray: &Ray, t0: f64, t1: f64) -> Rgb {
+        let Some((a, b)) = self.clip(ray, t0, t1) else {
+            return Rgb::ZERO;
+        };
+        let len = b - a;
+        let rho0 = self.density_at(ray.o.y + ray.d.y * a);
+        let x = ray.d.y * len / self.falloff;
+        let tau = if len.is_infinite() {
+            // Only a horizontal ray inside the band stays in it forever.
+            if rho0 > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            }
+        } else {
+            rho0 * len * one_minus_exp_over(x)
+        };
+        (self.sigma_a + self.sigma_s) * tau
+    }
+
+    pub fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {
+        let Some((a, b)) = self.clip(ray, tmin, tmax) else {
+            return;
+        };
+        let st = self.sigma_a + self.sigma_s;
+        let dh = (ray.d.y * (b - a)).abs();
+        let n = if dh.is_finite() {
+            ((dh / (PIECE * self.falloff)).ceil() as usize).clamp(1, MAX_PIECES)
+        } else {
+            1
+        };
+        let step = (b - a) / n as f64;
+        for i in 0..n {
+            let t0 = a + step * i as f64;
+            let t1 = if i + 1 == n {
+                b
+            } else {
+                a + step * (i + 1) as f64
+            };
+            let (h0, h1) = (ray.o.y + ray.d.y * t0, ray.o.y + ray.d.y * t1);
+            // Density falls with height: the max is at the lower end, the min at the upper.
+            let (low, high) = if h0 < h1 { (h0, h1) } else { (h1, h0) };
+            let rmax = self.density * (-((low - self.ground) / self.falloff).max(0.0)).exp();
+            let rmin = self.density_at(high);
+            out.push(Segment {
+                t0,
+                t1,
+                sigma_maj: st * rmax,
+                sigma_min: st * rmin,
+            });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fog() -> HeightFog {
+        HeightFog {
+            density: 0.7,
+            falloff: 1.5,
+            ground: -0.5,
+            sigma_a: Rgb::splat(0.25),
+            sigma_s: Rgb::new(0.75, 1.0, 1.25),
+            phase: Phase::default(),
+        }
+    }
+
+    #[test]
+    fn closed_form_matches_quadrature_on_slanted_rays() {
+        let f = fog();
+        for d in [
+            Vec3::new(1.0, 0.3, 0.0),
+            Vec3::new(0.2, -0.9, 0.1),
+            Vec3::new(1.0, 1e-12, 0.0),
+        ] {
+            let ray = Ray::new(Vec3::new(0.0, 1.0, 0.0), d);
+            let (t0, t1) = (0.1, 3.0);
+            let n = 200_000;
+            let mut q = 0.0;
+            for i in 0..n {
+                let t = t0 + (t1 - t0) * (i as f64 + 0.5) / n as f64;
+                q += f.density_at(ray.at(t).y);
+            }
+            q *= (t1 - t0) / n as f64;
+            let tau = f.optical_depth(&ray, t0, t1).x / 1.0;
+            // Midpoint rule: O(h²) where smooth, at most h·ρmax at the ground discontinuity.
+            let h = (t1 - t0) / n as f64;
+            assert!((tau - q).abs() < h * f.density * 1.0001 + 1e-9, "{d:?}: {tau} vs {q}");
+        }
+    }
+
+    #[test]
+    fn majorants_bound_the_density() {
+        let f = fog();
+        let ray = Ray::new(Vec3::new(0.0, -2.0, 0.0), Vec3::new(0.3, 1.0, 0.2));
+        let mut segs = Vec::new();
+        f.majorants(&ray, 0.0, 100.0, &mut segs);
+        assert!(segs.len() > 5);
+        for s in &segs {
+            for k in 0..=20 {
+                let t = s.t0 + (s.t1 - s.t0) * k as f64 / 20.0;
+                let st = f.properties(ray.at(t)).sigma_s.y + f.properties(ray.at(t)).sigma_a.y;
+                assert!(st <= s.sigma_maj.y * (1.0 + 1e-12) && st >= s.sigma_min.y * (1.0 - 1e-12));
+            }
+        }
+        for w in segs.windows(2) {
+            assert_eq!(w[0].t1, w[1].t0);
+        }
+    }
+}

@@ -1,0 +1,70 @@
+//! Delta (null-collision) tracking over majorant segments with a hero channel.
+//!
+//! Tentative collisions are sampled with density σmaj_h·e^(−σmaj_h·t) of the hero channel `h`
+//! segment by segment. At each one the caller receives the point's properties, the majorant and
+//! the majorant transmittance `t_maj` (per channel) since the previous tentative collision, and
+//! returns whether to keep walking. The return value is the majorant transmittance from the last
+//! tentative collision to `tmax` (the caller divides by its hero component when the flight
+//! escapes). This is pbrt-v4's `SampleT_maj` in spirit, written for RGB.
+
+use super::{sample_exponential, tau, Media};
+use crate::math::{exp_neg, Ray, Rgb};
+use crate::medium::{PointProperties, Segment};
+use crate::sampler::Sampler;
+
+/// One tentative collision.
+#[derive(Clone, Copy, Debug)]
+pub struct Collision {
+    pub t: f64,
+    pub props: PointProperties,
+    pub sigma_maj: Rgb,
+    /// Majorant transmittance since the previous tentative collision (or the ray origin).
+    pub t_maj: Rgb,
+}
+
+/// Walk the ray's majorants from 0 to `tmax`; see the module docs.
+pub fn free_flight<M: Media + ?Sized>(
+    media: &M,
+    ray: &Ray,
+    tmax: f64,
+    hero: usize,
+    sampler: &mut Sampler,
+    segments: &mut Vec<Segment>,
+    mut on_collision: impl FnMut(&Collision, &mut Sampler) -> bool,
+) -> Rgb {
+    media.majorants(ray, 0.0, tmax, segments);
+    let mut t_maj = Rgb::ONE;
+    // Gaps between segments are empty: nothing to attenuate there.
+    for seg in segments.iter() {
+        let sm = seg.sigma_maj;
+        let mut t = seg.t0;
+        if sm[hero] <= 0.0 {
+            t_maj *= exp_neg(tau(sm, seg.t1 - seg.t0));
+            continue;
+        }
+        loop {
+            let dt = sample_exponential(sampler.next_f64(), sm[hero]);
+            let tn = t + dt;
+            if tn >= seg.t1 {
+                t_maj *= exp_neg(tau(sm, seg.t1 - t));
+                break;
+            }
+            t_maj *= exp_neg(sm * dt);
+            let u = sampler.next_f64();
+            let props = media.properties(ray.at(tn), u, hero);
+            crate::stats::count_collision((props.sigma_a[hero] + props.sigma_s[hero]) / sm[hero]);
+            let c = Collision {
+                t: tn,
+                props,
+                sigma_maj: sm,
+                t_maj,
+            };
+            if !on_collision(&c, sampler) {
+                return Rgb::ONE;
+            }
+            t_maj = Rgb::ONE;
+            t = tn;
+        }
+    }
+    t_maj
+}

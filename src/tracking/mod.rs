@@ -1,0 +1,45 @@
+//! Tracking estimators, written once over the medium interface [`Media`]: properties at a
+//! point and majorant segments along a ray.
+//!
+//! - [`free_flight`]: delta (null-collision) tracking with a hero channel; every tentative
+//!   collision is handed to the caller, who decides (absorb / scatter / null) and keeps the
+//!   spectral-MIS weights (Miller et al. 2019).
+//! - [`transmittance`]: `exp(−τ)` along a shadow ray, by ratio tracking, residual ratio
+//!   tracking (control = the segment's lower bound) or delta tracking, with Russian roulette on
+//!   low transmittance; closed form when every medium on the ray has one.
+
+mod free_flight;
+mod transmittance;
+
+pub use free_flight::{free_flight, Collision};
+pub use transmittance::{transmittance, Estimator, TransmittanceOptions};
+
+use crate::math::{Ray, Rgb, Vec3};
+use crate::medium::{PointProperties, Segment};
+
+/// What the tracking estimators need of the media along a ray.
+pub trait Media {
+    /// Properties at `p`: the sum over overlapping media. `u` picks the phase function of one
+    /// of them in proportion to its σs in channel `hero`.
+    fn properties(&self, p: Vec3, u: f64, hero: usize) -> PointProperties;
+    /// Extinction only at `p` (no phase, no emission).
+    fn sigma_t(&self, p: Vec3) -> Rgb;
+    /// Ordered, non-overlapping majorant segments over `[tmin, tmax]`; `out` is cleared first.
+    fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>);
+    /// `Some(τ)` when every medium the ray meets has a closed-form optical depth.
+    fn optical_depth(&self, ray: &Ray, tmin: f64, tmax: f64) -> Option<Rgb>;
+}
+
+/// Exponential distance with rate `sigma` from a uniform `u` ∈ [0, 1).
+#[inline]
+pub fn sample_exponential(u: f64, sigma: f64) -> f64 {
+    -(1.0 - u).ln() / sigma
+}
+
+/// Optical depth `sigma · len` per channel with `0 · ∞ = 0` (an unbounded empty channel stays
+/// transparent).
+#[inline]
+pub fn tau(sigma: Rgb, len: f64) -> Rgb {
+    let f = |s: f64| if s == 0.0 { 0.0 } else { s * len };
+    Rgb::new(f(sigma.x), f(sigma.y), f(sigma.z))
+}

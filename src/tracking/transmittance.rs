@@ -1,0 +1,154 @@
+//! Transmittance estimators along a shadow ray from 0 to `tmax`.
+//!
+//! All three use one scalar majorant per segment, μ = max over channels of σmaj, so each
+//! channel's weight stays in [0, 1] and no chromatic noise appears:
+//! - **ratio tracking** (Novák et al. 2014): T = Π (1 − σt(x_i)/μ) over tentative collisions;
+//! - **residual ratio tracking**: with the segment's lower bound σc as control,
+//!   T = e^(−σc·ℓ) · Π (1 − (σt(x_i) − σc)/(μ − μc)), tentative collisions at rate μ − μc;
+//! - **delta tracking**: a binary estimator per channel (for tests and comparisons).
+//!
+//! Russian roulette: once every channel's weight is below `rr_threshold`, the walk stops with
+//! probability 1 − `rr_survive` and survivors are divided by `rr_survive` (unbiased).
+
+use super::{sample_exponential, tau, Media};
+use crate::math::{exp_neg, max_component, Ray, Rgb};
+use crate::medium::Segment;
+use crate::sampler::Sampler;
+
+/// Which transmittance estimator to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Estimator {
+    #[default]
+    Ratio,
+    ResidualRatio,
+    Delta,
+}
+
+/// Estimator choice and roulette settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TransmittanceOptions {
+    pub estimator: Estimator,
+    /// Use the closed form when every medium on the ray has one.
+    pub closed_form: bool,
+    pub rr_threshold: f64,
+    pub rr_survive: f64,
+}
+
+impl Default for TransmittanceOptions {
+    fn default() -> Self {
+        TransmittanceOptions {
+            estimator: Estimator::Ratio,
+            closed_form: true,
+            rr_threshold: 0.05,
+            rr_survive: 0.25,
+        }
+    }
+}
+
+#[inline]
+fn roulette(w: &mut Rgb, opts: &TransmittanceOptions, sampler: &mut Sampler) -> bool {
+    if max_component(*w) < opts.rr_threshold && opts.rr_survive < 1.0 {
+        if sampler.next_f64() >= opts.rr_survive {
+            *w = Rgb::ZERO;
+            return false;
+        }
+        *w /= opts.rr_survive;
+    }
+    true
+}
+
+/// An unbiased estimate of the transmittance `exp(−∫₀^tmax σt)` per channel.
+pub fn transmittance<M: Media + ?Sized>(
+    media: &M,
+    ray: &Ray,
+    tmax: f64,
+    opts: &TransmittanceOptions,
+    sampler: &mut Sampler,
+    segments: &mut Vec<Segment>,
+) -> Rgb {
+    if opts.closed_form {
+        if let Some(tau) = media.optical_depth(ray, 0.0, tmax) {
+            return exp_neg(tau);
+        }
+    }
+    media.majorants(ray, 0.0, tmax, segments);
+    match opts.estimator {
+        Estimator::Ratio => ratio(media, ray, segments, false, opts, sampler),
+        Estimator::ResidualRatio => ratio(media, ray, segments, true, opts, sampler),
+        Estimator::Delta => {
+            let mut out = Rgb::ZERO;
+            for c in 0..3 {
+                out[c] = delta(media, ray, segments, c, sampler);
+            }
+            out
+        }
+    }
+}
+
+fn ratio<M: Media + ?Sized>(
+    media: &M,
+    ray: &Ray,
+    segments: &[Segment],
+    residual: bool,
+    opts: &TransmittanceOptions,
+    sampler: &mut Sampler,
+) -> Rgb {
+    let mut w = Rgb::ONE;
+    for seg in segments {
+        let len = seg.t1 - seg.t0;
+        let control = if residual { seg.sigma_min } else { Rgb::ZERO };
+        if control != Rgb::ZERO {
+            w *= exp_neg(tau(control, len));
+        }
+        // Majorant of the residual σt − σc, one number for all channels.
+        let mu = max_component(seg.sigma_maj - control);
+        if mu <= 0.0 {
+            continue;
+        }
+        let mut t = seg.t0;
+        loop {
+            t += sample_exponential(sampler.next_f64(), mu);
+            if t >= seg.t1 {
+                break;
+            }
+            let st = media.sigma_t(ray.at(t));
+            crate::stats::count_collision(
+                max_component(st) / max_component(seg.sigma_maj).max(1e-300),
+            );
+            let r = (st - control) / mu;
+            w *= (Rgb::ONE - r).max(Rgb::ZERO);
+            if w == Rgb::ZERO || !roulette(&mut w, opts, sampler) {
+                return Rgb::ZERO;
+            }
+        }
+    }
+    w
+}
+
+fn delta<M: Media + ?Sized>(
+    media: &M,
+    ray: &Ray,
+    segments: &[Segment],
+    c: usize,
+    sampler: &mut Sampler,
+) -> f64 {
+    for seg in segments {
+        let mu = seg.sigma_maj[c];
+        if mu <= 0.0 {
+            continue;
+        }
+        let mut t = seg.t0;
+        loop {
+            t += sample_exponential(sampler.next_f64(), mu);
+            if t >= seg.t1 {
+                break;
+            }
+            let st = media.sigma_t(ray.at(t))[c];
+            if sampler.next_f64() * mu < st {
+                return 0.0;
+            }
+        }
+    }
+    1.0
+}

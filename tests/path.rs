@@ -1,0 +1,175 @@
+//! The path tracer against analytic answers: furnace, NEE of each light, emission–absorption
+//! limit, and chromatic media (spectral MIS). Fixed seeds; tolerances are 5 standard errors.
+
+mod common;
+use common::scenes::{assert_close, film, meter, scene};
+
+fn furnace(sigma_s: &str, g: f64, radius: f64) -> String {
+    format!(
+        r#"
+        [integrator]
+        type = "path"
+        max_depth = 100000
+        [camera]
+        type = "radiance_meter"
+        position = [0.0, 0.0, 5.0]
+        direction = [0.05, 0.02, -1.0]
+        [[light]]
+        type = "environment"
+        radiance = 1.0
+        [[medium]]
+        type = "homogeneous"
+        shape = {{ type = "sphere", center = [0, 0, 0], radius = {radius} }}
+        sigma_s = {sigma_s}
+        phase = {{ type = "hg", g = {g} }}
+        "#
+    )
+}
+
+#[test]
+fn furnace_albedo_one_renders_one_for_any_density_and_g() {
+    for (i, (sigma_s, g, r)) in [
+        ("0.3", 0.0, 1.0),
+        ("4.0", 0.9, 1.0),
+        ("2.0", -0.7, 1.5),
+        ("[0.5, 2.0, 8.0]", 0.5, 1.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let (m, se) = meter(&furnace(sigma_s, g, r), 20000, 11 + i as u64);
+        assert_close(
+            &format!("furnace σs={sigma_s} g={g}"),
+            m,
+            se,
+            [1.0; 3],
+            5.0,
+            1e-9,
+        );
+    }
+}
+
+#[test]
+fn lambert_ground_under_a_delta_sun_and_a_sun_disc() {
+    // L = ρ/π · E · cos θ for a delta light; a disc of radius α overhead gives E·(1 + cos α)/2.
+    let text = |angular: f64| {
+        format!(
+            r#"
+            [integrator]
+            type = "path"
+            [camera]
+            type = "radiance_meter"
+            position = [0.0, 1.0, 1.0]
+            direction = [0.0, -1.0, -1.0]
+            [[light]]
+            type = "directional"
+            direction = [0.0, -1.0, 0.0]
+            irradiance = [2.0, 1.0, 0.5]
+            angular_radius = {angular}
+            [[surface]]
+            type = "plane"
+            albedo = [0.8, 0.5, 0.25]
+            "#
+        )
+    };
+    let pi = std::f64::consts::PI;
+    let (m, se) = meter(&text(0.0), 64, 1);
+    let expect = [0.8 * 2.0 / pi, 0.5 / pi, 0.25 * 0.5 / pi];
+    assert_close("delta sun", m, se, expect, 5.0, 1e-9);
+    let a = 10f64.to_radians();
+    let k = (1.0 + a.cos()) / 2.0;
+    let (m, se) = meter(&text(10.0), 20000, 2);
+    assert_close(
+        "sun disc",
+        m,
+        se,
+        [expect[0] * k, expect[1] * k, expect[2] * k],
+        5.0,
+        1e-9,
+    );
+}
+
+#[test]
+fn point_and_spot_lights_give_inverse_square_irradiance() {
+    let text = |light: &str| {
+        format!(
+            r#"
+            [integrator]
+            type = "path"
+            [camera]
+            type = "irradiance_meter"
+            position = [0.0, 0.0, 0.0]
+            normal = [0.0, 1.0, 0.0]
+            {light}
+            "#
+        )
+    };
+    // Point at distance 2, 60° off the normal: E = I cos θ / r².
+    let (m, se) = meter(&text("[[light]]\ntype = \"point\"\nposition = [1.7320508075688772, 1.0, 0.0]\nintensity = 8.0"), 16, 1);
+    assert_close("point", m, se, [8.0 * 0.5 / 4.0; 3], 5.0, 1e-9);
+    // Spot aimed at the meter from straight above, 3 away: E = I / 9; aimed away: 0.
+    let spot = |look: &str| {
+        format!("[[light]]\ntype = \"spot\"\nposition = [0, 3, 0]\nlook_at = {look}\nintensity = 9.0\ncone_angle = 20\ncone_delta = 5")
+    };
+    let (m, se) = meter(&text(&spot("[0, 0, 0]")), 16, 1);
+    assert_close("spot", m, se, [1.0; 3], 5.0, 1e-9);
+    let (m, _) = meter(&text(&spot("[3, 0, 0]")), 16, 1);
+    assert_eq!(m, [0.0; 3]);
+}
+
+#[test]
+fn absorbing_emitting_medium_matches_the_emission_absorption_integral() {
+    // albedo 0: path = EA closed form, pixel by pixel (orthographic through a slab).
+    let make = |integrator: &str| {
+        scene(&format!(
+            r#"
+            [integrator]
+            type = "{integrator}"
+            [camera]
+            type = "orthographic"
+            position = [0, 0, 10]
+            look_at = [0, 0, 0]
+            width = 1.0
+            [film]
+            resolution = [2, 2]
+            [background]
+            color = [0.2, 0.4, 0.1]
+            [[medium]]
+            type = "homogeneous"
+            shape = {{ type = "box", min = [-1, -1, 0], max = [1, 1, 1.5] }}
+            sigma_a = [0.3, 1.0, 3.0]
+            emission = [2.0, 1.0, 0.5]
+            "#
+        ))
+    };
+    let ea = film(&make("emission_absorption"), 1, 0);
+    let pt = film(&make("path"), 4000, 3);
+    for (x, y) in [(0, 0), (1, 1)] {
+        let (e, ea_alpha) = ea.mean(x, y);
+        let (p, pt_alpha) = pt.mean(x, y);
+        let se = pt.std_error(x, y);
+        assert_close(
+            "albedo 0",
+            [p.x, p.y, p.z],
+            [se.x, se.y, se.z],
+            [e.x, e.y, e.z],
+            5.0,
+            1e-9,
+        );
+        // Alpha: the path tracer's escape estimate of 1 − T (binary-ish; loose 5σ bound).
+        assert!(
+            (pt_alpha - ea_alpha).abs() < 0.05,
+            "{pt_alpha} vs {ea_alpha}"
+        );
+    }
+}
+
+#[test]
+fn nothing_to_see_is_the_background_and_no_light_is_black() {
+    let (m, _) = meter(
+        "[integrator]\ntype = \"path\"\n[camera]\ntype = \"radiance_meter\"\nposition = [0,0,0]\ndirection = [0,0,-1]\n[background]\ncolor = [0.1, 0.2, 0.3]",
+        4,
+        0,
+    );
+    assert_eq!(m, [0.1, 0.2, 0.3]);
+}
