@@ -18,6 +18,7 @@ pub mod error;
 pub mod film;
 pub mod grid;
 pub mod integrator;
+pub mod majorant;
 pub mod math;
 pub mod medium;
 pub mod render;

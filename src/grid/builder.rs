@@ -156,7 +156,7 @@ impl GridBuilder {
             Storage::F32 => f32s.reserve_exact(leaves * 512),
             Storage::F16 => f16s.reserve_exact(leaves * 512),
         }
-        let mut constants = Vec::new();
+        let mut constants: Vec<f32> = Vec::new();
         let mut entries = Vec::with_capacity(list.len());
         let mut lo = IVec3::MAX;
         let mut hi = IVec3::MIN;
@@ -200,7 +200,6 @@ impl GridBuilder {
             widen(*v);
         }
         let bbox = (lo.cmple(hi).all()).then_some((lo, hi));
-        let mut constants = constants;
         constants.shrink_to_fit();
         let mut tiles = tiles;
         tiles.shrink_to_fit();

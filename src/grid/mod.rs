@@ -71,6 +71,13 @@ pub struct Grid {
     pub(crate) bbox: Option<(IVec3, IVec3)>,
 }
 
+/// The content of one brick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum BrickKind {
+    Leaf(usize),
+    Const(f32),
+}
+
 /// Brick coordinate of a voxel.
 #[inline(always)]
 pub fn brick_of(ijk: IVec3) -> IVec3 {
@@ -114,6 +121,25 @@ impl Grid {
         }
     }
 
+    /// What brick `b` holds: a leaf (its index) or one value for all its voxels.
+    #[inline]
+    pub(crate) fn brick_kind(&self, b: IVec3) -> BrickKind {
+        let slot = self.map.get(b);
+        if slot == EMPTY {
+            BrickKind::Const(self.node_value(b >> 4))
+        } else if slot & CONST_BIT != 0 {
+            BrickKind::Const(self.constants[(slot & !CONST_BIT) as usize])
+        } else {
+            BrickKind::Leaf(slot as usize)
+        }
+    }
+
+    /// The value beneath absent bricks in node `n` (coordinates `ijk >> 7`).
+    #[inline]
+    pub(crate) fn node_value(&self, n: IVec3) -> f32 {
+        self.tiles.get(&n).copied().unwrap_or(self.background)
+    }
+
     /// The value of voxel `ijk` (background outside stored data).
     #[inline]
     pub fn value(&self, ijk: IVec3) -> f32 {
@@ -153,7 +179,8 @@ impl Grid {
     /// Cell and local coordinates of an index point; `None` when outside the addressable range.
     #[inline(always)]
     fn locate(p: DVec3) -> Option<(IVec3, DVec3)> {
-        if !(p.abs().max_element() < COORD_LIMIT) {
+        let m = p.abs().max_element();
+        if !p.is_finite() || m >= COORD_LIMIT {
             return None;
         }
         let f = p.floor();

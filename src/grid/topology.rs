@@ -80,7 +80,7 @@ impl BrickMap {
         }
         let ext = (hi.as_i64vec3() - lo.as_i64vec3()) + 1;
         let volume = ext.x.saturating_mul(ext.y).saturating_mul(ext.z);
-        let limit = (4 * entries.len() as i64).max(32768).min(DENSE_MAX);
+        let limit = (4 * entries.len() as i64).clamp(32768, DENSE_MAX);
         if volume <= limit {
             let dims = ext.as_ivec3();
             let mut slots = vec![EMPTY; volume as usize];
@@ -123,6 +123,26 @@ impl BrickMap {
                 }
             }
             BrickMap::Hash(m) => m.get(&b).copied().unwrap_or(EMPTY),
+        }
+    }
+
+    /// Calls `f(brick, slot)` for every stored brick.
+    pub fn for_each(&self, mut f: impl FnMut(IVec3, u32)) {
+        match self {
+            BrickMap::Dense {
+                origin,
+                dims,
+                slots,
+            } => {
+                for (i, &s) in slots.iter().enumerate() {
+                    if s != EMPTY {
+                        let i = i as i32;
+                        let r = IVec3::new(i / (dims.y * dims.z), i / dims.z % dims.y, i % dims.z);
+                        f(*origin + r, s);
+                    }
+                }
+            }
+            BrickMap::Hash(m) => m.iter().for_each(|(b, s)| f(*b, *s)),
         }
     }
 

@@ -1,0 +1,156 @@
+//! The hierarchical DDA: walks a ray through the range hierarchy, yielding [`Segment`]s.
+//!
+//! Works in brick units (index coordinates / 8). The current brick `c` is tracked as integers;
+//! at each step the coarsest tight level containing `c` is chosen, the ray's exit from that
+//! node's box is computed with the slab formula, and `c` steps across every face hit at the exit
+//! time (corners and edges step several axes at once); the other axes are re-derived from the
+//! exit point and clamped into the node, so rounding can never move `c` backwards out of it.
+//! Zero-length pieces are dropped, a step cap guards against pathological input (the remainder
+//! is then one segment with the global range). No allocation per ray.
+
+use super::{DdaMode, RangeGrid, Segment};
+use glam::{DVec3, IVec3};
+
+const MAX_STEPS: u32 = 1 << 20;
+
+/// Iterator over the segments of one ray (see [`RangeGrid::segments`]).
+#[derive(Clone, Debug)]
+pub struct Segments<'a> {
+    rg: &'a RangeGrid,
+    o: DVec3,
+    d: DVec3,
+    c: IVec3,
+    t: f64,
+    t_end: f64,
+    steps: u32,
+    global: bool,
+    pending: Option<Segment>,
+    /// Lowest maximum and highest minimum inside `pending` (merge criterion).
+    low_max: f32,
+    high_min: f32,
+}
+
+impl<'a> Segments<'a> {
+    pub(crate) fn new(rg: &'a RangeGrid, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Self {
+        let mut s = Segments {
+            rg,
+            o: o / 8.0,
+            d: d / 8.0,
+            c: IVec3::ZERO,
+            t: 0.0,
+            t_end: 0.0,
+            steps: 0,
+            global: rg.params.mode == DdaMode::Global,
+            pending: None,
+            low_max: 0.0,
+            high_min: 0.0,
+        };
+        let Some((lo, hi)) = rg.bounds else {
+            return s;
+        };
+        if !(o.is_finite() && d.is_finite() && d != DVec3::ZERO && t0 <= t1) || t0.is_nan() {
+            return s;
+        }
+        let b = crate::math::Aabb { min: lo, max: hi };
+        let Some((ta, tb)) = b.intersect(&crate::math::Ray { o, d }, t0, t1) else {
+            return s;
+        };
+        s.t = ta;
+        s.t_end = tb;
+        let p = s.o + s.d * ta;
+        s.c = p.floor().as_ivec3().clamp(rg.bmin, rg.bmax);
+        s
+    }
+
+    /// The next unmerged, non-empty piece.
+    #[inline]
+    fn raw_next(&mut self) -> Option<Segment> {
+        while self.t < self.t_end {
+            if self.global || self.steps >= MAX_STEPS {
+                let seg = Segment {
+                    t0: self.t,
+                    t1: self.t_end,
+                    min: self.rg.global.0,
+                    max: self.rg.global.1,
+                };
+                self.t = self.t_end;
+                return Some(seg);
+            }
+            self.steps += 1;
+            let ((min, max), level) = self.rg.lookup(self.c, self.rg.params.tight);
+            let sh = 2 * level;
+            let lo = (self.c >> sh) << sh;
+            let hi = lo + (1 << sh);
+            let mut ta = [f64::INFINITY; 3];
+            for (a, t) in ta.iter_mut().enumerate() {
+                let d = self.d[a];
+                if d > 0.0 {
+                    *t = (hi[a] as f64 - self.o[a]) / d;
+                } else if d < 0.0 {
+                    *t = (lo[a] as f64 - self.o[a]) / d;
+                }
+            }
+            let t_exit = ta[0].min(ta[1]).min(ta[2]).max(self.t);
+            let t1 = t_exit.min(self.t_end);
+            let t0 = self.t;
+            if t_exit < self.t_end {
+                let mut c = self.c;
+                for a in 0..3 {
+                    if ta[a] <= t_exit {
+                        c[a] = if self.d[a] > 0.0 { hi[a] } else { lo[a] - 1 };
+                    } else {
+                        let f = (self.o[a] + self.d[a] * t_exit).floor() as i32;
+                        c[a] = f.clamp(lo[a], hi[a] - 1);
+                    }
+                }
+                self.c = c.clamp(self.rg.bmin, self.rg.bmax);
+            }
+            self.t = t1;
+            if t1 > t0 {
+                return Some(Segment { t0, t1, min, max });
+            }
+        }
+        None
+    }
+}
+
+impl Iterator for Segments<'_> {
+    type Item = Segment;
+
+    fn next(&mut self) -> Option<Segment> {
+        let merge = self.rg.params.merge;
+        loop {
+            let Some(s) = self.raw_next() else {
+                return self.pending.take();
+            };
+            let Some(p) = self.pending else {
+                self.pending = Some(s);
+                self.low_max = s.max;
+                self.high_min = s.min;
+                continue;
+            };
+            if merge > 0.0 {
+                let max = p.max.max(s.max);
+                let min = p.min.min(s.min);
+                let low_max = self.low_max.min(s.max);
+                let high_min = self.high_min.max(s.min);
+                let scale = max.abs().max(min.abs());
+                if max - low_max <= merge * scale && high_min - min <= merge * scale {
+                    self.pending = Some(Segment {
+                        t0: p.t0,
+                        t1: s.t1,
+                        min,
+                        max,
+                    });
+                    self.low_max = low_max;
+                    self.high_min = high_min;
+                    continue;
+                }
+            }
+            self.pending = Some(s);
+            self.low_max = s.max;
+            self.high_min = s.min;
+            return Some(p);
+        }
+    }
+}

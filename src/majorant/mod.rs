@@ -1,0 +1,322 @@
+//! Acceleration derived once from a grid: a value-range hierarchy and a DDA over it.
+//!
+//! Level 0 is the 8³-voxel brick, level 1 a block of 4³ bricks (32 voxels), level 2 a node of
+//! 16³ bricks (128 voxels). The range of a brick is the min and max of the trilinear interpolant
+//! over the brick's index-space box `[8b, 8b+8]³`, i.e. over voxels `8b ..= 8b+8` on each axis —
+//! the brick plus the one-voxel apron on its high faces that trilinear cells at the high face
+//! reach (absent neighbours contribute their tile value or the background). For trilinear data
+//! the extrema over a cell are at its corners, so the ranges are exact, not padded. Coarser
+//! levels are unions of their children; a child block is stored only where the children differ.
+//! Nodes with no stored brick nearby (tile or background only) are kept at node level with the
+//! range of the values their box reaches.
+//!
+//! Parameters ([`RangeParams`]):
+//! - `tight: f32` (default 0.2, ≥ 0): a coarse node is used as is when
+//!   `max − min ≤ tight·max(|max|, |min|)`; otherwise the walk descends.
+//! - `merge: f32` (default 0.1, ≥ 0; 0 = no merging): neighbouring segments are merged while the
+//!   spread of their maxima and the spread of their minima both stay within
+//!   `merge·max(|max|, |min|)`.
+//! - `mode` (default `Hierarchy`): `Global` yields one segment with the whole grid's range.
+//!
+//! Grids whose node bounding box exceeds 2²² nodes (very scattered bricks) fall back to `Global`.
+
+mod dda;
+
+pub use dda::Segments;
+
+use crate::grid::{BrickKind, Grid};
+use glam::IVec3;
+
+/// How [`RangeGrid::segments`] bounds the ray.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DdaMode {
+    /// Walk the hierarchy.
+    #[default]
+    Hierarchy,
+    /// One segment with the global range (for comparisons).
+    Global,
+}
+
+/// Build and walk parameters (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RangeParams {
+    pub tight: f32,
+    pub merge: f32,
+    pub mode: DdaMode,
+}
+
+impl Default for RangeParams {
+    fn default() -> Self {
+        RangeParams {
+            tight: 0.2,
+            merge: 0.1,
+            mode: DdaMode::Hierarchy,
+        }
+    }
+}
+
+/// A ray interval with bounds on the field's values over it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    pub t0: f64,
+    pub t1: f64,
+    pub min: f32,
+    pub max: f32,
+}
+
+const NONE: u32 = u32::MAX;
+const MAX_NODES: i64 = 1 << 22;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Node {
+    pub min: f32,
+    pub max: f32,
+    pub child: u32,
+}
+
+/// The value-range hierarchy of one grid.
+#[derive(Clone, Debug)]
+pub struct RangeGrid {
+    pub(crate) params: RangeParams,
+    /// Support box of the grid in index space, `None` when the grid is empty.
+    pub(crate) bounds: Option<(glam::DVec3, glam::DVec3)>,
+    /// Brick-coordinate clamp box (inclusive).
+    pub(crate) bmin: IVec3,
+    pub(crate) bmax: IVec3,
+    /// Level-2 nodes, dense over `[nmin, nmin + ndims)`, z fastest.
+    pub(crate) nmin: IVec3,
+    pub(crate) ndims: IVec3,
+    pub(crate) l2: Vec<Node>,
+    pub(crate) l1: Vec<[Node; 64]>,
+    pub(crate) l0: Vec<[(f32, f32); 64]>,
+    pub(crate) global: (f32, f32),
+}
+
+#[inline]
+fn union(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
+    (a.0.min(b.0), a.1.max(b.1))
+}
+
+#[inline]
+fn local(c: IVec3) -> usize {
+    let l = c & 3;
+    ((l.x << 4) | (l.y << 2) | l.z) as usize
+}
+
+/// Is the range tight enough to use without descending?
+#[inline(always)]
+pub(crate) fn is_tight(min: f32, max: f32, tight: f32) -> bool {
+    max - min <= tight * max.abs().max(min.abs())
+}
+
+impl RangeGrid {
+    /// Derives the hierarchy from `grid`.
+    pub fn build(grid: &Grid, params: RangeParams) -> RangeGrid {
+        let mut rg = RangeGrid {
+            params,
+            bounds: None,
+            bmin: IVec3::ZERO,
+            bmax: IVec3::ZERO,
+            nmin: IVec3::ZERO,
+            ndims: IVec3::ZERO,
+            l2: Vec::new(),
+            l1: Vec::new(),
+            l0: Vec::new(),
+            global: grid.value_range(),
+        };
+        let Some((lo, hi)) = grid.index_bbox() else {
+            return rg;
+        };
+        rg.bounds = Some((lo.as_dvec3() - 1.0, hi.as_dvec3() + 1.0));
+        rg.bmin = (lo >> 3i32) - 1;
+        rg.bmax = hi >> 3i32;
+        rg.nmin = rg.bmin >> 4i32;
+        let nmax = rg.bmax >> 4i32;
+        let ext = nmax.as_i64vec3() - rg.nmin.as_i64vec3() + 1;
+        if ext.x * ext.y * ext.z > MAX_NODES {
+            rg.params.mode = DdaMode::Global;
+            return rg;
+        }
+        rg.ndims = ext.as_ivec3();
+        let subs = leaf_subranges(grid);
+        // Nodes whose box reaches a stored brick.
+        let nd = rg.ndims;
+        let nmin = rg.nmin;
+        let node_index = |n: IVec3| {
+            let r = n - nmin;
+            ((r.x * nd.y + r.y) * nd.z + r.z) as usize
+        };
+        let mut detailed = vec![false; (ext.x * ext.y * ext.z) as usize];
+        grid.map.for_each(|b, _| {
+            let m = b >> 4i32;
+            for o in 0..8 {
+                let n = m - corner(o);
+                if n.cmpge(nmin).all() && n.cmple(nmax).all() {
+                    detailed[node_index(n)] = true;
+                }
+            }
+        });
+        let brick_range = |b: IVec3| -> (f32, f32) {
+            let mut r = (f32::INFINITY, f32::NEG_INFINITY);
+            for o in 0..8 {
+                r = union(r, brick_sub(grid, &subs, b + corner(o), o));
+            }
+            r
+        };
+        let mut l2 = Vec::with_capacity(detailed.len());
+        let mut global = (f32::INFINITY, f32::NEG_INFINITY);
+        for nx in 0..nd.x {
+            for ny in 0..nd.y {
+                for nz in 0..nd.z {
+                    let n = nmin + IVec3::new(nx, ny, nz);
+                    let node = if detailed[node_index(n)] {
+                        rg.build_node(n, &brick_range)
+                    } else {
+                        let mut r = (f32::INFINITY, f32::NEG_INFINITY);
+                        for o in 0..8 {
+                            let v = grid.node_value(n + corner(o));
+                            r = union(r, (v, v));
+                        }
+                        Node {
+                            min: r.0,
+                            max: r.1,
+                            child: NONE,
+                        }
+                    };
+                    global = union(global, (node.min, node.max));
+                    l2.push(node);
+                }
+            }
+        }
+        rg.l2 = l2;
+        rg.global = global;
+        rg
+    }
+
+    fn build_node(&mut self, n: IVec3, brick_range: &impl Fn(IVec3) -> (f32, f32)) -> Node {
+        let mut mids = [Node {
+            min: 0.0,
+            max: 0.0,
+            child: NONE,
+        }; 64];
+        let mut nr = (f32::INFINITY, f32::NEG_INFINITY);
+        for (i, mid) in mids.iter_mut().enumerate() {
+            let m = n * 4 + corner4(i);
+            let mut block = [(0.0f32, 0.0f32); 64];
+            let mut r = (f32::INFINITY, f32::NEG_INFINITY);
+            for (j, slot) in block.iter_mut().enumerate() {
+                *slot = brick_range(m * 4 + corner4(j));
+                r = union(r, *slot);
+            }
+            let uniform = block.iter().all(|x| *x == block[0]);
+            let child = if uniform {
+                NONE
+            } else {
+                self.l0.push(block);
+                (self.l0.len() - 1) as u32
+            };
+            *mid = Node {
+                min: r.0,
+                max: r.1,
+                child,
+            };
+            nr = union(nr, r);
+        }
+        let uniform = mids
+            .iter()
+            .all(|x| x.child == NONE && (x.min, x.max) == (mids[0].min, mids[0].max));
+        let child = if uniform {
+            NONE
+        } else {
+            self.l1.push(mids);
+            (self.l1.len() - 1) as u32
+        };
+        Node {
+            min: nr.0,
+            max: nr.1,
+            child,
+        }
+    }
+
+    /// The parameters in use (the mode may have fallen back to `Global`).
+    pub fn params(&self) -> RangeParams {
+        self.params
+    }
+
+    /// The range over the whole grid, background included.
+    pub fn global_range(&self) -> (f32, f32) {
+        self.global
+    }
+
+    /// Heap bytes of the hierarchy.
+    pub fn memory_bytes(&self) -> usize {
+        self.l2.capacity() * std::mem::size_of::<Node>()
+            + self.l1.capacity() * std::mem::size_of::<[Node; 64]>()
+            + self.l0.capacity() * std::mem::size_of::<[(f32, f32); 64]>()
+    }
+
+    /// The range and level (0 brick, 1 block, 2 node) used for brick coordinate `c`.
+    #[inline(always)]
+    pub(crate) fn lookup(&self, c: IVec3, tight: f32) -> ((f32, f32), u32) {
+        let r = (c >> 4i32) - self.nmin;
+        let d = self.ndims;
+        let node = self.l2[((r.x * d.y + r.y) * d.z + r.z) as usize];
+        if node.child == NONE || is_tight(node.min, node.max, tight) {
+            return ((node.min, node.max), 2);
+        }
+        let mid = self.l1[node.child as usize][local(c >> 2i32)];
+        if mid.child == NONE || is_tight(mid.min, mid.max, tight) {
+            return ((mid.min, mid.max), 1);
+        }
+        (self.l0[mid.child as usize][local(c)], 0)
+    }
+
+    /// Segments of the index-space ray `o + t·d`, `t ∈ [t0, t1]`, clipped to the grid's support
+    /// box, in ray order and contiguous. `d` need not be unit (see
+    /// [`crate::grid::Transform::world_ray_to_index`]). Empty when the ray misses the grid.
+    pub fn segments(&self, o: glam::DVec3, d: glam::DVec3, t0: f64, t1: f64) -> Segments<'_> {
+        Segments::new(self, o, d, t0, t1)
+    }
+}
+
+#[inline(always)]
+fn corner(o: usize) -> IVec3 {
+    IVec3::new((o >> 2 & 1) as i32, (o >> 1 & 1) as i32, (o & 1) as i32)
+}
+
+#[inline(always)]
+fn corner4(i: usize) -> IVec3 {
+    IVec3::new((i >> 4 & 3) as i32, (i >> 2 & 3) as i32, (i & 3) as i32)
+}
+
+/// For every leaf slot, the ranges of its voxels restricted to local coordinate 0 on the axes
+/// set in the mask `(x<<2)|(y<<1)|z` (mask 0 = the whole leaf, 7 = voxel (0,0,0)).
+fn leaf_subranges(grid: &Grid) -> Vec<[(f32, f32); 8]> {
+    let n = grid.brick_count();
+    let mut out = vec![[(f32::INFINITY, f32::NEG_INFINITY); 8]; n];
+    for (leaf, sub) in out.iter_mut().enumerate() {
+        for off in 0..512usize {
+            let v = grid.values.get(leaf * 512 + off);
+            let zero = ((off >> 6 == 0) as usize) << 2
+                | ((off >> 3 & 7 == 0) as usize) << 1
+                | (off & 7 == 0) as usize;
+            for (m, s) in sub.iter_mut().enumerate() {
+                if m & !zero == 0 {
+                    *s = union(*s, (v, v));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The sub-range with mask `m` of brick `b`.
+#[inline]
+fn brick_sub(grid: &Grid, subs: &[[(f32, f32); 8]], b: IVec3, m: usize) -> (f32, f32) {
+    match grid.brick_kind(b) {
+        BrickKind::Leaf(i) => subs[i][m],
+        BrickKind::Const(v) => (v, v),
+    }
+}

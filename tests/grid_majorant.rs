@@ -1,0 +1,218 @@
+//! Range hierarchy and DDA: bounds hold along rays, segments tile the ray, merging and the
+//! global mode are consistent.
+
+use brume::grid::{Grid, GridBuilder, Storage, Transform};
+use brume::majorant::{DdaMode, RangeGrid, RangeParams, Segment};
+use brume::math::Aabb;
+use glam::{DVec3, IVec3};
+use proptest::prelude::*;
+
+fn grid_from(leaves: &[(IVec3, u64, f32)], tile: Option<f32>, bg: f32) -> Grid {
+    let mut b = GridBuilder::new("m", bg, Transform::default());
+    if let Some(v) = tile {
+        b.fill_tile(IVec3::new(-128, 0, -128), 128, v);
+    }
+    for (o, seed, sparsity) in leaves {
+        let mut s = *seed;
+        let vals: [f32; 512] = std::array::from_fn(|_| {
+            s = brume::sampler::mix64(s);
+            let u = (s >> 40) as f32 / (1u64 << 24) as f32;
+            if u < *sparsity {
+                0.0
+            } else {
+                u * 4.0 - 1.0
+            }
+        });
+        b.set_leaf(*o, &vals);
+    }
+    b.build(Storage::F32)
+}
+
+fn support(g: &Grid) -> Aabb {
+    let (lo, hi) = g.index_bbox().unwrap();
+    Aabb::new(lo.as_dvec3() - 1.0, hi.as_dvec3() + 1.0)
+}
+
+/// Checks order, contiguity, coverage and the value bounds at sample points.
+fn check(g: &Grid, segs: &[Segment], o: DVec3, d: DVec3, t0: f64, t1: f64) -> Result<(), String> {
+    let clip = support(g).intersect(&brume::math::Ray { o, d }, t0, t1);
+    let Some((ta, tb)) = clip else {
+        return if segs.is_empty() {
+            Ok(())
+        } else {
+            Err("segments for a missing ray".into())
+        };
+    };
+    if tb > ta && segs.is_empty() {
+        return Err(format!("no segments for overlap [{ta}, {tb}]"));
+    }
+    if segs.is_empty() {
+        return Ok(());
+    }
+    let tol = 1e-9 * (1.0 + tb.abs());
+    if (segs[0].t0 - ta).abs() > tol || (segs[segs.len() - 1].t1 - tb).abs() > tol {
+        return Err(format!(
+            "coverage {:?}..{:?} vs [{ta}, {tb}]",
+            segs[0],
+            segs.last()
+        ));
+    }
+    for w in segs.windows(2) {
+        if w[0].t1 != w[1].t0 {
+            return Err(format!("gap {:?} {:?}", w[0], w[1]));
+        }
+    }
+    for s in segs {
+        if s.t1 <= s.t0 || s.min > s.max {
+            return Err(format!("bad segment {s:?}"));
+        }
+        for k in 0..=8 {
+            let t = s.t0 + (s.t1 - s.t0) * k as f64 / 8.0;
+            let v = g.sample_index_f64(o + d * t);
+            let eps = 1e-5 * (1.0 + v.abs());
+            if v < s.min as f64 - eps || v > s.max as f64 + eps {
+                return Err(format!("value {v} at t={t} outside {s:?}"));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn params(tight: f32, merge: f32, mode: DdaMode) -> RangeParams {
+    RangeParams { tight, merge, mode }
+}
+
+fn leaf_strategy() -> impl Strategy<Value = (IVec3, u64, f32)> {
+    ((-4i32..4, -2i32..3, -4i32..4), any::<u64>(), 0.0f32..1.0)
+        .prop_map(|((x, y, z), s, p)| (IVec3::new(x, y, z) * 8, s, p))
+}
+
+fn dir_strategy() -> impl Strategy<Value = DVec3> {
+    prop_oneof![
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)
+            .prop_filter("nonzero", |(x, y, z)| x * x + y * y + z * z > 1e-4)
+            .prop_map(|(x, y, z)| DVec3::new(x, y, z)),
+        prop::sample::select(vec![
+            DVec3::X,
+            -DVec3::Y,
+            DVec3::Z,
+            DVec3::new(1.0, 1.0, 1.0),
+            DVec3::new(-1.0, 1.0, 0.0),
+            DVec3::new(0.0, -2.0, 1.0),
+        ]),
+    ]
+}
+
+fn origin_strategy() -> impl Strategy<Value = DVec3> {
+    prop_oneof![
+        (-60.0f64..60.0, -30.0f64..40.0, -60.0f64..60.0).prop_map(|(x, y, z)| DVec3::new(x, y, z)),
+        // On brick faces, edges and corners.
+        (-6i32..6, -3i32..4, -6i32..6)
+            .prop_map(|(x, y, z)| DVec3::new(x as f64, y as f64, z as f64) * 8.0),
+        (-6i32..6, -40.0f64..40.0, -6i32..6).prop_map(|(x, y, z)| DVec3::new(
+            x as f64 * 8.0,
+            y,
+            z as f64 * 8.0
+        )),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, .. ProptestConfig::default() })]
+    #[test]
+    fn segments_bound_values_and_tile_the_ray(
+        leaves in prop::collection::vec(leaf_strategy(), 1..8),
+        tile in prop::option::of(-1.0f32..3.0),
+        bg in prop::sample::select(vec![0.0f32, 0.5]),
+        tight in prop::sample::select(vec![0.0f32, 0.2, 1.0]),
+        rays in prop::collection::vec((origin_strategy(), dir_strategy(), 0.0f64..10.0, 1.0f64..200.0), 12),
+    ) {
+        let g = grid_from(&leaves, tile, bg);
+        let raw = RangeGrid::build(&g, params(tight, 0.0, DdaMode::Hierarchy));
+        let merged = RangeGrid::build(&g, params(tight, 0.3, DdaMode::Hierarchy));
+        let global = RangeGrid::build(&g, params(tight, 0.0, DdaMode::Global));
+        let (glo, ghi) = global.global_range();
+        let (vlo, vhi) = g.value_range();
+        prop_assert!(glo <= vlo && ghi >= vhi);
+        for (o, d, t0, len) in rays {
+            let t1 = t0 + len;
+            let a: Vec<Segment> = raw.segments(o, d, t0, t1).collect();
+            let m: Vec<Segment> = merged.segments(o, d, t0, t1).collect();
+            let gs: Vec<Segment> = global.segments(o, d, t0, t1).collect();
+            check(&g, &a, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            check(&g, &m, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            check(&g, &gs, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            prop_assert!(gs.len() <= 1 && m.len() <= a.len());
+            // Each merged segment is exactly the union of the raw segments it spans.
+            let mut i = 0;
+            for s in &m {
+                prop_assert_eq!(a[i].t0, s.t0);
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                while i < a.len() && a[i].t1 <= s.t1 {
+                    lo = lo.min(a[i].min);
+                    hi = hi.max(a[i].max);
+                    i += 1;
+                }
+                prop_assert_eq!(a[i - 1].t1, s.t1);
+                prop_assert_eq!((lo, hi), (s.min, s.max));
+            }
+            prop_assert_eq!(i, a.len());
+            for s in a.iter().chain(&m) {
+                prop_assert!(s.min >= glo && s.max <= ghi);
+            }
+        }
+    }
+}
+
+#[test]
+fn empty_space_is_skipped_with_tight_bounds() {
+    // Two dense leaves 200 voxels apart; the ray between them sees background.
+    let g = grid_from(
+        &[(IVec3::ZERO, 1, 0.0), (IVec3::new(200, 0, 0), 2, 0.0)],
+        None,
+        0.0,
+    );
+    let rg = RangeGrid::build(&g, params(0.2, 0.0, DdaMode::Hierarchy));
+    let o = DVec3::new(-5.0, 3.5, 4.5);
+    let segs: Vec<Segment> = rg.segments(o, DVec3::X, 0.0, 1e9).collect();
+    check(&g, &segs, o, DVec3::X, 0.0, 1e9).unwrap();
+    let empty: f64 = segs
+        .iter()
+        .filter(|s| s.max == 0.0)
+        .map(|s| s.t1 - s.t0)
+        .sum();
+    // Exactly x ∈ [8, 192] is empty: brick 24 ([192, 200]) reaches voxel 200 of the second leaf.
+    assert!((empty - 184.0).abs() < 1e-9, "{empty} {segs:?}");
+    assert!(segs.len() < 40, "{}", segs.len());
+    // Merging neighbours with equal ranges shortens the list.
+    let mg = RangeGrid::build(&g, params(0.2, 0.05, DdaMode::Hierarchy));
+    let merged: Vec<Segment> = mg.segments(o, DVec3::X, 0.0, 1e9).collect();
+    assert!(merged.len() < segs.len());
+    // A ray missing the grid yields nothing; a degenerate direction too.
+    assert_eq!(
+        rg.segments(DVec3::new(0.0, 50.0, 0.0), DVec3::X, 0.0, 1e9)
+            .count(),
+        0
+    );
+    assert_eq!(rg.segments(o, DVec3::ZERO, 0.0, 1e9).count(), 0);
+    assert_eq!(rg.segments(o, DVec3::splat(f64::NAN), 0.0, 1e9).count(), 0);
+}
+
+#[test]
+fn ranges_include_the_high_apron() {
+    // A single non-zero voxel at the low corner of brick (1,0,0): brick (0,0,0)'s box reaches it.
+    let mut b = GridBuilder::new("a", 0.0, Transform::default());
+    b.set_voxel(IVec3::new(8, 0, 0), 1.0);
+    let g = b.build(Storage::F32);
+    let rg = RangeGrid::build(&g, params(0.0, 0.0, DdaMode::Hierarchy));
+    let o = DVec3::new(7.9, 0.0, 0.5);
+    let segs: Vec<Segment> = rg.segments(o, DVec3::Y, -0.5, 0.5).collect();
+    assert!(g.sample_index(o) > 0.0);
+    assert!(segs.iter().all(|s| s.max >= 1.0), "{segs:?}");
+    check(&g, &segs, o, DVec3::Y, -0.5, 0.5).unwrap();
+    // Far from it, ranges are exactly the background.
+    let far: Vec<Segment> = rg
+        .segments(DVec3::new(20.0, 0.0, 0.5), DVec3::Y, -0.5, 0.5)
+        .collect();
+    assert!(far.is_empty() || far.iter().all(|s| s.max == 0.0));
+}
