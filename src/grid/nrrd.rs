@@ -1,1 +1,379 @@
-//! (being written)
+//! NRRD volumes: `.nrrd` (attached header) and `.nhdr` (detached header, `data file:` relative to
+//! the header's directory).
+//!
+//! Supported fields: `type` (uchar, signed char, short, ushort, int, uint, float, double and their
+//! aliases), `dimension` (1–3; missing axes have size 1), `sizes`, `endian` (default little),
+//! `encoding` (raw, gzip/gz, ascii/text/txt), `spacings` (nan = 1), `space directions` (+
+//! `space origin`, 3-D spaces only; takes precedence over `spacings`), `data file`,
+//! `byte skip` (−1 = data at the end, raw only), `line skip`. Other fields, comments and
+//! `key:=value` pairs are ignored. Errors name the file, and the header line for field errors.
+//! Data length is checked against `sizes` before anything sized by the header is allocated
+//! (decompressed data grows only with the actual stream). Grid background 0.
+
+use super::raw::{decode, payload_size, Endian, ScalarKind};
+use super::{Grid, Storage, Transform};
+use crate::{Error, Result};
+use glam::{DAffine3, DMat3, DVec3};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Encoding {
+    Raw,
+    Gzip,
+    Ascii,
+}
+
+struct Header {
+    kind: Option<ScalarKind>,
+    dimension: Option<usize>,
+    sizes: Option<Vec<usize>>,
+    endian: Endian,
+    encoding: Encoding,
+    spacings: Option<Vec<f64>>,
+    directions: Option<Vec<Option<DVec3>>>,
+    origin: Option<DVec3>,
+    data_file: Option<PathBuf>,
+    byte_skip: i64,
+    line_skip: usize,
+    /// Byte offset just past the header (attached data).
+    data_start: usize,
+}
+
+fn parse_kind(v: &str) -> Option<ScalarKind> {
+    Some(match v {
+        "uchar" | "unsigned char" | "uint8" | "uint8_t" => ScalarKind::U8,
+        "signed char" | "int8" | "int8_t" | "char" => ScalarKind::I8,
+        "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
+            ScalarKind::I16
+        }
+        "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => {
+            ScalarKind::U16
+        }
+        "int" | "signed int" | "int32" | "int32_t" => ScalarKind::I32,
+        "uint" | "unsigned int" | "uint32" | "uint32_t" => ScalarKind::U32,
+        "float" => ScalarKind::F32,
+        "double" => ScalarKind::F64,
+        _ => return None,
+    })
+}
+
+fn parse_vector(s: &str) -> std::result::Result<Option<DVec3>, String> {
+    let s = s.trim();
+    if s == "none" {
+        return Ok(None);
+    }
+    let inner = s
+        .strip_prefix('(')
+        .and_then(|s| s.strip_suffix(')'))
+        .ok_or_else(|| format!("`{s}` is not a vector `(x,y,z)`"))?;
+    let c: Vec<f64> = inner
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| format!("`{s}` has a non-numeric component"))?;
+    if c.len() != 3 || c.iter().any(|x| !x.is_finite()) {
+        return Err(format!("`{s}` is not a finite 3-vector"));
+    }
+    Ok(Some(DVec3::new(c[0], c[1], c[2])))
+}
+
+fn parse_vectors(s: &str) -> std::result::Result<Vec<Option<DVec3>>, String> {
+    let mut out = Vec::new();
+    let mut rest = s.trim();
+    while !rest.is_empty() {
+        if let Some(r) = rest.strip_prefix("none") {
+            out.push(None);
+            rest = r.trim_start();
+        } else {
+            let end = rest
+                .find(')')
+                .ok_or_else(|| format!("unclosed vector in `{s}`"))?;
+            out.push(parse_vector(&rest[..=end])?);
+            rest = rest[end + 1..].trim_start();
+        }
+        if out.len() > 16 {
+            return Err("too many vectors".into());
+        }
+    }
+    Ok(out)
+}
+
+fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
+    let mut h = Header {
+        kind: None,
+        dimension: None,
+        sizes: None,
+        endian: Endian::Little,
+        encoding: Encoding::Raw,
+        spacings: None,
+        directions: None,
+        origin: None,
+        data_file: None,
+        byte_skip: 0,
+        line_skip: 0,
+        data_start: bytes.len(),
+    };
+    let mut pos = 0usize;
+    let mut line_no = 0usize;
+    while pos < bytes.len() {
+        let end = bytes[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |e| pos + e);
+        let raw_line = &bytes[pos..end];
+        pos = (end + 1).min(bytes.len());
+        line_no += 1;
+        let line = std::str::from_utf8(raw_line)
+            .map_err(|_| Error::format(path, format!("line {line_no}: header is not text")))?
+            .trim_end_matches('\r');
+        let lerr = |m: String| Error::format(path, format!("line {line_no}: {m}"));
+        if line_no == 1 {
+            if !line.starts_with("NRRD") {
+                return Err(lerr("not a NRRD file (missing `NRRD000x` magic)".into()));
+            }
+            continue;
+        }
+        if line.is_empty() {
+            h.data_start = pos;
+            break;
+        }
+        if line.starts_with('#') || line.contains(":=") {
+            continue;
+        }
+        let Some((key, value)) = line.split_once(": ") else {
+            return Err(lerr(format!("`{line}` is not a `field: value` line")));
+        };
+        let (key, value) = (key.trim(), value.trim());
+        let ferr = |m: String| lerr(format!("field `{key}`: {m}"));
+        let ints = |v: &str| -> Result<Vec<usize>> {
+            v.split_whitespace()
+                .map(|x| x.parse::<usize>())
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| ferr(format!("`{v}` is not a list of sizes")))
+        };
+        match key {
+            "type" => {
+                h.kind = Some(
+                    parse_kind(value).ok_or_else(|| ferr(format!("unsupported type `{value}`")))?,
+                )
+            }
+            "dimension" => {
+                let d = value.parse::<usize>().ok().filter(|d| (1..=3).contains(d));
+                h.dimension =
+                    Some(d.ok_or_else(|| ferr(format!("unsupported dimension `{value}`")))?);
+            }
+            "sizes" => h.sizes = Some(ints(value)?),
+            "endian" => {
+                h.endian = match value {
+                    "little" => Endian::Little,
+                    "big" => Endian::Big,
+                    _ => return Err(ferr(format!("unknown endian `{value}`"))),
+                }
+            }
+            "encoding" => {
+                h.encoding = match value {
+                    "raw" => Encoding::Raw,
+                    "gzip" | "gz" => Encoding::Gzip,
+                    "ascii" | "text" | "txt" => Encoding::Ascii,
+                    _ => return Err(ferr(format!("unsupported encoding `{value}`"))),
+                }
+            }
+            "spacings" => {
+                let s: Vec<f64> = value
+                    .split_whitespace()
+                    .map(|x| x.parse::<f64>())
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|_| ferr(format!("`{value}` is not a list of numbers")))?;
+                h.spacings = Some(s);
+            }
+            "space directions" => h.directions = Some(parse_vectors(value).map_err(ferr)?),
+            "space origin" => {
+                h.origin = Some(
+                    parse_vector(value)
+                        .map_err(ferr)?
+                        .ok_or_else(|| ferr("origin cannot be `none`".into()))?,
+                )
+            }
+            "data file" | "datafile" => {
+                if value.starts_with("LIST") || value.split_whitespace().count() > 1 {
+                    return Err(ferr("multi-file data is not supported".into()));
+                }
+                h.data_file = Some(PathBuf::from(value));
+            }
+            "byte skip" => {
+                h.byte_skip = value
+                    .parse::<i64>()
+                    .ok()
+                    .filter(|&b| b >= -1)
+                    .ok_or_else(|| ferr(format!("bad byte skip `{value}`")))?
+            }
+            "line skip" => {
+                h.line_skip = value
+                    .parse::<usize>()
+                    .map_err(|_| ferr(format!("bad line skip `{value}`")))?
+            }
+            "space" | "space dimension" => {
+                let three = matches!(
+                    value,
+                    "3" | "right-anterior-superior"
+                        | "RAS"
+                        | "left-anterior-superior"
+                        | "LAS"
+                        | "left-posterior-superior"
+                        | "LPS"
+                        | "scanner-xyz"
+                        | "3D-right-handed"
+                        | "3D-left-handed"
+                );
+                if !three {
+                    return Err(ferr(format!(
+                        "only 3-D spaces are supported, not `{value}`"
+                    )));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(h)
+}
+
+/// Reads a `.nrrd` or `.nhdr` file into a grid named `name` (f32 storage).
+pub fn load(path: &Path, name: &str) -> Result<Grid> {
+    load_storage(path, name, Storage::F32)
+}
+
+/// [`load`] with a chosen storage precision.
+pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
+    let file = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let h = parse_header(path, &file)?;
+    let err = |m: String| Error::format(path, m);
+    let kind = h.kind.ok_or_else(|| err("missing field `type`".into()))?;
+    let dim = h
+        .dimension
+        .ok_or_else(|| err("missing field `dimension`".into()))?;
+    let sizes = h
+        .sizes
+        .as_ref()
+        .ok_or_else(|| err("missing field `sizes`".into()))?;
+    if sizes.len() != dim {
+        return Err(err(format!(
+            "`sizes` has {} entries for dimension {dim}",
+            sizes.len()
+        )));
+    }
+    let mut dims = [1usize; 3];
+    dims[..dim].copy_from_slice(sizes);
+    let (count, bytes) = payload_size(dims, kind).map_err(err)?;
+    let transform = header_transform(path, &h, dim)?;
+
+    // The encoded data stream.
+    let (data_path, stream): (PathBuf, Vec<u8>) = match &h.data_file {
+        Some(f) => {
+            let p = path.parent().unwrap_or(Path::new(".")).join(f);
+            let d = std::fs::read(&p).map_err(|e| Error::io(&p, e))?;
+            (p, d)
+        }
+        None => (
+            path.to_path_buf(),
+            file.get(h.data_start..).unwrap_or(&[]).to_vec(),
+        ),
+    };
+    let derr = |m: String| Error::format(&data_path, m);
+    let mut s: &[u8] = &stream;
+    for _ in 0..h.line_skip {
+        let e = s
+            .iter()
+            .position(|&b| b == b'\n')
+            .ok_or_else(|| derr("fewer lines than `line skip`".into()))?;
+        s = &s[e + 1..];
+    }
+    let values = match h.encoding {
+        Encoding::Ascii => {
+            let text = std::str::from_utf8(s).map_err(|_| derr("ascii data is not text".into()))?;
+            let v: Vec<f32> = text
+                .split(|c: char| c.is_whitespace() || c == ',')
+                .filter(|t| !t.is_empty())
+                .take(count + 1)
+                .map(|t| t.parse::<f64>().map(|x| x as f32))
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| derr("ascii data has a non-numeric token".into()))?;
+            if v.len() < count {
+                return Err(derr(format!(
+                    "ascii data has {} values, `sizes` needs {count}",
+                    v.len()
+                )));
+            }
+            v[..count].to_vec()
+        }
+        Encoding::Raw => {
+            let avail = s.len() as u64;
+            let skip = if h.byte_skip == -1 {
+                avail.saturating_sub(bytes)
+            } else {
+                h.byte_skip as u64
+            };
+            if avail < skip.saturating_add(bytes) {
+                return Err(derr(format!(
+                    "data needs {bytes} bytes after skipping {skip}, {avail} available"
+                )));
+            }
+            decode(&s[skip as usize..(skip + bytes) as usize], kind, h.endian)
+        }
+        Encoding::Gzip => {
+            if h.byte_skip < 0 {
+                return Err(derr("`byte skip: -1` is only valid for raw data".into()));
+            }
+            let skip = h.byte_skip as u64;
+            let want = skip.saturating_add(bytes);
+            let mut out = Vec::new();
+            flate2::read::MultiGzDecoder::new(s)
+                .take(want)
+                .read_to_end(&mut out)
+                .map_err(|e| derr(format!("gzip data: {e}")))?;
+            if (out.len() as u64) < want {
+                return Err(derr(format!(
+                    "gzip data decompresses to {} bytes, needs {want}",
+                    out.len()
+                )));
+            }
+            decode(&out[skip as usize..], kind, h.endian)
+        }
+    };
+    Grid::from_dense_storage(name, dims, &values, transform, 0.0, storage)
+}
+
+fn header_transform(path: &Path, h: &Header, dim: usize) -> Result<Transform> {
+    let err = |m: String| Error::format(path, m);
+    if let Some(dirs) = &h.directions {
+        if dirs.len() != dim {
+            return Err(err(format!(
+                "`space directions` has {} entries for dimension {dim}",
+                dirs.len()
+            )));
+        }
+        let mut cols = [DVec3::X, DVec3::Y, DVec3::Z];
+        for (c, d) in cols.iter_mut().zip(dirs) {
+            *c = d.ok_or_else(|| err("`space directions` has `none` for a spatial axis".into()))?;
+        }
+        let m = DMat3::from_cols(cols[0], cols[1], cols[2]);
+        return Transform::from_affine(DAffine3::from_mat3_translation(
+            m,
+            h.origin.unwrap_or(DVec3::ZERO),
+        ))
+        .map_err(|e| err(e.to_string()));
+    }
+    let mut sp = [1.0f64; 3];
+    if let Some(s) = &h.spacings {
+        if s.len() != dim {
+            return Err(err(format!(
+                "`spacings` has {} entries for dimension {dim}",
+                s.len()
+            )));
+        }
+        for (a, &v) in sp.iter_mut().zip(s) {
+            *a = if v.is_nan() { 1.0 } else { v };
+        }
+    }
+    super::raw::spacing_transform(path, sp, h.origin.map_or([0.0; 3], |o| o.to_array()))
+}
