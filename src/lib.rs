@@ -19,6 +19,7 @@ pub mod film;
 pub mod grid;
 pub mod integrator;
 pub mod light;
+pub mod majorant;
 pub mod math;
 pub mod medium;
 pub mod phase;
