@@ -103,12 +103,12 @@ fn fog_fields_have_the_documented_values() {
 #[test]
 fn parameters_parse_strictly_and_validate() {
     let ok: Field = toml::from_str(
-        "[sdf_fog]\nedge = 0.1\nshapes = [{ sphere = { centre = [0,0,0], radius = 1.0 } }]\n",
+        "type = \"sdf_fog\"\nedge = 0.1\nshapes = [{ type = \"sphere\", centre = [0,0,0], radius = 1.0 }]\n",
     )
     .unwrap();
     assert!(matches!(ok, Field::SdfFog { density, .. } if density == 1.0));
     assert!(
-        toml::from_str::<Field>("[sphere_sdf]\ncentre = [0,0,0]\nradius = 1\ncolour = 2\n")
+        toml::from_str::<Field>("type = \"sphere_sdf\"\ncentre = [0,0,0]\nradius = 1\ncolour = 2\n")
             .is_err()
     );
     let b: Bake =

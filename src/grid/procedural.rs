@@ -50,7 +50,7 @@ pub struct Gaussian {
 
 /// A primitive for [`Field::SdfFog`].
 #[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "snake_case")]
+#[serde(tag = "type", deny_unknown_fields, rename_all = "snake_case")]
 pub enum Shape {
     Sphere {
         centre: [f64; 3],
@@ -95,9 +95,9 @@ fn amp_default() -> f64 {
     0.5
 }
 
-/// A procedural field (see the module docs).
+/// A procedural field (see the module docs), tagged by `type = "..."`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "snake_case")]
+#[serde(tag = "type", deny_unknown_fields, rename_all = "snake_case")]
 pub enum Field {
     Gaussians {
         blobs: Vec<Gaussian>,

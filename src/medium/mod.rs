@@ -6,9 +6,11 @@
 //! a ray. Every tracking estimator (`crate::tracking`) is written once over it. Where media
 //! overlap, their coefficients add.
 
+mod grid;
 mod height_fog;
 mod homogeneous;
 
+pub use grid::{BlackbodyTable, GridEmission, GridMedium};
 pub use height_fog::HeightFog;
 pub use homogeneous::Homogeneous;
 
@@ -61,10 +63,11 @@ pub struct PointProperties {
 }
 
 /// The closed set of media.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum Medium {
     Homogeneous(Homogeneous),
     HeightFog(HeightFog),
+    Grid(GridMedium),
 }
 
 impl Medium {
@@ -73,7 +76,7 @@ impl Medium {
     pub fn constant_span(&self, ray: &Ray, tmin: f64, tmax: f64) -> Option<ConstantSpan> {
         match self {
             Medium::Homogeneous(m) => m.span(ray, tmin, tmax),
-            Medium::HeightFog(_) => None,
+            Medium::HeightFog(_) | Medium::Grid(_) => None,
         }
     }
 
@@ -83,6 +86,7 @@ impl Medium {
         match self {
             Medium::Homogeneous(m) => m.properties(p),
             Medium::HeightFog(m) => m.properties(p),
+            Medium::Grid(m) => m.properties(p),
         }
     }
 
@@ -92,6 +96,7 @@ impl Medium {
         match self {
             Medium::Homogeneous(m) => m.majorants(ray, tmin, tmax, out),
             Medium::HeightFog(m) => m.majorants(ray, tmin, tmax, out),
+            Medium::Grid(m) => m.majorants(ray, tmin, tmax, out),
         }
     }
 
@@ -101,6 +106,7 @@ impl Medium {
         match self {
             Medium::Homogeneous(m) => Some(m.optical_depth(ray, t0, t1)),
             Medium::HeightFog(m) => Some(m.optical_depth(ray, t0, t1)),
+            Medium::Grid(_) => None,
         }
     }
 
@@ -111,6 +117,7 @@ impl Medium {
                 m.coeffs.emission != Rgb::ZERO && m.coeffs.sigma_a != Rgb::ZERO
             }
             Medium::HeightFog(_) => false,
+            Medium::Grid(m) => m.emits(),
         }
     }
 }

@@ -8,7 +8,9 @@ use crate::integrator::{EmissionAbsorption, Integrator, PathTracer};
 use crate::light::environment::EnvMap;
 use crate::light::{Directional, Environment, Light, Point, Spot};
 use crate::math::{Aabb, Rgb, Vec3};
-use crate::medium::{Coefficients, HeightFog, Homogeneous, Medium};
+use crate::grid::Grid;
+use crate::medium::{BlackbodyTable, Coefficients, GridEmission, GridMedium, HeightFog, Homogeneous, Medium};
+use std::sync::Arc;
 use crate::phase::{Hg, Isotropic, Phase, TwoLobe};
 use crate::shape::{Cuboid, Shape, Sphere};
 use crate::surface::{Geometry, Surface};
@@ -59,6 +61,29 @@ pub fn load_env_map(path: &Path) -> Result<EnvMap> {
         }
     };
     EnvMap::new(img.width, img.height, texels).map_err(|e| Error::format(path, e.to_string()))
+}
+
+/// Load one grid source (paths resolved against the scene file).
+pub fn load_grid(name: &str, src: &GridSourceDesc, scene_file: &Path) -> Result<Grid> {
+    match src {
+        GridSourceDesc::Procedural { field, bake } => crate::grid::procedural::bake(name, field, bake),
+        GridSourceDesc::Raw { file, dims, kind, endian, spacing, origin, header_bytes, storage } => {
+            crate::grid::raw::RawDesc {
+                path: resolve(scene_file, file),
+                dims: *dims,
+                kind: *kind,
+                endian: *endian,
+                spacing: *spacing,
+                origin: *origin,
+                header_bytes: *header_bytes,
+            }
+            .load_storage(name, *storage)
+        }
+        GridSourceDesc::Nrrd { file, storage } => crate::grid::nrrd::load_storage(&resolve(scene_file, file), name, *storage),
+        GridSourceDesc::Vdb { file, grid, storage } => {
+            crate::vdb::load_grid(&resolve(scene_file, file), grid.as_deref().unwrap_or(name), *storage)
+        }
+    }
 }
 
 /// Resolve `p` against the folder of the scene file.
@@ -132,6 +157,20 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
         key,
         message,
     };
+    // Grids are loaded only when a medium names them, and once each.
+    let mut grids: std::collections::HashMap<String, Arc<Grid>> = Default::default();
+    let mut get_grid = |name: &str, key: String| -> Result<Arc<Grid>> {
+        if let Some(g) = grids.get(name) {
+            return Ok(g.clone());
+        }
+        let src = d.grids.get(name).ok_or_else(|| scene_err(key.clone(), format!("no grid named `{name}`")))?;
+        let g = Arc::new(load_grid(name, src, file).map_err(|e| match e {
+            e @ (Error::Io { .. } | Error::Format { .. }) => e,
+            e => scene_err(format!("grids.{name}"), e.to_string()),
+        })?);
+        grids.insert(name.to_string(), g.clone());
+        Ok(g)
+    };
     let mut media = Vec::with_capacity(d.media.len());
     for (i, m) in d.media.iter().enumerate() {
         let ph = |p: &PhaseDesc| {
@@ -153,6 +192,35 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
                 },
                 phase: ph(p)?,
             }),
+            MediumDesc::Grid { density, sigma_a, sigma_s, scale, phase: p, emission, majorant } => {
+                let grid = get_grid(density, format!("medium[{i}].density"))?;
+                let emission = match emission {
+                    None => GridEmission::None,
+                    Some(EmissionDesc::Constant { radiance }) => GridEmission::Constant(Rgb::from(*radiance)),
+                    Some(EmissionDesc::Grid { grid, scale }) => GridEmission::Grid {
+                        grid: get_grid(grid, format!("medium[{i}].emission.grid"))?,
+                        scale: Rgb::from(*scale),
+                    },
+                    Some(EmissionDesc::Blackbody { temperature, scale, offset, temperature_scale, cutoff, normalized }) => {
+                        GridEmission::Blackbody {
+                            grid: get_grid(temperature, format!("medium[{i}].emission.temperature"))?,
+                            scale: *scale,
+                            offset: *offset,
+                            temperature_scale: *temperature_scale,
+                            cutoff: *cutoff,
+                            table: BlackbodyTable::shared(*normalized),
+                        }
+                    }
+                };
+                Medium::Grid(GridMedium::new(
+                    grid,
+                    *majorant,
+                    Rgb::from(*sigma_a) * *scale,
+                    Rgb::from(*sigma_s) * *scale,
+                    emission,
+                    ph(p)?,
+                ))
+            }
             MediumDesc::HeightFog {
                 density,
                 falloff,

@@ -68,6 +68,9 @@ pub struct SceneDesc {
     /// `[[medium]]` tables.
     #[serde(default, rename = "medium")]
     pub media: Vec<MediumDesc>,
+    /// `[grids.NAME]` tables: named data sources, loaded only when a medium names them.
+    #[serde(default)]
+    pub grids: std::collections::BTreeMap<String, GridSourceDesc>,
     /// `[[light]]` tables.
     #[serde(default, rename = "light")]
     pub lights: Vec<LightDesc>,
@@ -262,6 +265,20 @@ pub enum MediumDesc {
         #[serde(default)]
         phase: PhaseDesc,
     },
+    Grid {
+        density: String,
+        #[serde(default = "zero_rgb")]
+        sigma_a: RgbDesc,
+        #[serde(default = "one_rgb")]
+        sigma_s: RgbDesc,
+        #[serde(default = "one")]
+        scale: f64,
+        #[serde(default)]
+        phase: PhaseDesc,
+        emission: Option<EmissionDesc>,
+        #[serde(default)]
+        majorant: crate::majorant::RangeParams,
+    },
     HeightFog {
         #[serde(default = "one")]
         density: f64,
@@ -280,6 +297,77 @@ pub enum MediumDesc {
 
 fn one() -> f64 {
     1.0
+}
+
+/// A named grid source.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum GridSourceDesc {
+    /// A field baked at a resolution over a world box.
+    Procedural {
+        field: crate::grid::procedural::Field,
+        bake: crate::grid::procedural::Bake,
+    },
+    /// A raw scan: `file`, `dims`, `kind` (u8, u16, i16, f32), `endian`, `spacing`, `origin`.
+    Raw {
+        file: PathBuf,
+        dims: [usize; 3],
+        kind: crate::grid::raw::ScalarKind,
+        #[serde(default)]
+        endian: crate::grid::raw::Endian,
+        #[serde(default = "ones3")]
+        spacing: [f64; 3],
+        #[serde(default)]
+        origin: [f64; 3],
+        #[serde(default)]
+        header_bytes: u64,
+        #[serde(default)]
+        storage: crate::grid::Storage,
+    },
+    /// An NRRD file (`.nrrd` or `.nhdr`).
+    Nrrd {
+        file: PathBuf,
+        #[serde(default)]
+        storage: crate::grid::Storage,
+    },
+    /// A grid of an OpenVDB file (`grid` defaults to the table's name).
+    Vdb {
+        file: PathBuf,
+        grid: Option<String>,
+        #[serde(default)]
+        storage: crate::grid::Storage,
+    },
+}
+
+fn ones3() -> [f64; 3] {
+    [1.0; 3]
+}
+
+/// Emission of a grid medium.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum EmissionDesc {
+    Constant {
+        radiance: RgbDesc,
+    },
+    Grid {
+        grid: String,
+        #[serde(default = "one_rgb")]
+        scale: RgbDesc,
+    },
+    Blackbody {
+        temperature: String,
+        #[serde(default = "one")]
+        scale: f64,
+        #[serde(default)]
+        offset: f64,
+        #[serde(default = "one")]
+        temperature_scale: f64,
+        #[serde(default)]
+        cutoff: f64,
+        #[serde(default = "default_true")]
+        normalized: bool,
+    },
 }
 
 fn one_rgb() -> RgbDesc {

@@ -89,6 +89,19 @@ fn validate_phase(key: &str, p: &PhaseDesc) -> Result<(), Problem> {
     }
 }
 
+fn grid_name(d: &SceneDesc, key: &str, name: &str) -> Result<(), Problem> {
+    if d.grids.contains_key(name) {
+        return Ok(());
+    }
+    let names: Vec<&str> = d.grids.keys().map(|s| s.as_str()).collect();
+    let hint = match super::locate::nearest(name, names.iter().copied()) {
+        Some(n) => format!("; did you mean `{n}`?"),
+        None if names.is_empty() => "; the scene defines no [grids.NAME] table".to_string(),
+        None => format!("; grids: {}", names.join(", ")),
+    };
+    Err(problem(key, format!("no grid named `{name}`{hint}")))
+}
+
 fn positive(key: &str, v: f64) -> Result<(), Problem> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -207,6 +220,48 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
                 non_negative_rgb(&format!("{k}.emission"), emission)?;
                 validate_phase(&format!("{k}.phase"), phase)?;
+            }
+            MediumDesc::Grid { density, sigma_a, sigma_s, scale, phase, emission, majorant } => {
+                grid_name(d, &format!("{k}.density"), density)?;
+                non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
+                non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
+                if !(scale.is_finite() && *scale >= 0.0) {
+                    return Err(problem(format!("{k}.scale"), format!("must be finite and ≥ 0, got {scale}")));
+                }
+                validate_phase(&format!("{k}.phase"), phase)?;
+                if !(majorant.tight.is_finite() && majorant.tight >= 0.0) {
+                    return Err(problem(format!("{k}.majorant.tight"), "must be finite and ≥ 0"));
+                }
+                if !(majorant.merge.is_finite() && majorant.merge >= 0.0) {
+                    return Err(problem(format!("{k}.majorant.merge"), "must be finite and ≥ 0"));
+                }
+                match emission {
+                    None => {}
+                    Some(EmissionDesc::Constant { radiance }) => {
+                        non_negative_rgb(&format!("{k}.emission.radiance"), radiance)?
+                    }
+                    Some(EmissionDesc::Grid { grid, scale }) => {
+                        grid_name(d, &format!("{k}.emission.grid"), grid)?;
+                        non_negative_rgb(&format!("{k}.emission.scale"), scale)?;
+                    }
+                    Some(EmissionDesc::Blackbody { temperature, scale, offset, temperature_scale, cutoff, .. }) => {
+                        grid_name(d, &format!("{k}.emission.temperature"), temperature)?;
+                        for (name, v) in [("scale", scale), ("offset", offset), ("temperature_scale", temperature_scale), ("cutoff", cutoff)] {
+                            if !v.is_finite() {
+                                return Err(problem(format!("{k}.emission.{name}"), "must be finite"));
+                            }
+                        }
+                        if *scale < 0.0 {
+                            return Err(problem(format!("{k}.emission.scale"), "must be ≥ 0"));
+                        }
+                    }
+                }
+                if matches!(d.integrator, IntegratorDesc::EmissionAbsorption {}) {
+                    return Err(problem(
+                        format!("{k}.type"),
+                        "grid media need integrator type = \"path\" (emission_absorption handles homogeneous media only so far)",
+                    ));
+                }
             }
             MediumDesc::HeightFog {
                 density,

@@ -1,0 +1,212 @@
+//! A grid medium: σa and σs (RGB, per unit length at density 1) scaled by a density grid, with
+//! optional emission — constant, driven by an emission grid, or blackbody from a temperature grid.
+//!
+//! Data, optics and acceleration stay apart: the [`Grid`] stores and interpolates values
+//! (trilinear), this medium maps them to coefficients, and the [`RangeGrid`] derived once at build
+//! time gives exact per-brick majorants for delta tracking and empty-space skipping.
+//! Negative densities are treated as 0 (the majorant uses max(min, 0), max(max, 0)).
+//!
+//! Parameters (`[[medium]] type = "grid"`):
+//! - `density` (string, required): the name of a grid in `[grids]`.
+//! - `sigma_a` (RGB ≥ 0, default 0), `sigma_s` (RGB ≥ 0, default 1): per unit length at density 1.
+//! - `scale` (f64 ≥ 0, default 1): multiplies the density.
+//! - `phase` (table, default isotropic).
+//! - `emission` (table, default none):
+//!   - `{ type = "constant", radiance = [r, g, b] }`: Le everywhere (source σa·Le);
+//!   - `{ type = "grid", grid = "NAME", scale = RGB }`: Le = scale · value;
+//!   - `{ type = "blackbody", temperature = "NAME", scale = 1, offset = 0, temperature_scale = 1,
+//!     cutoff = 0, normalized = true }`: T = (value − offset)·temperature_scale; below `cutoff`
+//!     nothing; otherwise Le = scale · B(T) in linear sRGB — `normalized = true` is pbrt-v4's
+//!     normalised blackbody (its `Lescale` is `scale`), `false` is physical Planck radiance
+//!     (W·sr⁻¹·m⁻², luminance-weighted).
+//!
+//! Scene snippet:
+//! ```toml
+//! [grids.density]
+//! type = "procedural"
+//! field = { cloud = { centre = [0, 1, 0], radii = [1.5, 0.8, 1.0] } }
+//! bake = { min = [-2, 0, -1.5], max = [2, 2, 1.5], resolution = [96, 48, 72] }
+//!
+//! [[medium]]
+//! type = "grid"
+//! density = "density"
+//! sigma_s = 8.0
+//! sigma_a = 0.1
+//! phase = { type = "hg", g = 0.8 }
+//! ```
+
+use super::{PointProperties, Segment};
+use crate::grid::Grid;
+use crate::majorant::{RangeGrid, RangeParams};
+use crate::math::{Aabb, Ray, Rgb, Vec3};
+use crate::phase::Phase;
+use std::sync::Arc;
+
+/// Tabulated blackbody colour, linear in temperature between entries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlackbodyTable {
+    step: f64,
+    values: Vec<Rgb>,
+}
+
+impl BlackbodyTable {
+    /// 0 to 40 000 K every 10 K.
+    pub fn new(normalized: bool) -> Self {
+        let step = 10.0;
+        let values = (0..=4000)
+            .map(|i| {
+                let t = i as f64 * step;
+                if normalized {
+                    crate::spectrum::blackbody_rgb_normalized(t)
+                } else {
+                    crate::spectrum::blackbody_rgb(t)
+                }
+            })
+            .collect();
+        BlackbodyTable { step, values }
+    }
+
+    /// The process-wide table (built on first use, so scenes without blackbody never pay).
+    pub fn shared(normalized: bool) -> Arc<BlackbodyTable> {
+        static TABLES: [std::sync::OnceLock<Arc<BlackbodyTable>>; 2] =
+            [std::sync::OnceLock::new(), std::sync::OnceLock::new()];
+        TABLES[usize::from(normalized)]
+            .get_or_init(|| Arc::new(BlackbodyTable::new(normalized)))
+            .clone()
+    }
+
+    #[inline]
+    pub fn get(&self, t: f64) -> Rgb {
+        if !(t > 0.0) {
+            return Rgb::ZERO;
+        }
+        let x = t / self.step;
+        let i = x as usize;
+        if i + 1 >= self.values.len() {
+            return *self.values.last().unwrap_or(&Rgb::ZERO);
+        }
+        let f = x - i as f64;
+        self.values[i] * (1.0 - f) + self.values[i + 1] * f
+    }
+}
+
+/// Emission of a grid medium.
+#[derive(Clone, Debug)]
+pub enum GridEmission {
+    None,
+    Constant(Rgb),
+    Grid { grid: Arc<Grid>, scale: Rgb },
+    Blackbody {
+        grid: Arc<Grid>,
+        scale: f64,
+        offset: f64,
+        temperature_scale: f64,
+        cutoff: f64,
+        table: Arc<BlackbodyTable>,
+    },
+}
+
+/// A density-grid medium.
+#[derive(Clone, Debug)]
+pub struct GridMedium {
+    pub density: Arc<Grid>,
+    pub ranges: Arc<RangeGrid>,
+    /// σa and σs at density 1, already multiplied by `scale`.
+    pub sigma_a: Rgb,
+    pub sigma_s: Rgb,
+    pub emission: GridEmission,
+    pub phase: Phase,
+    bounds: Aabb,
+}
+
+impl GridMedium {
+    pub fn new(
+        density: Arc<Grid>,
+        range_params: RangeParams,
+        sigma_a: Rgb,
+        sigma_s: Rgb,
+        emission: GridEmission,
+        phase: Phase,
+    ) -> Self {
+        let ranges = Arc::new(RangeGrid::build(&density, range_params));
+        let bounds = density.world_bbox();
+        GridMedium {
+            density,
+            ranges,
+            sigma_a,
+            sigma_s,
+            emission,
+            phase,
+            bounds,
+        }
+    }
+
+    /// Whether this medium emits.
+    pub fn emits(&self) -> bool {
+        !matches!(self.emission, GridEmission::None) && self.sigma_a != Rgb::ZERO
+    }
+
+    #[inline]
+    fn le(&self, p: Vec3) -> Rgb {
+        match &self.emission {
+            GridEmission::None => Rgb::ZERO,
+            GridEmission::Constant(c) => *c,
+            GridEmission::Grid { grid, scale } => *scale * (grid.sample_world(p).max(0.0) as f64),
+            GridEmission::Blackbody { grid, scale, offset, temperature_scale, cutoff, table } => {
+                let t = (grid.sample_world(p) as f64 - offset) * temperature_scale;
+                if t <= *cutoff {
+                    Rgb::ZERO
+                } else {
+                    table.get(t) * *scale
+                }
+            }
+        }
+    }
+
+    #[inline]
+    pub fn properties(&self, p: Vec3) -> PointProperties {
+        let d = (self.density.sample_world(p) as f64).max(0.0);
+        let sigma_a = self.sigma_a * d;
+        let source = if d > 0.0 && self.emits() { sigma_a * self.le(p) } else { Rgb::ZERO };
+        PointProperties {
+            sigma_a,
+            sigma_s: self.sigma_s * d,
+            source,
+            phase: self.phase,
+        }
+    }
+
+    /// σt at `p` (no emission lookup).
+    #[inline]
+    pub fn sigma_t(&self, p: Vec3) -> Rgb {
+        let d = (self.density.sample_world(p) as f64).max(0.0);
+        (self.sigma_a + self.sigma_s) * d
+    }
+
+    pub fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {
+        let Some((t0, t1)) = self.bounds.intersect(ray, tmin, tmax) else {
+            return;
+        };
+        let (iray, _) = self.density.transform().world_ray_to_index(ray);
+        let st = self.sigma_a + self.sigma_s;
+        let mut last: Option<Segment> = None;
+        for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
+            let hi = (s.max as f64).max(0.0);
+            let lo = (s.min as f64).max(0.0);
+            let seg = Segment { t0: s.t0, t1: s.t1, sigma_maj: st * hi, sigma_min: st * lo };
+            // Fuse runs of empty space into one segment.
+            match &mut last {
+                Some(l) if hi == 0.0 && l.sigma_maj == Rgb::ZERO && l.t1 == seg.t0 => l.t1 = seg.t1,
+                _ => {
+                    if let Some(l) = last.take() {
+                        out.push(l);
+                    }
+                    last = Some(seg);
+                }
+            }
+        }
+        if let Some(l) = last {
+            out.push(l);
+        }
+    }
+}
