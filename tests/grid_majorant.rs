@@ -34,11 +34,21 @@ fn support(g: &Grid) -> Aabb {
 }
 
 /// Checks order, contiguity, coverage and the value bounds at sample points.
-fn check(g: &Grid, segs: &[Segment], o: DVec3, d: DVec3, t0: f64, t1: f64) -> Result<(), String> {
+fn check(
+    g: &Grid,
+    rg: &RangeGrid,
+    o: DVec3,
+    d: DVec3,
+    t0: f64,
+    t1: f64,
+) -> Result<Vec<Segment>, String> {
+    let mut it = rg.segments(o, d, t0, t1);
+    let segs: Vec<Segment> = it.by_ref().collect();
+    let steps = it.steps();
     let clip = support(g).intersect(&brume::math::Ray { o, d }, t0, t1);
     let Some((ta, tb)) = clip else {
         return if segs.is_empty() {
-            Ok(())
+            Ok(segs)
         } else {
             Err("segments for a missing ray".into())
         };
@@ -47,7 +57,7 @@ fn check(g: &Grid, segs: &[Segment], o: DVec3, d: DVec3, t0: f64, t1: f64) -> Re
         return Err(format!("no segments for overlap [{ta}, {tb}]"));
     }
     if segs.is_empty() {
-        return Ok(());
+        return Ok(segs);
     }
     let tol = 1e-9 * (1.0 + tb.abs());
     if (segs[0].t0 - ta).abs() > tol || (segs[segs.len() - 1].t1 - tb).abs() > tol {
@@ -57,12 +67,23 @@ fn check(g: &Grid, segs: &[Segment], o: DVec3, d: DVec3, t0: f64, t1: f64) -> Re
             segs.last()
         ));
     }
+    // No more pieces than brick cells crossed (the step cap must never be what ends a walk).
+    let cells: f64 = (0..3)
+        .map(|a| (d[a] * (tb - ta)).abs() / 8.0 + 2.0)
+        .sum::<f64>()
+        + 1.0;
+    if segs.len().max(steps as usize) as f64 > cells {
+        return Err(format!(
+            "{} segments, {steps} steps for {cells} cells",
+            segs.len()
+        ));
+    }
     for w in segs.windows(2) {
         if w[0].t1 != w[1].t0 {
             return Err(format!("gap {:?} {:?}", w[0], w[1]));
         }
     }
-    for s in segs {
+    for s in &segs {
         if s.t1 <= s.t0 || s.min > s.max {
             return Err(format!("bad segment {s:?}"));
         }
@@ -75,7 +96,7 @@ fn check(g: &Grid, segs: &[Segment], o: DVec3, d: DVec3, t0: f64, t1: f64) -> Re
             }
         }
     }
-    Ok(())
+    Ok(segs)
 }
 
 fn params(tight: f32, merge: f32, mode: DdaMode) -> RangeParams {
@@ -136,12 +157,9 @@ proptest! {
         prop_assert!(glo <= vlo && ghi >= vhi);
         for (o, d, t0, len) in rays {
             let t1 = t0 + len;
-            let a: Vec<Segment> = raw.segments(o, d, t0, t1).collect();
-            let m: Vec<Segment> = merged.segments(o, d, t0, t1).collect();
-            let gs: Vec<Segment> = global.segments(o, d, t0, t1).collect();
-            check(&g, &a, o, d, t0, t1).map_err(TestCaseError::fail)?;
-            check(&g, &m, o, d, t0, t1).map_err(TestCaseError::fail)?;
-            check(&g, &gs, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            let a = check(&g, &raw, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            let m = check(&g, &merged, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            let gs = check(&g, &global, o, d, t0, t1).map_err(TestCaseError::fail)?;
             prop_assert!(gs.len() <= 1 && m.len() <= a.len());
             // Each merged segment is exactly the union of the raw segments it spans.
             let mut i = 0;
@@ -174,8 +192,7 @@ fn empty_space_is_skipped_with_tight_bounds() {
     );
     let rg = RangeGrid::build(&g, params(0.2, 0.0, DdaMode::Hierarchy));
     let o = DVec3::new(-5.0, 3.5, 4.5);
-    let segs: Vec<Segment> = rg.segments(o, DVec3::X, 0.0, 1e9).collect();
-    check(&g, &segs, o, DVec3::X, 0.0, 1e9).unwrap();
+    let segs = check(&g, &rg, o, DVec3::X, 0.0, 1e9).unwrap();
     let empty: f64 = segs
         .iter()
         .filter(|s| s.max == 0.0)
@@ -206,13 +223,43 @@ fn ranges_include_the_high_apron() {
     let g = b.build(Storage::F32);
     let rg = RangeGrid::build(&g, params(0.0, 0.0, DdaMode::Hierarchy));
     let o = DVec3::new(7.9, 0.0, 0.5);
-    let segs: Vec<Segment> = rg.segments(o, DVec3::Y, -0.5, 0.5).collect();
+    let segs = check(&g, &rg, o, DVec3::Y, -0.5, 0.5).unwrap();
     assert!(g.sample_index(o) > 0.0);
     assert!(segs.iter().all(|s| s.max >= 1.0), "{segs:?}");
-    check(&g, &segs, o, DVec3::Y, -0.5, 0.5).unwrap();
     // Far from it, ranges are exactly the background.
     let far: Vec<Segment> = rg
         .segments(DVec3::new(20.0, 0.0, 0.5), DVec3::Y, -0.5, 0.5)
         .collect();
     assert!(far.is_empty() || far.iter().all(|s| s.max == 0.0));
+}
+
+#[test]
+fn dense_noise_grid_walks_are_bounded() {
+    use brume::grid::procedural::{bake, Bake, Field, Noise};
+    let field = Field::Cloud {
+        centre: [0.0; 3],
+        radii: [0.9, 0.6, 0.9],
+        density: 1.0,
+        edge: 0.3,
+        amplitude: 0.5,
+        noise: Noise::default(),
+    };
+    let b = Bake {
+        min: [-1.0; 3],
+        max: [1.0; 3],
+        resolution: [64; 3],
+        storage: Storage::F32,
+    };
+    let g = bake("cloud", &field, &b).unwrap();
+    let rg = RangeGrid::build(&g, params(0.2, 0.1, DdaMode::Hierarchy));
+    let mut s = 99u64;
+    let mut u = || {
+        s = brume::sampler::mix64(s);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..300 {
+        let a = DVec3::new(u(), u(), u()) * 200.0 - 70.0;
+        let t = DVec3::new(u(), u(), u()) * 66.0 - 1.0;
+        check(&g, &rg, a, (t - a).normalize(), 0.0, 1e6).unwrap();
+    }
 }

@@ -62,6 +62,11 @@ impl<'a> Segments<'a> {
         s
     }
 
+    /// Hierarchy steps taken so far (diagnostics: bounded by the cells the ray crosses).
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
     /// The next unmerged, non-empty piece.
     #[inline]
     fn raw_next(&mut self) -> Option<Segment> {
@@ -103,7 +108,17 @@ impl<'a> Segments<'a> {
                         c[a] = f.clamp(lo[a], hi[a] - 1);
                     }
                 }
-                self.c = c.clamp(self.rg.bmin, self.rg.bmax);
+                if c.cmplt(self.rg.bmin).any() || c.cmpgt(self.rg.bmax).any() {
+                    // Left the hierarchy: only rounding separates us from `t_end`.
+                    self.t = self.t_end;
+                    return Some(Segment {
+                        t0,
+                        t1: self.t_end,
+                        min,
+                        max,
+                    });
+                }
+                self.c = c;
             }
             self.t = t1;
             if t1 > t0 {
