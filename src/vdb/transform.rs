@@ -197,6 +197,39 @@ mod tests {
     }
 
     #[test]
+    fn translation_and_unitary() {
+        let p = Path::new("t");
+        let mut b = Vec::new();
+        name(&mut b, "TranslationMap");
+        for v in [1.0f64, -2.0, 3.5] {
+            b.extend(v.to_le_bytes());
+        }
+        let map = MapKind::read(&mut Cursor::new(p, &b, 0)).unwrap();
+        let w = map
+            .index_to_world()
+            .transform_point3(DVec3::new(1.0, 1.0, 1.0));
+        assert_eq!(w, DVec3::new(2.0, -1.0, 4.5));
+        // A 90° rotation about z: index x goes to world y.
+        let mut b = Vec::new();
+        name(&mut b, "UnitaryMap");
+        let m = [
+            [0.0, 1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        for v in m.iter().flatten() {
+            b.extend(v.to_le_bytes());
+        }
+        let map = MapKind::read(&mut Cursor::new(p, &b, 0)).unwrap();
+        assert_eq!(map.type_name(), "UnitaryMap");
+        let w = map
+            .index_to_world()
+            .transform_point3(DVec3::new(1.0, 0.0, 0.0));
+        assert_eq!(w, DVec3::new(0.0, 1.0, 0.0));
+    }
+
+    #[test]
     fn unknown_and_zero_scale_rejected() {
         let p = Path::new("t");
         let mut b = Vec::new();

@@ -35,7 +35,14 @@ fn json_value(j: &J) -> Value {
         }
         J::Number(n) => Value::Scalar(n.as_f64().unwrap()),
         J::Array(a) => {
-            let v: Vec<f64> = a.iter().map(|x| x.as_f64().unwrap()).collect();
+            let v: Vec<f64> = a
+                .iter()
+                .map(|x| match json_value(x) {
+                    Value::Scalar(f) => f,
+                    Value::Int(i) => i as f64,
+                    other => panic!("bad vector component {other}"),
+                })
+                .collect();
             Value::Vec3([v[0], v[1], v[2]])
         }
         J::String(s) if s == "nan" => Value::Scalar(f64::NAN),
