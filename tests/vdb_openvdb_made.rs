@@ -196,3 +196,11 @@ fn index_bbox_matches_openvdb() {
         }
     }
 }
+
+#[test]
+fn pyopenvdb_fog_and_half_vectors() {
+    check("py_fog_vel_half");
+    let f = VdbFile::open(&own_data().join("py_fog_vel_half.vdb")).unwrap();
+    let v = f.read_grid("velocity").unwrap();
+    assert!(v.saved_as_half && v.value_type == ValueType::Vec3s);
+}
