@@ -18,7 +18,9 @@ fn exercise(bytes: Vec<u8>) -> usize {
             let _ = g.active_voxel_count();
             let _ = g.index_bbox();
             let _ = g.value(glam::IVec3::new(3, 4, 5));
-            let _ = g.leaves().map(|l| l.value(511)).count();
+            g.leaves().for_each(|l| {
+                std::hint::black_box(l.value(511));
+            });
             let _ = g.tiles().take(100).count();
         }
     }

@@ -5,7 +5,8 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(mut f) = brume::vdb::VdbFile::from_bytes(std::path::Path::new("fuzz.vdb"), data.to_vec())
+    let Ok(mut f) =
+        brume::vdb::VdbFile::from_bytes(std::path::Path::new("fuzz.vdb"), data.to_vec())
     else {
         return;
     };

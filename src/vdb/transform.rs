@@ -212,7 +212,7 @@ mod tests {
         // A 90° rotation about z: index x goes to world y.
         let mut b = Vec::new();
         name(&mut b, "UnitaryMap");
-        let m = [
+        let m: [[f64; 4]; 4] = [
             [0.0, 1.0, 0.0, 0.0],
             [-1.0, 0.0, 0.0, 0.0],
             [0.0, 0.0, 1.0, 0.0],
