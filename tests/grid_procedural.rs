@@ -107,10 +107,10 @@ fn parameters_parse_strictly_and_validate() {
     )
     .unwrap();
     assert!(matches!(ok, Field::SdfFog { density, .. } if density == 1.0));
-    assert!(
-        toml::from_str::<Field>("type = \"sphere_sdf\"\ncentre = [0,0,0]\nradius = 1\ncolour = 2\n")
-            .is_err()
-    );
+    assert!(toml::from_str::<Field>(
+        "type = \"sphere_sdf\"\ncentre = [0,0,0]\nradius = 1\ncolour = 2\n"
+    )
+    .is_err());
     let b: Bake =
         toml::from_str("min = [0,0,0]\nmax = [1,1,1]\nresolution = [8,8,8]\nstorage = \"f16\"\n")
             .unwrap();

@@ -95,7 +95,10 @@ impl BlackbodyTable {
 pub enum GridEmission {
     None,
     Constant(Rgb),
-    Grid { grid: Arc<Grid>, scale: Rgb },
+    Grid {
+        grid: Arc<Grid>,
+        scale: Rgb,
+    },
     Blackbody {
         grid: Arc<Grid>,
         scale: f64,
@@ -152,7 +155,14 @@ impl GridMedium {
             GridEmission::None => Rgb::ZERO,
             GridEmission::Constant(c) => *c,
             GridEmission::Grid { grid, scale } => *scale * (grid.sample_world(p).max(0.0) as f64),
-            GridEmission::Blackbody { grid, scale, offset, temperature_scale, cutoff, table } => {
+            GridEmission::Blackbody {
+                grid,
+                scale,
+                offset,
+                temperature_scale,
+                cutoff,
+                table,
+            } => {
                 let t = (grid.sample_world(p) as f64 - offset) * temperature_scale;
                 if t <= *cutoff {
                     Rgb::ZERO
@@ -167,7 +177,11 @@ impl GridMedium {
     pub fn properties(&self, p: Vec3) -> PointProperties {
         let d = (self.density.sample_world(p) as f64).max(0.0);
         let sigma_a = self.sigma_a * d;
-        let source = if d > 0.0 && self.emits() { sigma_a * self.le(p) } else { Rgb::ZERO };
+        let source = if d > 0.0 && self.emits() {
+            sigma_a * self.le(p)
+        } else {
+            Rgb::ZERO
+        };
         PointProperties {
             sigma_a,
             sigma_s: self.sigma_s * d,
@@ -193,7 +207,12 @@ impl GridMedium {
         for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
             let hi = (s.max as f64).max(0.0);
             let lo = (s.min as f64).max(0.0);
-            let seg = Segment { t0: s.t0, t1: s.t1, sigma_maj: st * hi, sigma_min: st * lo };
+            let seg = Segment {
+                t0: s.t0,
+                t1: s.t1,
+                sigma_maj: st * hi,
+                sigma_min: st * lo,
+            };
             // Fuse runs of empty space into one segment.
             match &mut last {
                 Some(l) if hi == 0.0 && l.sigma_maj == Rgb::ZERO && l.t1 == seg.t0 => l.t1 = seg.t1,

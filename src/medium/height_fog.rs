@@ -190,7 +190,10 @@ mod tests {
             let tau = f.optical_depth(&ray, t0, t1).x / 1.0;
             // Midpoint rule: O(h²) where smooth, at most h·ρmax at the ground discontinuity.
             let h = (t1 - t0) / n as f64;
-            assert!((tau - q).abs() < h * f.density * 1.0001 + 1e-9, "{d:?}: {tau} vs {q}");
+            assert!(
+                (tau - q).abs() < h * f.density * 1.0001 + 1e-9,
+                "{d:?}: {tau} vs {q}"
+            );
         }
     }
 

@@ -4,19 +4,21 @@ use super::desc::*;
 use super::Scene;
 use crate::camera::{Camera, LookAt, Orthographic, Perspective};
 use crate::film::ToneSettings;
+use crate::grid::Grid;
 use crate::integrator::{EmissionAbsorption, Integrator, PathTracer};
 use crate::light::environment::EnvMap;
 use crate::light::{Directional, Environment, Light, Point, Spot};
 use crate::math::{Aabb, Rgb, Vec3};
-use crate::grid::Grid;
-use crate::medium::{BlackbodyTable, Coefficients, GridEmission, GridMedium, HeightFog, Homogeneous, Medium};
-use std::sync::Arc;
+use crate::medium::{
+    BlackbodyTable, Coefficients, GridEmission, GridMedium, HeightFog, Homogeneous, Medium,
+};
 use crate::phase::{Hg, Isotropic, Phase, TwoLobe};
 use crate::shape::{Cuboid, Shape, Sphere};
 use crate::surface::{Geometry, Surface};
 use crate::tracking::TransmittanceOptions;
 use crate::{Error, Result};
 use std::path::Path;
+use std::sync::Arc;
 
 fn v3(a: [f64; 3]) -> Vec3 {
     Vec3::from_array(a)
@@ -66,23 +68,40 @@ pub fn load_env_map(path: &Path) -> Result<EnvMap> {
 /// Load one grid source (paths resolved against the scene file).
 pub fn load_grid(name: &str, src: &GridSourceDesc, scene_file: &Path) -> Result<Grid> {
     match src {
-        GridSourceDesc::Procedural { field, bake } => crate::grid::procedural::bake(name, field, bake),
-        GridSourceDesc::Raw { file, dims, kind, endian, spacing, origin, header_bytes, storage } => {
-            crate::grid::raw::RawDesc {
-                path: resolve(scene_file, file),
-                dims: *dims,
-                kind: *kind,
-                endian: *endian,
-                spacing: *spacing,
-                origin: *origin,
-                header_bytes: *header_bytes,
-            }
-            .load_storage(name, *storage)
+        GridSourceDesc::Procedural { field, bake } => {
+            crate::grid::procedural::bake(name, field, bake)
         }
-        GridSourceDesc::Nrrd { file, storage } => crate::grid::nrrd::load_storage(&resolve(scene_file, file), name, *storage),
-        GridSourceDesc::Vdb { file, grid, storage } => {
-            crate::vdb::load_grid(&resolve(scene_file, file), grid.as_deref().unwrap_or(name), *storage)
+        GridSourceDesc::Raw {
+            file,
+            dims,
+            kind,
+            endian,
+            spacing,
+            origin,
+            header_bytes,
+            storage,
+        } => crate::grid::raw::RawDesc {
+            path: resolve(scene_file, file),
+            dims: *dims,
+            kind: *kind,
+            endian: *endian,
+            spacing: *spacing,
+            origin: *origin,
+            header_bytes: *header_bytes,
         }
+        .load_storage(name, *storage),
+        GridSourceDesc::Nrrd { file, storage } => {
+            crate::grid::nrrd::load_storage(&resolve(scene_file, file), name, *storage)
+        }
+        GridSourceDesc::Vdb {
+            file,
+            grid,
+            storage,
+        } => crate::vdb::load_grid(
+            &resolve(scene_file, file),
+            grid.as_deref().unwrap_or(name),
+            *storage,
+        ),
     }
 }
 
@@ -163,7 +182,10 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
         if let Some(g) = grids.get(name) {
             return Ok(g.clone());
         }
-        let src = d.grids.get(name).ok_or_else(|| scene_err(key.clone(), format!("no grid named `{name}`")))?;
+        let src = d
+            .grids
+            .get(name)
+            .ok_or_else(|| scene_err(key.clone(), format!("no grid named `{name}`")))?;
         let g = Arc::new(load_grid(name, src, file).map_err(|e| match e {
             e @ (Error::Io { .. } | Error::Format { .. }) => e,
             e => scene_err(format!("grids.{name}"), e.to_string()),
@@ -192,25 +214,40 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
                 },
                 phase: ph(p)?,
             }),
-            MediumDesc::Grid { density, sigma_a, sigma_s, scale, phase: p, emission, majorant } => {
+            MediumDesc::Grid {
+                density,
+                sigma_a,
+                sigma_s,
+                scale,
+                phase: p,
+                emission,
+                majorant,
+            } => {
                 let grid = get_grid(density, format!("medium[{i}].density"))?;
                 let emission = match emission {
                     None => GridEmission::None,
-                    Some(EmissionDesc::Constant { radiance }) => GridEmission::Constant(Rgb::from(*radiance)),
+                    Some(EmissionDesc::Constant { radiance }) => {
+                        GridEmission::Constant(Rgb::from(*radiance))
+                    }
                     Some(EmissionDesc::Grid { grid, scale }) => GridEmission::Grid {
                         grid: get_grid(grid, format!("medium[{i}].emission.grid"))?,
                         scale: Rgb::from(*scale),
                     },
-                    Some(EmissionDesc::Blackbody { temperature, scale, offset, temperature_scale, cutoff, normalized }) => {
-                        GridEmission::Blackbody {
-                            grid: get_grid(temperature, format!("medium[{i}].emission.temperature"))?,
-                            scale: *scale,
-                            offset: *offset,
-                            temperature_scale: *temperature_scale,
-                            cutoff: *cutoff,
-                            table: BlackbodyTable::shared(*normalized),
-                        }
-                    }
+                    Some(EmissionDesc::Blackbody {
+                        temperature,
+                        scale,
+                        offset,
+                        temperature_scale,
+                        cutoff,
+                        normalized,
+                    }) => GridEmission::Blackbody {
+                        grid: get_grid(temperature, format!("medium[{i}].emission.temperature"))?,
+                        scale: *scale,
+                        offset: *offset,
+                        temperature_scale: *temperature_scale,
+                        cutoff: *cutoff,
+                        table: BlackbodyTable::shared(*normalized),
+                    },
                 };
                 Medium::Grid(GridMedium::new(
                     grid,

@@ -221,19 +221,36 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 non_negative_rgb(&format!("{k}.emission"), emission)?;
                 validate_phase(&format!("{k}.phase"), phase)?;
             }
-            MediumDesc::Grid { density, sigma_a, sigma_s, scale, phase, emission, majorant } => {
+            MediumDesc::Grid {
+                density,
+                sigma_a,
+                sigma_s,
+                scale,
+                phase,
+                emission,
+                majorant,
+            } => {
                 grid_name(d, &format!("{k}.density"), density)?;
                 non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
                 if !(scale.is_finite() && *scale >= 0.0) {
-                    return Err(problem(format!("{k}.scale"), format!("must be finite and ≥ 0, got {scale}")));
+                    return Err(problem(
+                        format!("{k}.scale"),
+                        format!("must be finite and ≥ 0, got {scale}"),
+                    ));
                 }
                 validate_phase(&format!("{k}.phase"), phase)?;
                 if !(majorant.tight.is_finite() && majorant.tight >= 0.0) {
-                    return Err(problem(format!("{k}.majorant.tight"), "must be finite and ≥ 0"));
+                    return Err(problem(
+                        format!("{k}.majorant.tight"),
+                        "must be finite and ≥ 0",
+                    ));
                 }
                 if !(majorant.merge.is_finite() && majorant.merge >= 0.0) {
-                    return Err(problem(format!("{k}.majorant.merge"), "must be finite and ≥ 0"));
+                    return Err(problem(
+                        format!("{k}.majorant.merge"),
+                        "must be finite and ≥ 0",
+                    ));
                 }
                 match emission {
                     None => {}
@@ -244,11 +261,26 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                         grid_name(d, &format!("{k}.emission.grid"), grid)?;
                         non_negative_rgb(&format!("{k}.emission.scale"), scale)?;
                     }
-                    Some(EmissionDesc::Blackbody { temperature, scale, offset, temperature_scale, cutoff, .. }) => {
+                    Some(EmissionDesc::Blackbody {
+                        temperature,
+                        scale,
+                        offset,
+                        temperature_scale,
+                        cutoff,
+                        ..
+                    }) => {
                         grid_name(d, &format!("{k}.emission.temperature"), temperature)?;
-                        for (name, v) in [("scale", scale), ("offset", offset), ("temperature_scale", temperature_scale), ("cutoff", cutoff)] {
+                        for (name, v) in [
+                            ("scale", scale),
+                            ("offset", offset),
+                            ("temperature_scale", temperature_scale),
+                            ("cutoff", cutoff),
+                        ] {
                             if !v.is_finite() {
-                                return Err(problem(format!("{k}.emission.{name}"), "must be finite"));
+                                return Err(problem(
+                                    format!("{k}.emission.{name}"),
+                                    "must be finite",
+                                ));
                             }
                         }
                         if *scale < 0.0 {
