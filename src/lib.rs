@@ -20,6 +20,7 @@ pub mod grid;
 pub mod integrator;
 pub mod math;
 pub mod medium;
+pub mod pbrt;
 pub mod phase;
 pub mod render;
 pub mod sampler;

@@ -1,0 +1,51 @@
+//! A pbrt-v4 scene-file front end: tokenizer, parameter lists, graphics state and directives of
+//! the subset volumetric scenes use, producing a fully resolved intermediate representation
+//! ([`PbrtScene`]) in world space.
+//!
+//! - [`lexer`]: tokens with file/line/column;
+//! - [`params`]: typed parameter lists with use tracking (unused parameters are errors);
+//! - [`spectra`]: pbrt-v4 spectrum semantics reduced to linear sRGB;
+//! - [`state`]: the graphics state and transform constructors (pbrt's composition order);
+//! - `parser` (dispatch, `Include`), `options` (camera, film, sampler, integrator, filter),
+//!   `lights`, `media`, `shapes` (also materials and instancing);
+//! - [`ir`]: the output.
+//!
+//! Anything outside the subset is an error naming the directive, the file and the line; with
+//! `lenient`, unsupported directives, types and parameters become warnings (`file:line: ...`)
+//! in [`PbrtScene::warnings`] instead.
+//!
+//! Relative paths (`Include`, `Import`, image and NanoVDB file names) resolve against the folder
+//! of the file containing the directive. (pbrt-v4 itself resolves against the directory of the
+//! scene file given on its command line; the two agree unless included files live in other
+//! folders.) `Import` is treated exactly like `Include`.
+
+mod cursor;
+pub mod ir;
+pub mod lexer;
+mod lights;
+mod media;
+mod options;
+pub mod params;
+mod parser;
+mod shapes;
+pub mod spectra;
+pub mod state;
+
+pub use ir::*;
+
+use crate::{Error, Result};
+use std::path::Path;
+
+/// Parse the pbrt-v4 scene in `path`.
+pub fn parse_file(path: &Path, lenient: bool) -> Result<PbrtScene> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_str(&text, path, lenient)
+}
+
+/// Parse pbrt-v4 scene `text` as if read from `path` (relative paths resolve against its
+/// folder).
+pub fn parse_str(text: &str, path: &Path, lenient: bool) -> Result<PbrtScene> {
+    let mut p = parser::Parser::new(lenient);
+    p.parse_text(text, path, 0)?;
+    p.finish()
+}
