@@ -162,7 +162,7 @@ impl Parser {
                     f.filename = n;
                 }
                 let m = ps.float("maxcomponentvalue", f64::INFINITY)?;
-                if !(m > 0.0) {
+                if m <= 0.0 {
                     return Err(loc.error("Film: `maxcomponentvalue` must be > 0"));
                 }
                 f.max_component_value = m;
@@ -314,7 +314,7 @@ fn build_camera(
     let lin = state::linear(&c2w);
     let (right, up, forward) = (lin.x_axis / s, lin.y_axis / s, lin.z_axis / s);
     let aspect = ps.float_opt("frameaspectratio")?;
-    if aspect.is_some_and(|a| !(a > 0.0)) {
+    if aspect.is_some_and(|a| a <= 0.0) {
         return Err(d.loc.error("Camera: `frameaspectratio` must be > 0"));
     }
     let sw = ps.floats("screenwindow")?;

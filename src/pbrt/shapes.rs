@@ -217,7 +217,7 @@ impl Parser {
         let geometry = match ty {
             "sphere" => {
                 let r = ps.float("radius", 1.0)?;
-                if !(r > 0.0) {
+                if r <= 0.0 {
                     return Err(
                         loc.error(format!("Shape \"sphere\": radius must be > 0, found {r}"))
                     );

@@ -61,7 +61,7 @@ pub fn get_spectrum(ps: &ParamSet, name: &str) -> Result<Option<(SpectrumValue, 
             )))
         }
         (ParamType::Blackbody, Values::Nums(v)) => {
-            if !(v[0] > 0.0) {
+            if v[0] <= 0.0 {
                 return Err(loc.error(format!(
                     "parameter `{name}` of {}: blackbody temperature must be > 0 K, found {}",
                     ps.owner, v[0]
