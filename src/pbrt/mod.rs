@@ -15,9 +15,10 @@
 //! in [`PbrtScene::warnings`] instead.
 //!
 //! Relative paths (`Include`, `Import`, image and NanoVDB file names) resolve against the folder
-//! of the file containing the directive. (pbrt-v4 itself resolves against the directory of the
-//! scene file given on its command line; the two agree unless included files live in other
-//! folders.) `Import` is treated exactly like `Include`.
+//! of the file containing the directive, as the brume issue asks. (As far as we know, pbrt-v4
+//! resolves them against one search directory set from the main scene file; the two agree
+//! unless included files live in other folders and use relative names themselves.) `Import` is
+//! treated exactly like `Include`.
 
 mod cursor;
 pub mod ir;
