@@ -22,6 +22,7 @@ pub mod light;
 pub mod majorant;
 pub mod math;
 pub mod medium;
+pub mod pbrt;
 pub mod phase;
 pub mod render;
 pub mod sampler;
