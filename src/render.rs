@@ -46,6 +46,8 @@ pub struct RenderOutput {
     pub nonfinite: u64,
     /// Whether the render stopped before reaching `spp` (time limit or stop flag).
     pub interrupted: bool,
+    /// Work counters (medium lookups, tentative collisions, majorant tightness).
+    pub stats: crate::stats::Totals,
 }
 
 /// A bijection on `[0, n)` keyed by `key` (cycle-walking over a mixing permutation of the
@@ -134,6 +136,7 @@ fn run_pass(scene: &Scene, seed: u64, s: u32, total: u32, film: &mut Film) -> u6
                     v.push(pixel_sample(scene, seed, x, y, s, total));
                 }
             }
+            crate::stats::flush();
             (t, v)
         })
         .collect();
@@ -178,6 +181,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     } else {
         indicatif::ProgressBar::hidden()
     };
+    crate::stats::reset();
     let start = Instant::now();
     let mut film = Film::new(scene.width, scene.height);
     let mut nonfinite = 0;
@@ -216,6 +220,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         samples: done as u64 * pixels,
         nonfinite,
         interrupted,
+        stats: crate::stats::totals(),
     })
 }
 

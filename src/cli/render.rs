@@ -156,6 +156,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
                 .map(|p| format!(", {}", p.display()))
                 .unwrap_or_default()
         );
+        if out.stats.collisions > 0 {
+            println!(
+                "  {:.1} medium lookups per sample, {:.1} tentative collisions per sample, mean σt/σmaj {:.3}",
+                out.stats.lookups as f64 / out.samples.max(1) as f64,
+                out.stats.collisions as f64 / out.samples.max(1) as f64,
+                out.stats.mean_tightness
+            );
+        }
     }
     Ok(())
 }

@@ -77,7 +77,7 @@ impl BlackbodyTable {
 
     #[inline]
     pub fn get(&self, t: f64) -> Rgb {
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             return Rgb::ZERO;
         }
         let x = t / self.step;
