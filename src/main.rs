@@ -17,12 +17,18 @@ struct Cli {
 enum Command {
     /// Render a scene file to a linear EXR (and optionally a PNG preview).
     Render(cli::render::RenderArgs),
+    /// Describe the grids of a volume file (.vdb, .nrrd, .nhdr).
+    Info(cli::info::InfoArgs),
+    /// Print grid values at points read from stdin.
+    Probe(cli::probe::ProbeArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => cli::render::run(args),
+        Command::Info(args) => cli::info::run(args),
+        Command::Probe(args) => cli::probe::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

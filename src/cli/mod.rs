@@ -1,3 +1,5 @@
 //! Subcommands of the `brume` binary.
 
+pub mod info;
+pub mod probe;
 pub mod render;

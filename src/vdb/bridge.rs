@@ -30,8 +30,13 @@ fn scalar(v: &Value, c: Component) -> f32 {
 pub fn to_grid(g: &VdbGrid, component: Component, storage: Storage) -> Result<Grid> {
     let transform = Transform::from_affine(g.index_to_world)?;
     let mut b = GridBuilder::new(&g.name, scalar(&g.background, component), transform);
+    let background = scalar(&g.background, component);
     for t in g.tiles() {
-        b.fill_tile(t.origin, t.edge as i32, scalar(&t.value, component));
+        // Tiles that hold the background change no value: keep the grid's bounds tight.
+        let v = scalar(&t.value, component);
+        if v.to_bits() != background.to_bits() {
+            b.fill_tile(t.origin, t.edge as i32, v);
+        }
     }
     let mut buf = [0f32; 512];
     for leaf in g.leaves() {
