@@ -33,7 +33,7 @@ fn grid_stats(g: &Grid) -> serde_json::Value {
     })
 }
 
-fn vdb_info(path: &PathBuf) -> Result<serde_json::Value> {
+fn vdb_info(path: &std::path::Path) -> Result<serde_json::Value> {
     let file = VdbFile::open(path)?;
     let mut grids = Vec::new();
     for d in file.grids() {
@@ -85,7 +85,7 @@ fn vdb_info(path: &PathBuf) -> Result<serde_json::Value> {
     }))
 }
 
-fn nrrd_info(path: &PathBuf) -> Result<serde_json::Value> {
+fn nrrd_info(path: &std::path::Path) -> Result<serde_json::Value> {
     let g = brume::grid::nrrd::load(path, "data")?;
     let mut s = grid_stats(&g);
     s["name"] = json!("data");
