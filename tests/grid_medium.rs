@@ -226,3 +226,45 @@ fn a_constant_density_grid_renders_like_the_homogeneous_medium() {
     let se = [0, 1, 2].map(|c| (sa[c] * sa[c] + sb[c] * sb[c]).sqrt());
     assert_close("grid vs homogeneous", a, se, b, 5.0, 0.0);
 }
+
+#[test]
+fn furnace_holds_in_a_heterogeneous_grid_with_and_without_gradient_shading() {
+    for (i, shading) in ["", "gradient_shading = { weight = 1.0, scale = 2.0 }"]
+        .into_iter()
+        .enumerate()
+    {
+        let text = format!(
+            r#"
+            [integrator]
+            type = "path"
+            max_depth = 100000
+            {shading}
+            [camera]
+            type = "radiance_meter"
+            position = [0.1, 0.0, 4.0]
+            direction = [0.0, 0.02, -1.0]
+            [[light]]
+            type = "environment"
+            radiance = 1.0
+            [grids.blob]
+            type = "procedural"
+            field = {{ type = "gaussians", blobs = [{{ centre = [0, 0, 0], sigma = 0.5, weight = 1.0 }}, {{ centre = [0.4, 0.3, 0], sigma = 0.3, weight = 0.8 }}] }}
+            bake = {{ min = [-1.5, -1.5, -1.5], max = [1.5, 1.5, 1.5], resolution = [24, 24, 24] }}
+            [[medium]]
+            type = "grid"
+            density = "blob"
+            sigma_s = [3.0, 6.0, 12.0]
+            phase = {{ type = "hg", g = 0.7 }}
+            "#
+        );
+        let (m, se) = common::scenes::meter(&text, 20000, 40 + i as u64);
+        assert_close(
+            &format!("grid furnace {shading}"),
+            m,
+            se,
+            [1.0; 3],
+            5.0,
+            1e-9,
+        );
+    }
+}

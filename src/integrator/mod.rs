@@ -7,7 +7,7 @@ mod emission_absorption;
 mod path;
 
 pub use emission_absorption::EmissionAbsorption;
-pub use path::PathTracer;
+pub use path::{GradientShading, PathTracer};
 
 use crate::film::SampleValue;
 use crate::math::Ray;

@@ -30,12 +30,62 @@ use crate::scene::Scene;
 use crate::surface;
 use crate::tracking::{free_flight, transmittance, TransmittanceOptions};
 
+/// Gradient-normal shading (as OSPRay's): at a scattering event the phase function is mixed with
+/// a Lambert lobe around n = −∇σt/|∇σt| (turned towards `wo`), with the Lambert weight
+/// `weight · (1 − e^(−scale·|∇σt|))`. Both lobes are normalised, so energy is conserved; it changes
+/// the look (surface-like smoke), not the convergence of the estimator. Off by default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GradientShading {
+    pub weight: f64,
+    pub scale: f64,
+}
+
 /// The path tracer's settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PathTracer {
     pub max_depth: u32,
     pub rr_depth: u32,
     pub transmittance: TransmittanceOptions,
+    pub gradient_shading: Option<GradientShading>,
+}
+
+/// The directional lobe at a scattering event: the phase function, optionally mixed with a
+/// Lambert lobe around a normal.
+#[derive(Clone, Copy, Debug)]
+struct Lobe {
+    phase: crate::phase::Phase,
+    /// (normal facing wo, probability of the Lambert lobe)
+    lambert: Option<(Vec3, f64)>,
+}
+
+impl Lobe {
+    fn eval(&self, wo: Vec3, wi: Vec3) -> f64 {
+        let p = self.phase.eval(wo, wi);
+        match self.lambert {
+            None => p,
+            Some((n, w)) => (1.0 - w) * p + w * (wi.dot(n).max(0.0) / std::f64::consts::PI),
+        }
+    }
+
+    fn sample(&self, wo: Vec3, u: (f64, f64), u_lobe: f64) -> Option<(Vec3, f64, f64)> {
+        match self.lambert {
+            None => {
+                let s = self.phase.sample(wo, u)?;
+                Some((s.wi, s.value, s.pdf))
+            }
+            Some((n, w)) => {
+                let wi = if u_lobe < w {
+                    Frame::from_z(n)
+                        .to_world(cosine_hemisphere(u.0, u.1))
+                        .normalize()
+                } else {
+                    self.phase.sample(wo, u)?.wi
+                };
+                let v = self.eval(wo, wi);
+                Some((wi, v, v))
+            }
+        }
+    }
 }
 
 impl Default for PathTracer {
@@ -44,6 +94,7 @@ impl Default for PathTracer {
             max_depth: 128,
             rr_depth: 3,
             transmittance: TransmittanceOptions::default(),
+            gradient_shading: None,
         }
     }
 }
@@ -145,6 +196,22 @@ impl PathTracer {
             l += le * w;
         }
         l
+    }
+
+    /// The Lambert part of the lobe at `p`, if gradient shading is on and the gradient is usable.
+    fn gradient_lobe(&self, scene: &Scene, p: Vec3, wo: Vec3) -> Option<(Vec3, f64)> {
+        let gs = self.gradient_shading?;
+        let g: Vec3 = scene.media.iter().map(|m| m.density_gradient(p)).sum();
+        let mag = g.length();
+        if !(mag.is_finite() && mag > 0.0) {
+            return None;
+        }
+        let mut n = -g / mag;
+        if n.dot(wo) < 0.0 {
+            n = -n;
+        }
+        let w = (gs.weight * -(-gs.scale * mag).exp_m1()).clamp(0.0, 1.0);
+        (w > 0.0).then_some((n, w))
     }
 
     /// Radiance and alpha along a camera ray.
@@ -273,21 +340,26 @@ impl PathTracer {
                 }
                 depth += 1;
                 let wo = -ray.d;
+                let lobe = Lobe {
+                    phase,
+                    lambert: self.gradient_lobe(scene, p, wo),
+                };
                 let m = average(r_u);
                 let ld = self.next_event(scene, p, sampler, &mut shadow_segs, |wi| {
-                    let v = phase.eval(wo, wi);
+                    let v = lobe.eval(wo, wi);
                     (Rgb::splat(v), v)
                 });
                 l += beta * ld / m;
-                let Some(ps) = phase.sample(wo, sampler.next_2d()) else {
+                let u_lobe = sampler.next_f64();
+                let Some((wi, value, pdf)) = lobe.sample(wo, sampler.next_2d(), u_lobe) else {
                     break;
                 };
-                if ps.pdf <= 0.0 {
+                if pdf <= 0.0 {
                     break;
                 }
-                beta *= ps.value / ps.pdf;
-                prev = Prev::Sampled(ps.pdf);
-                ray = Ray { o: p, d: ps.wi };
+                beta *= value / pdf;
+                prev = Prev::Sampled(pdf);
+                ray = Ray { o: p, d: wi };
             } else if let Some(h) = hit {
                 alpha_t.get_or_insert(Rgb::ZERO);
                 if depth >= self.max_depth {

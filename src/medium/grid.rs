@@ -190,6 +190,11 @@ impl GridMedium {
         }
     }
 
+    /// Mean over channels of σt at density 1 (turns density gradients into σt gradients).
+    pub fn sigma_t_scale(&self) -> f64 {
+        crate::math::average(self.sigma_a + self.sigma_s)
+    }
+
     /// σt at `p` (no emission lookup).
     #[inline]
     pub fn sigma_t(&self, p: Vec3) -> Rgb {

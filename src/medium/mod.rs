@@ -110,6 +110,15 @@ impl Medium {
         }
     }
 
+    /// The gradient of σt's density in world space (zero for media without a grid).
+    #[inline]
+    pub fn density_gradient(&self, p: Vec3) -> Vec3 {
+        match self {
+            Medium::Grid(m) => m.density.gradient_world(p) * m.sigma_t_scale(),
+            Medium::Homogeneous(_) | Medium::HeightFog(_) => Vec3::ZERO,
+        }
+    }
+
     /// Whether the medium emits at all (so a scene without emission never looks it up).
     pub fn emits(&self) -> bool {
         match self {

@@ -160,6 +160,7 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
             rr_depth,
             transmittance,
             closed_form,
+            gradient_shading,
         } => Integrator::Path(PathTracer {
             max_depth,
             rr_depth,
@@ -168,6 +169,10 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
                 closed_form,
                 ..Default::default()
             },
+            gradient_shading: gradient_shading.map(|g| crate::integrator::GradientShading {
+                weight: g.weight,
+                scale: g.scale,
+            }),
         }),
     };
     let scene_err = |key: String, message: String| Error::Scene {

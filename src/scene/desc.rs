@@ -124,7 +124,19 @@ pub enum IntegratorDesc {
         transmittance: crate::tracking::Estimator,
         #[serde(default = "default_true")]
         closed_form: bool,
+        /// Off by default; `{ weight = 1, scale = 1 }`.
+        gradient_shading: Option<GradientShadingDesc>,
     },
+}
+
+/// Gradient-normal shading settings of the path tracer.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GradientShadingDesc {
+    #[serde(default = "one")]
+    pub weight: f64,
+    #[serde(default = "one")]
+    pub scale: f64,
 }
 
 fn default_max_depth() -> u32 {

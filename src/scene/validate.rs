@@ -320,9 +320,28 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
             }
         }
     }
-    if let IntegratorDesc::Path { max_depth, .. } = d.integrator {
-        if max_depth == 0 {
+    if let IntegratorDesc::Path {
+        max_depth,
+        gradient_shading,
+        ..
+    } = &d.integrator
+    {
+        if *max_depth == 0 {
             return Err(problem("integrator.max_depth", "must be ≥ 1"));
+        }
+        if let Some(g) = gradient_shading {
+            if !(g.weight.is_finite() && (0.0..=1.0).contains(&g.weight)) {
+                return Err(problem(
+                    "integrator.gradient_shading.weight",
+                    format!("must be in [0, 1], got {}", g.weight),
+                ));
+            }
+            if !(g.scale.is_finite() && g.scale >= 0.0) {
+                return Err(problem(
+                    "integrator.gradient_shading.scale",
+                    format!("must be finite and ≥ 0, got {}", g.scale),
+                ));
+            }
         }
     }
     for (i, l) in d.lights.iter().enumerate() {
