@@ -268,3 +268,41 @@ fn furnace_holds_in_a_heterogeneous_grid_with_and_without_gradient_shading() {
         );
     }
 }
+
+#[test]
+fn tracking_estimators_give_exp_minus_tau_through_a_homogeneous_medium() {
+    use brume::medium::{Coefficients, Homogeneous};
+    use brume::shape::{Cuboid, Shape};
+    let ray = Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);
+    for tau in [1e-4, 1e-2, 1.0, 5.0, 20.0, 50.0] {
+        let media = [Medium::Homogeneous(Homogeneous {
+            shape: Shape::Cuboid(Cuboid {
+                aabb: brume::math::Aabb::new(Vec3::ZERO, Vec3::ONE),
+            }),
+            coeffs: Coefficients {
+                sigma_a: Rgb::splat(tau * 0.3),
+                sigma_s: Rgb::splat(tau * 0.7),
+                emission: Rgb::ZERO,
+            },
+            phase: Phase::default(),
+        })];
+        let expect = (-tau).exp();
+        for est in [Estimator::Ratio, Estimator::ResidualRatio, Estimator::Delta] {
+            let (m, se) = estimate(&media, &ray, 10.0, est, 20000, 500);
+            // With a tight majorant every estimator is binary (a collision zeroes it), so the
+            // binomial σ = sqrt(T(1 − T)/n) bounds the error even when no collision was seen.
+            let se = se.max((expect * (1.0 - expect) / 20000.0).sqrt());
+            let floor = if tau >= 20.0 { 1e-6 } else { 1e-12 };
+            assert!(
+                (m - expect).abs() <= 5.0 * se + floor + 1e-12 * expect,
+                "{est:?} τ={tau}: {m} ± {se} vs {expect}"
+            );
+        }
+        // Residual ratio tracking with the exact control is exact.
+        let (m, se) = estimate(&media, &ray, 10.0, Estimator::ResidualRatio, 10, 1);
+        assert!(
+            (m - expect).abs() <= 1e-12 * expect + 1e-300,
+            "τ={tau}: {m} ± {se}"
+        );
+    }
+}

@@ -173,3 +173,61 @@ fn nothing_to_see_is_the_background_and_no_light_is_black() {
     );
     assert_eq!(m, [0.1, 0.2, 0.3]);
 }
+
+#[test]
+fn an_equirect_exr_environment_lights_like_its_integral() {
+    // A map that is 2 in the upper hemisphere and 0 below: an upward irradiance meter sees
+    // E = ∫ L cosθ dω = 2π (piecewise-constant rows split exactly at the horizon).
+    let dir = std::env::temp_dir().join(format!("brume-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (w, h) = (16, 8);
+    let ch = |v: f32| -> Vec<f32> {
+        (0..w * h)
+            .map(|i| if i / w < h / 2 { v } else { 0.0 })
+            .collect()
+    };
+    let img = brume::film::ExrImage {
+        width: w,
+        height: h,
+        channels: vec![
+            ("R".into(), ch(2.0)),
+            ("G".into(), ch(2.0)),
+            ("B".into(), ch(2.0)),
+        ],
+        attributes: vec![],
+    };
+    brume::film::write_exr(&img, &dir.join("sky.exr")).unwrap();
+    let text = |map: &str| {
+        format!(
+            "[integrator]\ntype = \"path\"\n[camera]\ntype = \"irradiance_meter\"\nposition = [0, 0, 0]\nnormal = [0, 1, 0]\n[[light]]\ntype = \"environment\"\nmap = \"{}\"\n",
+            dir.join(map).display()
+        )
+    };
+    let (m, se) = meter(&text("sky.exr"), 4000, 8);
+    assert_close("env map", m, se, [2.0 * std::f64::consts::PI; 3], 5.0, 1e-9);
+    let e = brume::scene::Scene::from_str(&text("missing.exr"), std::path::Path::new("t.toml"))
+        .unwrap_err();
+    assert!(e.to_string().contains("missing.exr"), "{e}");
+}
+
+#[test]
+fn grids_no_medium_names_are_never_loaded() {
+    let text = r#"
+        [integrator]
+        type = "path"
+        [camera]
+        type = "radiance_meter"
+        position = [0, 0, 0]
+        direction = [0, 0, -1]
+        [grids.unused]
+        type = "vdb"
+        file = "does/not/exist.vdb"
+    "#;
+    scene(text);
+    let used = format!("{text}\n[[medium]]\ntype = \"grid\"\ndensity = \"unused\"\n");
+    let e = brume::scene::Scene::from_str(&used, std::path::Path::new("t.toml")).unwrap_err();
+    assert!(e.to_string().contains("does/not/exist.vdb"), "{e}");
+    let typo = format!("{text}\n[[medium]]\ntype = \"grid\"\ndensity = \"unusd\"\n");
+    let e = brume::scene::Scene::from_str(&typo, std::path::Path::new("t.toml")).unwrap_err();
+    assert!(e.to_string().contains("did you mean `unused`"), "{e}");
+}
