@@ -31,6 +31,9 @@ pub struct RenderOptions {
     pub progress: bool,
     /// Set from outside (Ctrl-C) to stop at the next pass boundary.
     pub stop: Option<Arc<AtomicBool>>,
+    /// Stop once the estimated relative RMSE of the image ([`Film::error_summary`]) is at most
+    /// this (checked after every pass from 2·BATCHES spp on); `spp` and `time_limit` still bound it.
+    pub target_error: Option<f64>,
 }
 
 /// What a render produced.
@@ -48,6 +51,8 @@ pub struct RenderOutput {
     pub interrupted: bool,
     /// Work counters (medium lookups, tentative collisions, majorant tightness).
     pub stats: crate::stats::Totals,
+    /// Whether `target_error` was reached.
+    pub reached_target: bool,
 }
 
 /// A bijection on `[0, n)` keyed by `key` (cycle-walking over a mixing permutation of the
@@ -187,6 +192,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     let mut nonfinite = 0;
     let mut done = 0u32;
     let mut interrupted = false;
+    let mut reached_target = false;
     pool.install(|| {
         for s in 0..total {
             if s > 0 {
@@ -206,10 +212,25 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             done = s + 1;
             let secs = start.elapsed().as_secs_f64().max(1e-9);
             bar.set_position(done as u64);
-            bar.set_message(format!(
+            let mut msg = format!(
                 "{:.2} Msamples/s",
                 (done as u64 * pixels) as f64 / secs / 1e6
-            ));
+            );
+            if let Some(target) = opts.target_error {
+                if done as usize >= 2 * crate::film::BATCHES {
+                    let est = film.error_summary().rel_rmse;
+                    // Error falls as 1/√spp: predict the spp, and so the time, to reach the target.
+                    let need = done as f64 * (est / target).powi(2);
+                    let eta = (need - done as f64).max(0.0) * secs / done as f64;
+                    msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
+                    if est <= target {
+                        reached_target = true;
+                        bar.set_message(msg);
+                        break;
+                    }
+                }
+            }
+            bar.set_message(msg);
         }
     });
     bar.finish_and_clear();
@@ -221,6 +242,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         nonfinite,
         interrupted,
         stats: crate::stats::totals(),
+        reached_target,
     })
 }
 

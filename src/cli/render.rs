@@ -33,6 +33,10 @@ pub struct RenderArgs {
     /// Also write a tone-mapped PNG preview here (overrides `render.preview`).
     #[arg(long, value_name = "OUT.png")]
     pub preview: Option<PathBuf>,
+    /// Render until the estimated relative RMSE of the image is at most E (e.g. 0.01), or
+    /// until --spp / --time-limit, whichever comes first.
+    #[arg(long, value_name = "E")]
+    pub target_error: Option<f64>,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
@@ -59,6 +63,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "--time-limit must be a positive number of seconds, got {t}"
         );
     }
+    if let Some(e) = args.target_error {
+        anyhow::ensure!(
+            e.is_finite() && e > 0.0,
+            "--target-error must be a positive number, got {e}"
+        );
+    }
     if let Some(0) = args.spp {
         anyhow::bail!("--spp must be ≥ 1");
     }
@@ -80,11 +90,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
         time_limit: args.time_limit,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         stop: Some(stop),
+        target_error: args.target_error,
     };
     let out = render(&scene, &opts)?;
     let (w, h) = (scene.width as usize, scene.height as usize);
     let rgba = out.film.rgba_f32();
     let channel = |i: usize| rgba.iter().map(|p| p[i]).collect::<Vec<f32>>();
+    let [se_r, se_g, se_b] = out.film.std_error_planes();
+    let err = out.film.error_summary();
     let scene_file = args
         .scene
         .file_name()
@@ -98,6 +111,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
             ("G".into(), channel(1)),
             ("B".into(), channel(2)),
             ("A".into(), channel(3)),
+            ("stderr.R".into(), se_r),
+            ("stderr.G".into(), se_g),
+            ("stderr.B".into(), se_b),
         ],
         attributes: vec![
             ("brume/spp".into(), ExrMeta::Int(out.spp as i32)),
@@ -108,6 +124,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
                 ExrMeta::Text(env!("CARGO_PKG_VERSION").into()),
             ),
             ("brume/scene".into(), ExrMeta::Text(scene_file)),
+            ("brume/rel_rmse".into(), ExrMeta::Float(err.rel_rmse)),
         ],
     };
     write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
@@ -155,6 +172,17 @@ pub fn run(args: RenderArgs) -> Result<()> {
             preview
                 .map(|p| format!(", {}", p.display()))
                 .unwrap_or_default()
+        );
+        println!(
+            "  estimated relative RMSE {:.4} over the image, {:.4} over the {} pixels that see a medium or surface{}",
+            err.rel_rmse,
+            err.rel_rmse_medium,
+            err.medium_pixels,
+            match args.target_error {
+                Some(t) if out.reached_target => format!(" (target {t} reached)"),
+                Some(t) => format!(" (target {t} not reached)"),
+                None => String::new(),
+            }
         );
         if out.stats.collisions > 0 {
             println!(

@@ -31,27 +31,52 @@ pub struct SampleValue {
     pub alpha: f64,
 }
 
+/// Number of interleaved sample batches per pixel for the error estimate (sample `s` of a pixel
+/// goes to batch `s mod BATCHES`).
+pub const BATCHES: usize = 8;
+
 /// The accumulated image.
 #[derive(Clone, Debug)]
 pub struct Film {
     pub width: u32,
     pub height: u32,
     pixels: Vec<PixelSum>,
+    /// Per pixel, per batch, the RGB sum of that batch's samples (f32 to keep memory at 96 bytes
+    /// per pixel; each batch sum is small relative to f32 precision needs of an error estimate).
+    batches: Vec<[[f32; 3]; BATCHES]>,
+}
+
+/// The image-level error estimate (see [`Film::error_summary`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ErrorSummary {
+    /// sqrt(mean over pixels of se²/(L² + ε)), RGB norms, ε = 1e-4.
+    pub rel_rmse: f64,
+    /// The same over the pixels that see a medium or a surface (mean alpha > 1e-3).
+    pub rel_rmse_medium: f64,
+    /// How many pixels that is.
+    pub medium_pixels: usize,
 }
 
 impl Film {
     pub fn new(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize;
         Film {
             width,
             height,
-            pixels: vec![PixelSum::default(); width as usize * height as usize],
+            pixels: vec![PixelSum::default(); n],
+            batches: vec![[[0.0; 3]; BATCHES]; n],
         }
     }
 
     /// Add a sample to pixel `(x, y)`.
     #[inline]
     pub fn add(&mut self, x: u32, y: u32, v: SampleValue) {
-        let p = &mut self.pixels[(y * self.width + x) as usize];
+        let i = (y * self.width + x) as usize;
+        let p = &mut self.pixels[i];
+        let b = &mut self.batches[i][p.n as usize % BATCHES];
+        b[0] += v.rgb.x as f32;
+        b[1] += v.rgb.y as f32;
+        b[2] += v.rgb.z as f32;
         p.rgb += v.rgb;
         p.rgb2 += v.rgb * v.rgb;
         p.alpha += v.alpha;
@@ -90,6 +115,69 @@ impl Film {
         let var = ((p.rgb2 / n - mean * mean) * (n / (n - 1.0))).max(Rgb::ZERO);
         let v = var / n;
         Rgb::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt())
+    }
+
+    /// Standard error of the mean radiance of pixel `(x, y)` from the spread of its
+    /// [`BATCHES`] batch means (robust to heavy-tailed samples: one outlier moves one batch);
+    /// falls back to [`Film::std_error`] below two samples per batch.
+    pub fn batch_std_error(&self, x: u32, y: u32) -> Rgb {
+        let i = (y * self.width + x) as usize;
+        let n = self.pixels[i].n as usize;
+        if n < 2 * BATCHES {
+            return self.std_error(x, y);
+        }
+        let mut means = [Rgb::ZERO; BATCHES];
+        for (b, m) in means.iter_mut().enumerate() {
+            let nb = (n - b).div_ceil(BATCHES) as f64;
+            let s = self.batches[i][b];
+            *m = Rgb::new(s[0] as f64, s[1] as f64, s[2] as f64) / nb;
+        }
+        let bar = means.iter().copied().sum::<Rgb>() / BATCHES as f64;
+        let var = means.iter().map(|m| (*m - bar) * (*m - bar)).sum::<Rgb>()
+            / ((BATCHES * (BATCHES - 1)) as f64);
+        Rgb::new(var.x.sqrt(), var.y.sqrt(), var.z.sqrt())
+    }
+
+    /// The estimated relative RMSE of the image (batch standard errors).
+    pub fn error_summary(&self) -> ErrorSummary {
+        let (mut all, mut med, mut nmed) = (0.0, 0.0, 0usize);
+        for y in 0..self.height {
+            for x in 0..self.width {
+                let (m, a) = self.mean(x, y);
+                let se = self.batch_std_error(x, y);
+                let r = se.length_squared() / (m.length_squared() + 1e-4);
+                let r = if r.is_finite() { r } else { 1.0 };
+                all += r;
+                if a > 1e-3 {
+                    med += r;
+                    nmed += 1;
+                }
+            }
+        }
+        let n = (self.width as usize * self.height as usize).max(1) as f64;
+        ErrorSummary {
+            rel_rmse: (all / n).sqrt(),
+            rel_rmse_medium: if nmed > 0 {
+                (med / nmed as f64).sqrt()
+            } else {
+                0.0
+            },
+            medium_pixels: nmed,
+        }
+    }
+
+    /// Per-channel batch standard errors as f32 planes (R, G, B), row-major.
+    pub fn std_error_planes(&self) -> [Vec<f32>; 3] {
+        let mut out = [Vec::new(), Vec::new(), Vec::new()];
+        for y in 0..self.height {
+            for x in 0..self.width {
+                let se = self.batch_std_error(x, y);
+                out[0].push(se.x as f32);
+                out[1].push(se.y as f32);
+                out[2].push(se.z as f32);
+            }
+        }
+        out
     }
 
     /// Mean RGBA as f32, row-major, top row first.
