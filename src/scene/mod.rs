@@ -2,12 +2,14 @@
 //!
 //! - [`desc`]: the TOML as serde types (unknown keys rejected, nearest key suggested);
 //! - [`validate`]: ranges and consistency, each problem reported with its key path and line;
+//! - [`pbrt`]: pbrt-v4 scene files translated to the same [`Scene`];
 //! - [`build`]: the immutable [`Scene`] the renderer reads (paths resolved against the scene
 //!   file's folder, data loaded once).
 
 mod build;
 pub mod desc;
 mod locate;
+pub mod pbrt;
 mod validate;
 
 pub use locate::{line_of_key, parse_toml};
@@ -61,5 +63,11 @@ impl Scene {
             message: p.message,
         })?;
         build::build(desc, path)
+    }
+
+    /// Read a pbrt-v4 scene file and translate it (see [`pbrt`]); `lenient` turns unsupported
+    /// constructs into warnings.
+    pub fn load_pbrt(path: &Path, lenient: bool) -> Result<pbrt::PbrtLoaded> {
+        pbrt::load(path, lenient)
     }
 }

@@ -4,7 +4,10 @@
 //! Parameters (every surface): `albedo` (RGB in [0, 1], default 0.5), and its geometry:
 //! - `type = "plane"`: `point` ([f64; 3], default origin), `normal` ([f64; 3], default +y);
 //! - `type = "box"`: `min`, `max`;
-//! - `type = "sphere"`: `center`, `radius`.
+//! - `type = "sphere"`: `center`, `radius`;
+//! - a triangle `p0`, `p1`, `p2` ([`Geometry::Triangle`], built by the pbrt-v4 front end for
+//!   meshes; not a TOML surface type yet). Its normal is `(p1 − p0) × (p2 − p0)`; like every
+//!   brume surface it reflects on both sides.
 //!
 //! Scene snippet:
 //! ```toml
@@ -21,9 +24,18 @@ use crate::shape::Sphere;
 /// The geometry of a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Geometry {
-    Plane { point: Vec3, normal: Vec3 },
+    Plane {
+        point: Vec3,
+        normal: Vec3,
+    },
     Cuboid(Aabb),
     Sphere(Sphere),
+    /// A bounded triangle (Möller–Trumbore intersection).
+    Triangle {
+        p0: Vec3,
+        p1: Vec3,
+        p2: Vec3,
+    },
 }
 
 /// A Lambertian surface.
@@ -77,6 +89,32 @@ impl Geometry {
                 } else {
                     Vec3::new(0.0, 0.0, q.z.signum())
                 };
+                Some((t, n))
+            }
+            Geometry::Triangle { p0, p1, p2 } => {
+                let e1 = *p1 - *p0;
+                let e2 = *p2 - *p0;
+                let pv = ray.d.cross(e2);
+                let det = e1.dot(pv);
+                if det == 0.0 || !det.is_finite() {
+                    return None;
+                }
+                let inv = 1.0 / det;
+                let s = ray.o - *p0;
+                let u = s.dot(pv) * inv;
+                if !(0.0..=1.0).contains(&u) {
+                    return None;
+                }
+                let q = s.cross(e1);
+                let v = ray.d.dot(q) * inv;
+                if v < 0.0 || u + v > 1.0 {
+                    return None;
+                }
+                let t = e2.dot(q) * inv;
+                if !(t > tmin && t < tmax) {
+                    return None;
+                }
+                let n = e1.cross(e2).try_normalize()?;
                 Some((t, n))
             }
         }
@@ -133,6 +171,20 @@ mod tests {
         let side = Ray::new(Vec3::new(5.0, 1.0, 0.5), -Vec3::X);
         let h = nearest(&surfaces, &side, 0.0, f64::INFINITY).unwrap();
         assert_eq!((h.t, h.normal), (4.0, Vec3::X));
+        let tri = Geometry::Triangle {
+            p0: Vec3::new(0.0, 0.0, 0.0),
+            p1: Vec3::new(2.0, 0.0, 0.0),
+            p2: Vec3::new(0.0, 2.0, 0.0),
+        };
+        let hit = tri.intersect(&Ray::new(Vec3::new(0.5, 0.5, 3.0), -Vec3::Z), 0.0, 1e9);
+        assert_eq!(hit, Some((3.0, Vec3::Z)));
+        // Just outside the hypotenuse, and behind the origin.
+        assert!(tri
+            .intersect(&Ray::new(Vec3::new(1.01, 1.0, 3.0), -Vec3::Z), 0.0, 1e9)
+            .is_none());
+        assert!(tri
+            .intersect(&Ray::new(Vec3::new(0.5, 0.5, 3.0), Vec3::Z), 0.0, 1e9)
+            .is_none());
         assert!(!occluded(
             &surfaces,
             &Ray::new(Vec3::new(5.0, 1.0, 0.5), Vec3::X),

@@ -1,0 +1,371 @@
+//! pbrt-v4 named media → brume media, each over the region its `MediumInterface` shapes enclose.
+//!
+//! Regions. A medium named as the *inside* of shapes lives inside them: a sphere (normal
+//! outward) becomes a brume sphere region; a triangle or bilinear mesh (one shape, or all the
+//! mesh shapes naming that inside together) becomes a brume box when it is a closed,
+//! axis-aligned box in world space with outward normals; anything else is an error naming the
+//! shape and its line. A medium enclosed by no shape — the camera's medium, or one named only as
+//! an outside or by a light — fills all space (`Shape::Everywhere`); brume media are not clipped
+//! by the shapes inside them (their coefficients add), which is reported as a warning.
+//!
+//! Kinds:
+//! - `homogeneous`: σa·scale, σs·scale, Le, HG `g` (isotropic when 0), one brume medium per
+//!   region;
+//! - `uniformgrid`: a brume [`Grid`] whose voxel `(i, j, k)` sits at pbrt's sample position
+//!   `p0 + (p1 − p0)·((i, j, k) + ½)/n` (medium space, then `medium_to_world`), background 0.
+//!   pbrt-v4's `SampledGrid::Lookup` interpolates trilinearly between those sample positions and
+//!   reads 0 outside `[0, n)`, so inside `[p0, p1]` brume's vertex-centred lookup is the same
+//!   function. Residual difference: pbrt clips the medium to `[p0, p1]`, brume's grid also has
+//!   the fading half-cell shell outside it (zero when the boundary samples are zero). The region
+//!   shapes are not used (the grid bounds the medium). Emission: pbrt-v4 stores a constant
+//!   `Lescale` as a 1×1×1 grid — a tent, 1 at the box centre and ½ per axis on its faces — and
+//!   brume reproduces it exactly with a 1×1×1 emission grid; per-voxel `Lescale` maps to an
+//!   emission grid likewise. A temperature grid maps to brume's normalised blackbody with
+//!   pbrt's 100 K cutoff, but with a *constant* scale (the tent or per-voxel `Lescale` factor
+//!   is dropped, with a warning);
+//! - `rgbgrid`, `cloud`, `nanovdb`: errors (brume has no RGB grids or pbrt's cloud noise;
+//!   NanoVDB files should be converted to `.vdb`).
+
+use super::{located, Issues};
+use crate::grid::{Grid, Transform};
+use crate::majorant::RangeParams;
+use crate::math::{Aabb, Rgb, Vec3};
+use crate::medium::{BlackbodyTable, Coefficients, GridEmission, GridMedium, Homogeneous, Medium};
+use crate::pbrt::{GridDims, LeScale, PbrtGeometry, PbrtMedium, PbrtMediumKind, PbrtScene};
+use crate::phase::{Hg, Isotropic, Phase};
+use crate::shape::{Cuboid, Shape, Sphere};
+use crate::Result;
+use glam::{DAffine3, DMat3, DMat4, DVec4};
+use std::sync::Arc;
+
+/// pbrt-v4's emission cutoff for blackbody media (kelvin).
+const BLACKBODY_CUTOFF: f64 = 100.0;
+
+fn phase(g: f64, loc: &str) -> Result<Phase> {
+    if g == 0.0 {
+        return Ok(Phase::Isotropic(Isotropic));
+    }
+    Ok(Phase::HenyeyGreenstein(
+        Hg::new(g).map_err(|e| located(loc, e.to_string()))?,
+    ))
+}
+
+/// A polygon of a mesh (3 or 4 vertices in order) with its orientation normal.
+struct Face {
+    verts: Vec<Vec3>,
+    normal: Vec3,
+    area: f64,
+}
+
+fn faces(g: &PbrtGeometry) -> Vec<Face> {
+    match g {
+        PbrtGeometry::Sphere { .. } => Vec::new(),
+        PbrtGeometry::Triangles(ts) => ts
+            .iter()
+            .map(|t| {
+                let n = (t[1] - t[0]).cross(t[2] - t[0]);
+                Face {
+                    verts: t.to_vec(),
+                    normal: n,
+                    area: 0.5 * n.length(),
+                }
+            })
+            .collect(),
+        PbrtGeometry::Quads(qs) => qs
+            .iter()
+            .map(|q| {
+                let n = (q[1] - q[0]).cross(q[2] - q[0]);
+                Face {
+                    verts: vec![q[0], q[1], q[3], q[2]],
+                    normal: n,
+                    area: 0.5 * (q[3] - q[0]).cross(q[2] - q[1]).length(),
+                }
+            })
+            .collect(),
+    }
+}
+
+/// The box that `faces` close, when they are an axis-aligned box with outward normals;
+/// otherwise why not.
+fn closed_box(faces: &[Face]) -> std::result::Result<Aabb, String> {
+    let mut lo = Vec3::splat(f64::INFINITY);
+    let mut hi = Vec3::splat(f64::NEG_INFINITY);
+    for v in faces.iter().flat_map(|f| f.verts.iter()) {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    let ext = hi - lo;
+    if !(ext.is_finite() && ext.min_element() > 0.0) {
+        return Err("its vertices do not span a box with a non-zero volume".into());
+    }
+    let tol = 1e-6 * ext.max_element();
+    // Area per side: index 2·axis + (0 = min side, 1 = max side).
+    let mut area = [0.0f64; 6];
+    for f in faces {
+        let side = (0..3).find_map(|k| {
+            if f.verts.iter().all(|v| (v[k] - lo[k]).abs() <= tol) {
+                Some((k, 0))
+            } else if f.verts.iter().all(|v| (v[k] - hi[k]).abs() <= tol) {
+                Some((k, 1))
+            } else {
+                None
+            }
+        });
+        let Some((k, s)) = side else {
+            return Err(
+                "a face does not lie on a side of its bounding box (not an axis-aligned box)"
+                    .into(),
+            );
+        };
+        let n = f.normal;
+        let len = n.length();
+        if !(len > 0.0) || n[k].abs() < (1.0 - 1e-6) * len {
+            return Err("a face is degenerate or not axis-aligned".into());
+        }
+        let outward = if s == 1 { n[k] > 0.0 } else { n[k] < 0.0 };
+        if !outward {
+            return Err(
+                "a face's normal points into the box (the medium would be outside it; brume's box regions hold the medium inside)"
+                    .into(),
+            );
+        }
+        area[2 * k + s] += f.area;
+    }
+    for (i, a) in area.iter().enumerate() {
+        let k = i / 2;
+        let want = ext[(k + 1) % 3] * ext[(k + 2) % 3];
+        if (a - want).abs() > 1e-6 * want {
+            return Err(format!(
+                "it is not closed: its faces cover {a} of the {want} of one side of its bounding box"
+            ));
+        }
+    }
+    Ok(Aabb::new(lo, hi))
+}
+
+/// The regions enclosing medium `name` (empty: none encloses it).
+fn regions(ir: &PbrtScene, name: &str) -> Result<Vec<Shape>> {
+    let mut out = Vec::new();
+    let mut pool: Vec<Face> = Vec::new();
+    let mut pool_loc: Option<&str> = None;
+    for s in ir
+        .shapes
+        .iter()
+        .filter(|s| s.inside.as_deref() == Some(name))
+    {
+        match &s.geometry {
+            PbrtGeometry::Sphere {
+                center,
+                radius,
+                inward_normal,
+            } => {
+                if *inward_normal {
+                    return Err(located(
+                        &s.location,
+                        format!("medium \"{name}\" is inside a sphere with reversed orientation, i.e. outside the sphere; brume can't hold a medium outside a sphere"),
+                    ));
+                }
+                out.push(Shape::Sphere(Sphere {
+                    center: *center,
+                    radius: *radius,
+                }));
+            }
+            g => {
+                let f = faces(g);
+                match closed_box(&f) {
+                    Ok(b) => out.push(Shape::Cuboid(Cuboid { aabb: b })),
+                    Err(_) => {
+                        pool_loc.get_or_insert(&s.location);
+                        pool.extend(f);
+                    }
+                }
+            }
+        }
+    }
+    if let Some(loc) = pool_loc {
+        match closed_box(&pool) {
+            Ok(b) => out.push(Shape::Cuboid(Cuboid { aabb: b })),
+            Err(why) => {
+                return Err(located(
+                    loc,
+                    format!("the mesh bounding medium \"{name}\" can't be a brume region: {why}"),
+                ))
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn affine(m: &DMat4, loc: &str) -> Result<DAffine3> {
+    if m.row(3) != DVec4::new(0.0, 0.0, 0.0, 1.0) {
+        return Err(located(loc, "the medium's transform is projective"));
+    }
+    Ok(DAffine3::from_mat4(*m))
+}
+
+/// Index → world map of a pbrt-v4 grid: sample `i` at `p0 + (p1 − p0)·(i + ½)/n`.
+pub fn grid_transform(
+    dims: &GridDims,
+    n: [usize; 3],
+    medium_to_world: &DMat4,
+    loc: &str,
+) -> Result<Transform> {
+    let cell = (dims.p1 - dims.p0) / Vec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
+    let index_to_medium = DAffine3 {
+        matrix3: DMat3::from_diagonal(cell),
+        translation: dims.p0 + cell * 0.5,
+    };
+    let m = affine(medium_to_world, loc)? * index_to_medium;
+    Transform::from_affine(m).map_err(|e| located(loc, e.to_string()))
+}
+
+fn dense(name: &str, n: [usize; 3], data: &[f32], t: Transform, loc: &str) -> Result<Arc<Grid>> {
+    Grid::from_dense(name, n, data, t, 0.0)
+        .map(Arc::new)
+        .map_err(|e| located(loc, e.to_string()))
+}
+
+/// The brume media for one pbrt medium (none when unsupported in lenient mode or unused).
+fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<Vec<Medium>> {
+    let loc = m.location.as_str();
+    let name = &m.name;
+    let used_loosely = ir.camera_medium.as_deref() == Some(name.as_str())
+        || ir.shapes.iter().any(|s| s.outside.as_deref() == Some(name))
+        || ir.lights.iter().any(|l| match l {
+            crate::pbrt::PbrtLight::Point { medium, .. }
+            | crate::pbrt::PbrtLight::Spot { medium, .. } => medium.as_deref() == Some(name),
+            _ => false,
+        });
+    match &m.kind {
+        PbrtMediumKind::Homogeneous {
+            sigma_a,
+            sigma_s,
+            scale,
+            g,
+            le,
+        } => {
+            let mut shapes = regions(ir, name)?;
+            if shapes.is_empty() {
+                if !used_loosely {
+                    issues.warn(format!("{loc}: medium \"{name}\" is never used; ignored"));
+                    return Ok(Vec::new());
+                }
+                shapes.push(Shape::Everywhere);
+                for s in ir.shapes.iter().filter(|s| {
+                    s.outside.as_deref() == Some(name) && s.inside.as_deref() != Some(name)
+                }) {
+                    issues.warn(format!(
+                        "{}: brume media are not clipped by shapes: medium \"{name}\" (everywhere) also fills the inside of this shape",
+                        s.location
+                    ));
+                }
+            }
+            let coeffs = Coefficients {
+                sigma_a: *sigma_a * *scale,
+                sigma_s: *sigma_s * *scale,
+                emission: *le,
+            };
+            let ph = phase(*g, loc)?;
+            Ok(shapes
+                .into_iter()
+                .map(|shape| {
+                    Medium::Homogeneous(Homogeneous {
+                        shape,
+                        coeffs,
+                        phase: ph,
+                    })
+                })
+                .collect())
+        }
+        PbrtMediumKind::UniformGrid {
+            dims,
+            density,
+            sigma_a,
+            sigma_s,
+            scale,
+            g,
+            le,
+            le_scale,
+            temperature,
+            temperature_offset,
+            temperature_scale,
+        } => {
+            regions(ir, name)?;
+            let n = [dims.nx, dims.ny, dims.nz];
+            let t = grid_transform(dims, n, &m.medium_to_world, loc)?;
+            let grid = dense(name, n, density, t, loc)?;
+            let emission = if let Some(temp) = temperature {
+                let c = match le_scale {
+                    LeScale::Constant(c) => *c,
+                    LeScale::Grid(_) => {
+                        issues.unsupported(
+                            loc,
+                            format!("medium \"{name}\": a per-voxel \"Lescale\" with a temperature grid is not supported"),
+                        )?;
+                        1.0
+                    }
+                };
+                issues.warn(format!(
+                    "{loc}: medium \"{name}\": pbrt-v4 weights blackbody emission by its Lescale grid (a tent from 1 at the centre to 1/8 at the corners for a constant Lescale); brume uses the constant {c}"
+                ));
+                GridEmission::Blackbody {
+                    grid: dense(&format!("{name}.temperature"), n, temp, t, loc)?,
+                    scale: c,
+                    offset: *temperature_offset,
+                    temperature_scale: *temperature_scale,
+                    cutoff: BLACKBODY_CUTOFF,
+                    table: BlackbodyTable::shared(true),
+                }
+            } else if *le != Rgb::ZERO {
+                let grid = match le_scale {
+                    LeScale::Constant(c) => {
+                        let t1 = grid_transform(dims, [1, 1, 1], &m.medium_to_world, loc)?;
+                        dense(&format!("{name}.Lescale"), [1, 1, 1], &[*c as f32], t1, loc)?
+                    }
+                    LeScale::Grid(v) => dense(&format!("{name}.Lescale"), n, v, t, loc)?,
+                };
+                GridEmission::Grid { grid, scale: *le }
+            } else {
+                GridEmission::None
+            };
+            Ok(vec![Medium::Grid(GridMedium::new(
+                grid,
+                RangeParams::default(),
+                *sigma_a * *scale,
+                *sigma_s * *scale,
+                emission,
+                phase(*g, loc)?,
+            ))])
+        }
+        PbrtMediumKind::RgbGrid { .. } => {
+            issues.unsupported(
+                loc,
+                format!("medium \"{name}\": \"rgbgrid\" media are not supported (brume grids are scalar); use \"uniformgrid\""),
+            )?;
+            Ok(Vec::new())
+        }
+        PbrtMediumKind::Cloud { .. } => {
+            issues.unsupported(
+                loc,
+                format!("medium \"{name}\": \"cloud\" media (pbrt-v4's procedural noise) are not supported; bake it to a \"uniformgrid\""),
+            )?;
+            Ok(Vec::new())
+        }
+        PbrtMediumKind::NanoVdb { .. } => {
+            issues.unsupported(
+                loc,
+                format!("medium \"{name}\": NanoVDB media are not supported; convert to .vdb"),
+            )?;
+            Ok(Vec::new())
+        }
+    }
+}
+
+/// Every brume medium of the scene, in the IR's order.
+pub(crate) fn media(ir: &PbrtScene, issues: &mut Issues) -> Result<Vec<Medium>> {
+    let mut out = Vec::new();
+    for m in &ir.media {
+        out.extend(translate_one(ir, m, issues)?);
+    }
+    Ok(out)
+}
