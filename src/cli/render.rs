@@ -1,4 +1,4 @@
-//! `brume render SCENE.toml [-o OUT.exr] [--spp N] [--seed N] [--threads N]
+//! `brume render SCENE.toml|SCENE.pbrt [--pbrt-lenient] [-o OUT.exr] [--spp N] [--seed N] [--threads N]
 //! [--time-limit SECONDS] [--preview OUT.png] [--quiet]`
 
 use anyhow::{Context, Result};
@@ -12,8 +12,12 @@ use std::sync::Arc;
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// The scene file (TOML).
+    /// The scene file: brume TOML, or pbrt-v4 when its extension is `.pbrt`.
     pub scene: PathBuf,
+    /// For `.pbrt` scenes: turn unsupported directives, parameters and features into warnings
+    /// (printed one per line) instead of errors.
+    #[arg(long)]
+    pub pbrt_lenient: bool,
     /// Output EXR (default: the scene's `render.output`, else NAME.exr in the current folder).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -52,7 +56,19 @@ fn install_interrupt(flag: Arc<AtomicBool>) {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
-    let scene = Scene::load(&args.scene)?;
+    let is_pbrt = args
+        .scene
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"));
+    let scene = if is_pbrt {
+        let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
+        for w in &loaded.warnings {
+            eprintln!("warning: {w}");
+        }
+        loaded.scene
+    } else {
+        Scene::load(&args.scene)?
+    };
     if let Some(t) = args.time_limit {
         anyhow::ensure!(
             t.is_finite() && t > 0.0,
