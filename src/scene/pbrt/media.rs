@@ -119,7 +119,7 @@ fn closed_box(faces: &[Face]) -> std::result::Result<Aabb, String> {
         };
         let n = f.normal;
         let len = n.length();
-        if !(len > 0.0) || n[k].abs() < (1.0 - 1e-6) * len {
+        if len.is_nan() || len <= 0.0 || n[k].abs() < (1.0 - 1e-6) * len {
             return Err("a face is degenerate or not axis-aligned".into());
         }
         let outward = if s == 1 { n[k] > 0.0 } else { n[k] < 0.0 };
