@@ -34,6 +34,14 @@ pub struct RenderOptions {
     /// Stop once the estimated relative RMSE of the image ([`Film::error_summary`]) is at most
     /// this (checked after every pass from 2·BATCHES spp on); `spp` and `time_limit` still bound it.
     pub target_error: Option<f64>,
+    /// Write the accumulated state here every `checkpoint_interval` seconds (at pass boundaries)
+    /// and when the render ends early.
+    pub checkpoint: Option<std::path::PathBuf>,
+    pub checkpoint_interval: f64,
+    /// Hash of the scene, recorded in checkpoints and checked on resume.
+    pub scene_hash: u64,
+    /// Continue from a checkpoint's film after `done` passes (same scene, seed and spp).
+    pub resume: Option<(Film, u32)>,
 }
 
 /// What a render produced.
@@ -188,16 +196,44 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     };
     crate::stats::reset();
     let start = Instant::now();
-    let mut film = Film::new(scene.width, scene.height);
+    let (mut film, first) = match &opts.resume {
+        Some((f, d)) => {
+            if f.width != scene.width || f.height != scene.height {
+                return Err(crate::Error::Invalid(format!(
+                    "the checkpoint is {}×{} but the scene is {}×{}",
+                    f.width, f.height, scene.width, scene.height
+                )));
+            }
+            (f.clone(), *d)
+        }
+        None => (Film::new(scene.width, scene.height), 0),
+    };
     let mut nonfinite = 0;
-    let mut done = 0u32;
+    let mut done = first;
+    let mut last_checkpoint = Instant::now();
+    let mut checkpoint_error: Option<crate::Error> = None;
+    let save = |film: &Film, done: u32| -> crate::Result<()> {
+        match &opts.checkpoint {
+            Some(path) => crate::film::write_checkpoint(
+                path,
+                film,
+                &crate::film::CheckpointMeta {
+                    total_spp: total,
+                    done,
+                    seed: opts.seed,
+                    scene_hash: opts.scene_hash,
+                },
+            ),
+            None => Ok(()),
+        }
+    };
     let mut interrupted = false;
     let mut reached_target = false;
     pool.install(|| {
-        for s in 0..total {
-            if s > 0 {
+        for s in first..total {
+            if s > first {
                 let elapsed = start.elapsed().as_secs_f64();
-                let per_pass = elapsed / s as f64;
+                let per_pass = elapsed / (s - first) as f64;
                 let over_time = opts.time_limit.is_some_and(|l| elapsed + per_pass > l);
                 let stopped = opts
                     .stop
@@ -210,6 +246,15 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             }
             nonfinite += run_pass(scene, opts.seed, s, total, &mut film);
             done = s + 1;
+            if opts.checkpoint.is_some()
+                && last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_interval
+            {
+                if let Err(e) = save(&film, done) {
+                    checkpoint_error = Some(e);
+                    break;
+                }
+                last_checkpoint = Instant::now();
+            }
             let secs = start.elapsed().as_secs_f64().max(1e-9);
             bar.set_position(done as u64);
             let mut msg = format!(
@@ -234,11 +279,17 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         }
     });
     bar.finish_and_clear();
+    if let Some(e) = checkpoint_error {
+        return Err(e);
+    }
+    if interrupted || reached_target {
+        save(&film, done)?;
+    }
     Ok(RenderOutput {
         film,
         spp: done,
         seconds: start.elapsed().as_secs_f64(),
-        samples: done as u64 * pixels,
+        samples: (done - first) as u64 * pixels,
         nonfinite,
         interrupted,
         stats: crate::stats::totals(),

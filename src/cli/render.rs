@@ -41,6 +41,14 @@ pub struct RenderArgs {
     /// until --spp / --time-limit, whichever comes first.
     #[arg(long, value_name = "E")]
     pub target_error: Option<f64>,
+    /// Every SECONDS, write the accumulated state to OUT.exr.checkpoint (atomically, at a pass
+    /// boundary); it is also written when the render stops early and removed when it completes.
+    #[arg(long, value_name = "SECONDS")]
+    pub checkpoint: Option<f64>,
+    /// Continue from OUT.exr.checkpoint: the result is bit-identical to an uninterrupted render
+    /// with the same scene, --spp and --seed.
+    #[arg(long)]
+    pub resume: bool,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
@@ -97,16 +105,54 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .or_else(|| scene.output.clone())
         .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
     let preview = args.preview.clone().or_else(|| scene.preview.clone());
+    if let Some(c) = args.checkpoint {
+        anyhow::ensure!(
+            c.is_finite() && c >= 0.0,
+            "--checkpoint must be a number of seconds ≥ 0, got {c}"
+        );
+    }
+    let scene_text = std::fs::read(&args.scene).unwrap_or_default();
+    let scene_hash = scene_text.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
+    });
+    let mut ckpt_name = output.clone().into_os_string();
+    ckpt_name.push(".checkpoint");
+    let ckpt_path = PathBuf::from(ckpt_name);
+    let spp = args.spp.unwrap_or(scene.spp);
+    let seed = args.seed.unwrap_or(scene.seed);
+    let resume = if args.resume {
+        let (film, meta) = brume::film::read_checkpoint(&ckpt_path)
+            .with_context(|| format!("--resume: reading {}", ckpt_path.display()))?;
+        anyhow::ensure!(
+            meta.scene_hash == scene_hash,
+            "{}: the checkpoint was made from a different scene file",
+            ckpt_path.display()
+        );
+        anyhow::ensure!(
+            meta.total_spp == spp && meta.seed == seed,
+            "{}: the checkpoint is for --spp {} --seed {}, not --spp {spp} --seed {seed}",
+            ckpt_path.display(),
+            meta.total_spp,
+            meta.seed
+        );
+        Some((film, meta.done))
+    } else {
+        None
+    };
     let stop = Arc::new(AtomicBool::new(false));
     install_interrupt(stop.clone());
     let opts = RenderOptions {
-        spp: args.spp.unwrap_or(scene.spp),
-        seed: args.seed.unwrap_or(scene.seed),
+        spp,
+        seed,
         threads: args.threads,
         time_limit: args.time_limit,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         stop: Some(stop),
         target_error: args.target_error,
+        checkpoint: args.checkpoint.map(|_| ckpt_path.clone()),
+        checkpoint_interval: args.checkpoint.unwrap_or(f64::INFINITY),
+        scene_hash,
+        resume,
     };
     let out = render(&scene, &opts)?;
     let (w, h) = (scene.width as usize, scene.height as usize);
@@ -144,6 +190,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         ],
     };
     write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
+    if out.spp >= spp && (args.checkpoint.is_some() || args.resume) {
+        // The image is complete: the checkpoint has done its job.
+        let _ = std::fs::remove_file(&ckpt_path);
+    }
     if let Some(p) = &preview {
         write_png(&out.film, &scene.tone, p).with_context(|| format!("writing {}", p.display()))?;
     }

@@ -2,10 +2,12 @@
 //! (linear EXR, tone-mapped PNG). Every output is written to a temporary file beside the target
 //! and renamed over it, so an interrupted write never leaves a half file or destroys the old one.
 
+mod checkpoint;
 mod exr_out;
 mod png_out;
 mod tonemap;
 
+pub use checkpoint::{read_checkpoint, write_checkpoint, CheckpointMeta};
 pub use exr_out::{read_exr, write_exr, ExrImage, ExrMeta};
 pub use png_out::write_png;
 pub use tonemap::{ToneSettings, Tonemap};

@@ -1,0 +1,164 @@
+//! Long renders: a render killed part-way (SIGKILL, a child process) and resumed from its
+//! checkpoint gives the uninterrupted image bit for bit.
+
+use brume::film::{read_checkpoint, read_exr};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn brume() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_brume"))
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("brume-ckpt-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const SCENE: &str = r#"
+[integrator]
+type = "path"
+[camera]
+type = "perspective"
+position = [0, 0, 4]
+look_at = [0, 0, 0]
+[film]
+resolution = [24, 16]
+[[light]]
+type = "directional"
+direction = [-1, -1, -1]
+irradiance = 2.0
+[[medium]]
+type = "homogeneous"
+shape = { type = "sphere", center = [0, 0, 0], radius = 1 }
+sigma_s = [1.0, 2.0, 3.0]
+sigma_a = 0.3
+emission = 0.5
+"#;
+
+#[test]
+fn a_killed_render_resumes_to_the_uninterrupted_image() {
+    let d = tmpdir("kill");
+    let scene = d.join("s.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let spp = "3000";
+    let full = d.join("full.exr");
+    let st = brume()
+        .arg("render")
+        .arg(&scene)
+        .args(["--spp", spp, "--seed", "4", "--quiet", "-o"])
+        .arg(&full)
+        .status()
+        .unwrap();
+    assert!(st.success());
+
+    let part = d.join("part.exr");
+    let ckpt = Path::new(&format!("{}.checkpoint", part.display())).to_path_buf();
+    let mut child = brume()
+        .arg("render")
+        .arg(&scene)
+        .args([
+            "--spp",
+            spp,
+            "--seed",
+            "4",
+            "--quiet",
+            "--checkpoint",
+            "0",
+            "-o",
+        ])
+        .arg(&part)
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !ckpt.exists() && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(50));
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    let _ = child.wait();
+    let (_, meta) = read_checkpoint(&ckpt).expect("a checkpoint survives the kill");
+    assert!(
+        meta.done >= 1 && meta.done < 3000,
+        "killed after {} passes",
+        meta.done
+    );
+    assert!(!part.exists(), "no output was written before the end");
+
+    let st = brume()
+        .arg("render")
+        .arg(&scene)
+        .args(["--spp", spp, "--seed", "4", "--quiet", "--resume", "-o"])
+        .arg(&part)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let (a, b) = (read_exr(&full).unwrap(), read_exr(&part).unwrap());
+    for (name, data) in &a.channels {
+        let other = b.channel(name).unwrap();
+        assert!(
+            data.iter()
+                .zip(other)
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "channel {name} differs"
+        );
+    }
+    assert_eq!(a.attribute("brume/spp"), b.attribute("brume/spp"));
+    assert!(
+        !ckpt.exists(),
+        "the checkpoint is removed once the image is complete"
+    );
+}
+
+#[test]
+fn resume_refuses_a_checkpoint_of_another_render() {
+    let d = tmpdir("mismatch");
+    let scene = d.join("s.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = d.join("o.exr");
+    let st = brume()
+        .arg("render")
+        .arg(&scene)
+        .args([
+            "--spp",
+            "50",
+            "--time-limit",
+            "0.000001",
+            "--checkpoint",
+            "1000",
+            "--quiet",
+            "-o",
+        ])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = brume()
+        .arg("render")
+        .arg(&scene)
+        .args(["--spp", "60", "--resume", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--spp 50"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::write(format!("{}.checkpoint", out.display()), b"garbage").unwrap();
+    let o = brume()
+        .arg("render")
+        .arg(&scene)
+        .args(["--spp", "50", "--resume", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("not a brume checkpoint"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
