@@ -32,6 +32,7 @@ pub mod spectrum;
 pub mod stats;
 pub mod surface;
 pub mod tracking;
+pub mod transfer;
 pub mod vdb;
 
 pub use error::{Error, Result};

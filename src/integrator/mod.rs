@@ -4,10 +4,22 @@
 //! runs the concrete estimator.
 
 mod emission_absorption;
+pub mod isosurface;
+pub mod mip;
 mod path;
+pub mod raymarch;
+pub mod shading;
+pub mod volume;
+pub mod xray;
 
 pub use emission_absorption::EmissionAbsorption;
+pub use isosurface::{IsoHit, Isosurface, Isovalue};
+pub use mip::Mip;
 pub use path::PathTracer;
+pub use raymarch::RayMarch;
+pub use shading::Shading;
+pub use volume::Volume;
+pub use xray::Xray;
 
 use crate::film::SampleValue;
 use crate::math::Ray;
@@ -19,6 +31,11 @@ use crate::scene::Scene;
 pub enum Integrator {
     EmissionAbsorption(EmissionAbsorption),
     Path(PathTracer),
+    /// Emission–absorption by ray marching (grid media, `[volume]` + transfer function).
+    RayMarch(RayMarch),
+    Isosurface(Isosurface),
+    Xray(Xray),
+    Mip(Mip),
 }
 
 impl Integrator {
@@ -32,7 +49,11 @@ impl Integrator {
     ) -> SampleValue {
         match self {
             Integrator::Path(i) => i.irradiance(scene, p, n, sampler),
-            Integrator::EmissionAbsorption(_) => SampleValue::default(),
+            Integrator::EmissionAbsorption(_)
+            | Integrator::RayMarch(_)
+            | Integrator::Isosurface(_)
+            | Integrator::Xray(_)
+            | Integrator::Mip(_) => SampleValue::default(),
         }
     }
 
@@ -42,6 +63,10 @@ impl Integrator {
         match self {
             Integrator::EmissionAbsorption(i) => i.radiance(scene, ray, sampler),
             Integrator::Path(i) => i.radiance(scene, ray, sampler),
+            Integrator::RayMarch(i) => i.radiance(scene, ray, sampler),
+            Integrator::Isosurface(i) => i.radiance(scene, ray, sampler),
+            Integrator::Xray(i) => i.radiance(scene, ray, sampler),
+            Integrator::Mip(i) => i.radiance(scene, ray, sampler),
         }
     }
 }

@@ -151,8 +151,13 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
         camera,
         Camera::RadianceMeter { .. } | Camera::IrradianceMeter { .. }
     );
+    let viz_desc = d.integrator.clone();
     let integrator = match d.integrator {
-        IntegratorDesc::EmissionAbsorption {} => {
+        IntegratorDesc::EmissionAbsorption { .. }
+        | IntegratorDesc::Isosurface { .. }
+        | IntegratorDesc::Xray { .. }
+        | IntegratorDesc::Mip { .. } => {
+            // The visualisation integrators replace this below (`build_viz`).
             Integrator::EmissionAbsorption(EmissionAbsorption::default())
         }
         IntegratorDesc::Path {
@@ -275,6 +280,7 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
             }),
         });
     }
+    let integrator = build_viz(&d, viz_desc, integrator, &media, file, &mut get_grid)?;
     let mut lights = Vec::with_capacity(d.lights.len());
     for (i, l) in d.lights.iter().enumerate() {
         lights.push(match l {
@@ -378,5 +384,126 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
             exposure: d.film.exposure,
             tonemap: d.film.tonemap,
         },
+    })
+}
+
+fn shading_of(s: &Option<ShadingDesc>) -> Option<crate::integrator::Shading> {
+    s.as_ref().map(|s| crate::integrator::Shading {
+        ambient: s.ambient,
+        diffuse: s.diffuse,
+        specular: s.specular,
+        shininess: s.shininess,
+    })
+}
+
+/// The transfer function of `[volume]` (files resolved against the scene file).
+fn transfer_of(t: &TransferDesc, file: &Path) -> Result<crate::transfer::TransferFunction> {
+    use crate::transfer::TransferFunction;
+    let err = |key: &str, e: crate::transfer::PointError| Error::Scene {
+        file: file.to_path_buf(),
+        line: None,
+        key: format!("volume.transfer.{key}[{}]", e.index),
+        message: e.message,
+    };
+    if let Some(p) = &t.points {
+        return TransferFunction::from_rows(p).map_err(|e| err("points", e));
+    }
+    if let Some(f) = &t.file {
+        return crate::transfer::file::load(&resolve(file, f));
+    }
+    let map = t.colormap.unwrap_or_default();
+    let [lo, hi] = t.range.unwrap_or([0.0, 1.0]);
+    TransferFunction::from_colormap(map, lo, hi, t.opacity.as_deref().unwrap_or(&[]))
+        .map_err(|e| err("opacity", e))
+}
+
+/// The visualisation integrators, which need the `[volume]` grid; emission–absorption over grid
+/// media becomes the ray marcher (homogeneous-only scenes keep the exact integrator).
+fn build_viz(
+    d: &SceneDesc,
+    desc: IntegratorDesc,
+    built: Integrator,
+    media: &[Medium],
+    file: &Path,
+    get_grid: &mut impl FnMut(&str, String) -> Result<Arc<Grid>>,
+) -> Result<Integrator> {
+    use crate::integrator::{Isosurface, Isovalue, Mip, RayMarch, Volume, Xray};
+    let mut volume = |with_transfer: bool| -> Result<Option<Volume>> {
+        let Some(v) = &d.volume else { return Ok(None) };
+        let grid = get_grid(&v.grid, "volume.grid".into())?;
+        let transfer = match (&v.transfer, with_transfer) {
+            (Some(t), true) => Some(transfer_of(t, file)?),
+            _ => None,
+        };
+        Ok(Some(Volume::new(grid, transfer)))
+    };
+    let missing = || Error::Scene {
+        file: file.to_path_buf(),
+        line: None,
+        key: "volume".into(),
+        message: "this integrator needs a [volume] table".into(),
+    };
+    Ok(match desc {
+        IntegratorDesc::EmissionAbsorption {
+            step,
+            epsilon,
+            shading,
+            shadows,
+        } => {
+            let vol = volume(true)?;
+            let homogeneous = media.iter().all(|m| matches!(m, Medium::Homogeneous(_)));
+            if vol.is_none() && homogeneous {
+                built
+            } else {
+                Integrator::RayMarch(RayMarch {
+                    step,
+                    epsilon,
+                    shading: shading_of(&shading),
+                    shadows,
+                    volume: vol,
+                })
+            }
+        }
+        IntegratorDesc::Path { .. } => built,
+        IntegratorDesc::Isosurface {
+            isovalues,
+            shading,
+            shadows,
+        } => Integrator::Isosurface(Isosurface {
+            isovalues: isovalues
+                .iter()
+                .map(|h| Isovalue {
+                    value: h.value,
+                    color: Rgb::from(h.color),
+                })
+                .collect(),
+            shading: shading_of(&shading).unwrap_or_default(),
+            shadows,
+            volume: volume(false)?.ok_or_else(missing)?,
+        }),
+        IntegratorDesc::Xray {
+            window,
+            colormap,
+            beer_lambert,
+        } => Integrator::Xray(Xray {
+            window: window.unwrap_or([0.0, 1.0]),
+            colormap,
+            beer_lambert,
+            volume: volume(false)?.ok_or_else(missing)?,
+        }),
+        IntegratorDesc::Mip { window, colormap } => {
+            let vol = volume(false)?.ok_or_else(missing)?;
+            let (lo, hi) = vol.grid.value_range();
+            let auto = if hi > lo {
+                [lo as f64, hi as f64]
+            } else {
+                [lo as f64, lo as f64 + 1.0]
+            };
+            Integrator::Mip(Mip {
+                window: window.unwrap_or(auto),
+                colormap,
+                volume: vol,
+            })
+        }
     })
 }

@@ -77,6 +77,8 @@ pub struct SceneDesc {
     /// `[[surface]]` tables.
     #[serde(default, rename = "surface")]
     pub surfaces: Vec<SurfaceDesc>,
+    /// `[volume]`: data for the visualisation integrators.
+    pub volume: Option<VolumeDesc>,
 }
 
 /// `[render]`: sampling and output settings (CLI flags override them).
@@ -112,8 +114,17 @@ impl Default for RenderDesc {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum IntegratorDesc {
-    /// Emission and absorption only, closed form per homogeneous segment.
-    EmissionAbsorption {},
+    /// Emission and absorption only: closed form per homogeneous segment; ray marching for
+    /// grid media and `[volume]` data (see `integrator::raymarch`).
+    EmissionAbsorption {
+        #[serde(default = "default_step")]
+        step: f64,
+        #[serde(default = "default_epsilon")]
+        epsilon: f64,
+        shading: Option<ShadingDesc>,
+        #[serde(default)]
+        shadows: bool,
+    },
     /// The volumetric path tracer.
     Path {
         #[serde(default = "default_max_depth")]
@@ -125,6 +136,96 @@ pub enum IntegratorDesc {
         #[serde(default = "default_true")]
         closed_form: bool,
     },
+    /// First crossing of the `[volume]` grid with one of several isovalues, shaded.
+    Isosurface {
+        isovalues: Vec<IsovalueDesc>,
+        shading: Option<ShadingDesc>,
+        #[serde(default)]
+        shadows: bool,
+    },
+    /// Line integral of the `[volume]` grid (a radiograph).
+    Xray {
+        window: Option<[f64; 2]>,
+        #[serde(default)]
+        colormap: crate::transfer::Colormap,
+        beer_lambert: Option<f64>,
+    },
+    /// Maximum intensity projection of the `[volume]` grid.
+    Mip {
+        window: Option<[f64; 2]>,
+        #[serde(default)]
+        colormap: crate::transfer::Colormap,
+    },
+}
+
+fn default_step() -> f64 {
+    0.5
+}
+
+fn default_epsilon() -> f64 {
+    1e-3
+}
+
+/// Blinn–Phong coefficients (`integrator.shading`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShadingDesc {
+    #[serde(default = "default_ambient")]
+    pub ambient: f64,
+    #[serde(default = "default_diffuse")]
+    pub diffuse: f64,
+    #[serde(default = "default_specular")]
+    pub specular: f64,
+    #[serde(default = "default_shininess")]
+    pub shininess: f64,
+}
+
+fn default_ambient() -> f64 {
+    0.2
+}
+
+fn default_diffuse() -> f64 {
+    0.8
+}
+
+fn default_specular() -> f64 {
+    0.3
+}
+
+fn default_shininess() -> f64 {
+    32.0
+}
+
+/// One isovalue of `integrator.isovalues`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IsovalueDesc {
+    pub value: f64,
+    #[serde(default = "one_rgb")]
+    pub color: RgbDesc,
+}
+
+/// `[volume]`: the grid the visualisation integrators show, and its transfer function.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct VolumeDesc {
+    pub grid: String,
+    pub transfer: Option<TransferDesc>,
+}
+
+/// `volume.transfer`: control points inline, a file, or a colour map with an opacity curve.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransferDesc {
+    /// `[[value, r, g, b, opacity], ...]`.
+    pub points: Option<Vec<[f64; 5]>>,
+    /// A `.toml` or `.csv` file of points, relative to the scene file.
+    pub file: Option<PathBuf>,
+    pub colormap: Option<crate::transfer::Colormap>,
+    /// `[lo, hi]` for `colormap`.
+    pub range: Option<[f64; 2]>,
+    /// `[[value, opacity], ...]` for `colormap`.
+    pub opacity: Option<Vec<[f64; 2]>>,
 }
 
 fn default_max_depth() -> u32 {
@@ -141,7 +242,12 @@ fn default_true() -> bool {
 
 impl Default for IntegratorDesc {
     fn default() -> Self {
-        IntegratorDesc::EmissionAbsorption {}
+        IntegratorDesc::EmissionAbsorption {
+            step: default_step(),
+            epsilon: default_epsilon(),
+            shading: None,
+            shadows: false,
+        }
     }
 }
 

@@ -288,12 +288,6 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                         }
                     }
                 }
-                if matches!(d.integrator, IntegratorDesc::EmissionAbsorption {}) {
-                    return Err(problem(
-                        format!("{k}.type"),
-                        "grid media need integrator type = \"path\" (emission_absorption handles homogeneous media only so far)",
-                    ));
-                }
             }
             MediumDesc::HeightFog {
                 density,
@@ -311,7 +305,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
                 validate_phase(&format!("{k}.phase"), phase)?;
-                if matches!(d.integrator, IntegratorDesc::EmissionAbsorption {}) {
+                if matches!(d.integrator, IntegratorDesc::EmissionAbsorption { .. }) {
                     return Err(problem(
                         format!("{k}.type"),
                         "height_fog needs integrator type = \"path\" (emission_absorption handles homogeneous media only so far)",
@@ -418,8 +412,16 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
             }
         }
     }
-    if matches!(d.integrator, IntegratorDesc::EmissionAbsorption {})
-        && (!d.lights.is_empty() || !d.surfaces.is_empty())
+    let shaded_volume = d.volume.is_some()
+        && matches!(
+            d.integrator,
+            IntegratorDesc::EmissionAbsorption {
+                shading: Some(_),
+                ..
+            }
+        );
+    if matches!(d.integrator, IntegratorDesc::EmissionAbsorption { .. })
+        && ((!d.lights.is_empty() && !shaded_volume) || !d.surfaces.is_empty())
     {
         let key = if d.lights.is_empty() {
             "surface"
@@ -430,6 +432,220 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
             key,
             "lights and surfaces need integrator type = \"path\" (emission_absorption ignores them)",
         ));
+    }
+    validate_viz(d)
+}
+
+fn finite(key: &str, v: f64) -> Result<(), Problem> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(problem(key, format!("must be finite, got {v}")))
+    }
+}
+
+fn window(key: &str, w: &Option<[f64; 2]>) -> Result<(), Problem> {
+    match w {
+        Some([lo, hi]) if !(lo.is_finite() && hi.is_finite() && lo < hi) => Err(problem(
+            key,
+            format!("must be finite with lo < hi, got [{lo}, {hi}]"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn validate_shading(s: &Option<ShadingDesc>) -> Result<(), Problem> {
+    let Some(s) = s else { return Ok(()) };
+    for (k, v) in [
+        ("ambient", s.ambient),
+        ("diffuse", s.diffuse),
+        ("specular", s.specular),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(problem(
+                format!("integrator.shading.{k}"),
+                format!("must be finite and ≥ 0, got {v}"),
+            ));
+        }
+    }
+    positive("integrator.shading.shininess", s.shininess)
+}
+
+/// Strictly increasing first entries of `rows` (a transfer function's values).
+fn increasing<const N: usize>(key: &str, rows: &[[f64; N]]) -> Result<(), Problem> {
+    if rows.is_empty() {
+        return Err(problem(key, "needs at least one point"));
+    }
+    for (i, r) in rows.iter().enumerate() {
+        if let Some(x) = r.iter().find(|x| !x.is_finite()) {
+            return Err(problem(
+                format!("{key}[{i}]"),
+                format!("must be finite, got {x}"),
+            ));
+        }
+        if i > 0 && r[0] <= rows[i - 1][0] {
+            return Err(problem(
+                format!("{key}[{i}]"),
+                format!(
+                    "values must be strictly increasing: {} follows {}",
+                    r[0],
+                    rows[i - 1][0]
+                ),
+            ));
+        }
+        if r[N - 1] < 0.0 {
+            return Err(problem(
+                format!("{key}[{i}]"),
+                format!("opacity must be ≥ 0, got {}", r[N - 1]),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn validate_transfer(t: &TransferDesc) -> Result<(), Problem> {
+    let k = "volume.transfer";
+    let given = [t.points.is_some(), t.file.is_some(), t.colormap.is_some()];
+    if given.iter().filter(|&&g| g).count() != 1 {
+        return Err(problem(
+            k,
+            "give exactly one of `points`, `file` or `colormap` (with `range` and `opacity`)",
+        ));
+    }
+    if let Some(p) = &t.points {
+        increasing(&format!("{k}.points"), p)?;
+        for (i, r) in p.iter().enumerate() {
+            if r[1..4].iter().any(|c| *c < 0.0) {
+                return Err(problem(
+                    format!("{k}.points[{i}]"),
+                    format!("colour must be ≥ 0, got {:?}", &r[1..4]),
+                ));
+            }
+        }
+    }
+    if t.colormap.is_some() {
+        let Some(range) = t.range else {
+            return Err(problem(format!("{k}.colormap"), "needs `range = [lo, hi]`"));
+        };
+        window(&format!("{k}.range"), &Some(range))?;
+        match &t.opacity {
+            None => {
+                return Err(problem(
+                    format!("{k}.colormap"),
+                    "needs an opacity curve `opacity = [[value, opacity], ...]`",
+                ))
+            }
+            Some(o) => increasing(&format!("{k}.opacity"), o)?,
+        }
+    } else if t.range.is_some() || t.opacity.is_some() {
+        let key = if t.range.is_some() {
+            "range"
+        } else {
+            "opacity"
+        };
+        return Err(problem(format!("{k}.{key}"), "only used with `colormap`"));
+    }
+    Ok(())
+}
+
+/// The `[volume]` table and the visualisation integrators.
+fn validate_viz(d: &SceneDesc) -> Result<(), Problem> {
+    if let Some(v) = &d.volume {
+        grid_name(d, "volume.grid", &v.grid)?;
+        if let Some(t) = &v.transfer {
+            validate_transfer(t)?;
+        }
+    }
+    let viz = match &d.integrator {
+        IntegratorDesc::EmissionAbsorption {
+            step,
+            epsilon,
+            shading,
+            shadows,
+        } => {
+            positive("integrator.step", *step)?;
+            if !(epsilon.is_finite() && (0.0..1.0).contains(epsilon)) {
+                return Err(problem(
+                    "integrator.epsilon",
+                    format!("must be in [0, 1), got {epsilon}"),
+                ));
+            }
+            validate_shading(shading)?;
+            if *shadows && shading.is_none() {
+                return Err(problem("integrator.shadows", "needs `shading`"));
+            }
+            if let Some(v) = &d.volume {
+                if v.transfer.is_none() {
+                    return Err(problem(
+                        "volume",
+                        "emission_absorption of a [volume] needs `transfer`",
+                    ));
+                }
+                if !d.media.is_empty() {
+                    return Err(problem(
+                        "medium",
+                        "emission_absorption renders either the [volume] or the [[medium]] tables, not both",
+                    ));
+                }
+            }
+            None
+        }
+        IntegratorDesc::Path { .. } => None,
+        IntegratorDesc::Isosurface {
+            isovalues, shading, ..
+        } => {
+            if isovalues.is_empty() {
+                return Err(problem(
+                    "integrator.isovalues",
+                    "needs at least one isovalue",
+                ));
+            }
+            for (i, h) in isovalues.iter().enumerate() {
+                finite(&format!("integrator.isovalues[{i}].value"), h.value)?;
+                non_negative_rgb(&format!("integrator.isovalues[{i}].color"), &h.color)?;
+            }
+            validate_shading(shading)?;
+            Some("isosurface")
+        }
+        IntegratorDesc::Xray {
+            window: w,
+            beer_lambert,
+            ..
+        } => {
+            window("integrator.window", w)?;
+            if let Some(k) = beer_lambert {
+                if !(k.is_finite() && *k >= 0.0) {
+                    return Err(problem(
+                        "integrator.beer_lambert",
+                        format!("must be finite and ≥ 0, got {k}"),
+                    ));
+                }
+            }
+            Some("xray")
+        }
+        IntegratorDesc::Mip { window: w, .. } => {
+            window("integrator.window", w)?;
+            Some("mip")
+        }
+    };
+    if let Some(name) = viz {
+        if d.volume.is_none() {
+            return Err(problem(
+                "integrator.type",
+                format!("{name} needs a [volume] table naming a grid"),
+            ));
+        }
+        if !d.media.is_empty() || !d.surfaces.is_empty() {
+            let key = if d.media.is_empty() {
+                "surface"
+            } else {
+                "medium"
+            };
+            return Err(problem(
+                key,
+                format!("{name} renders the [volume] grid only; remove the [[{key}]] tables"),
+            ));
+        }
     }
     Ok(())
 }
