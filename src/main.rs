@@ -17,12 +17,15 @@ struct Cli {
 enum Command {
     /// Render a scene file to a linear EXR (and optionally a PNG preview).
     Render(cli::render::RenderArgs),
+    /// A colour-mapped cross-section of a grid with contour lines, as a PNG.
+    Slice(cli::slice::SliceArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => cli::render::run(args),
+        Command::Slice(args) => cli::slice::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

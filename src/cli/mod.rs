@@ -1,3 +1,4 @@
 //! Subcommands of the `brume` binary.
 
 pub mod render;
+pub mod slice;

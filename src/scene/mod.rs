@@ -10,6 +10,7 @@ pub mod desc;
 mod locate;
 mod validate;
 
+pub use build::load_grid;
 pub use locate::{line_of_key, parse_toml};
 
 use crate::camera::Camera;
