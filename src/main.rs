@@ -21,6 +21,8 @@ enum Command {
     Info(cli::info::InfoArgs),
     /// Print grid values at points read from stdin.
     Probe(cli::probe::ProbeArgs),
+    /// A colour-mapped cross-section of a grid with contour lines, as a PNG.
+    Slice(cli::slice::SliceArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
         Command::Render(args) => cli::render::run(args),
         Command::Info(args) => cli::info::run(args),
         Command::Probe(args) => cli::probe::run(args),
+        Command::Slice(args) => cli::slice::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

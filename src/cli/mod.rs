@@ -3,3 +3,4 @@
 pub mod info;
 pub mod probe;
 pub mod render;
+pub mod slice;
