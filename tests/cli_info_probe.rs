@@ -106,3 +106,71 @@ fn probe_prints_openvdb_values_in_index_mode_and_trilinear_values_in_world_mode(
     let (ok, _, err) = run(&["probe", file.to_str().unwrap(), "--grid", "nope"], "");
     assert!(!ok && err.contains("nope"), "{err}");
 }
+
+#[test]
+fn slice_writes_a_png_of_the_cross_section_and_reports_bad_input() {
+    let dir = std::env::temp_dir().join(format!("brume-slice-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("s.png");
+    let vdb = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/data/smoke_plume.vdb");
+    let (ok, _, err) = run(
+        &[
+            "slice",
+            vdb.to_str().unwrap(),
+            "--grid",
+            "density",
+            "--axis",
+            "z",
+            "--index",
+            "20",
+            "--contours",
+            "0.1,0.5",
+            "--colormap",
+            "inferno",
+            "-o",
+            png.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(ok, "{err}");
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert!(
+        img.width() >= 40 && img.height() >= 80,
+        "{}×{}",
+        img.width(),
+        img.height()
+    );
+    // The plume's core is brighter than the empty corner in inferno.
+    let corner = img.get_pixel(0, 0).0;
+    let mut brightest = 0u32;
+    for p in img.pixels() {
+        brightest = brightest.max(p.0.iter().map(|&c| c as u32).sum());
+    }
+    assert!(brightest > corner.iter().map(|&c| c as u32).sum::<u32>() + 100);
+    let (ok, _, err) = run(
+        &[
+            "slice",
+            vdb.to_str().unwrap(),
+            "--grid",
+            "nope",
+            "-o",
+            png.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(!ok && err.contains("nope"), "{err}");
+    let (ok, _, err) = run(
+        &[
+            "slice",
+            vdb.to_str().unwrap(),
+            "--grid",
+            "density",
+            "--colormap",
+            "virdis",
+            "-o",
+            png.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(!ok && err.contains("virdis"), "{err}");
+}
