@@ -42,6 +42,8 @@ pub struct RenderOptions {
     pub scene_hash: u64,
     /// Continue from a checkpoint's film after `done` passes (same scene, seed and spp).
     pub resume: Option<(Film, u32)>,
+    /// Accumulate compositing AOVs (depth, albedo, transmittance).
+    pub aovs: bool,
 }
 
 /// What a render produced.
@@ -206,6 +208,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             }
             (f.clone(), *d)
         }
+        None if opts.aovs => (Film::new(scene.width, scene.height).with_aovs(), 0),
         None => (Film::new(scene.width, scene.height), 0),
     };
     let mut nonfinite = 0;

@@ -49,6 +49,11 @@ pub struct RenderArgs {
     /// with the same scene, --spp and --seed.
     #[arg(long)]
     pub resume: bool,
+    /// Compositing AOVs to add as EXR layers, comma-separated: depth (first scattering event or
+    /// surface along the camera ray, world units; NaN where none), albedo (single-scattering
+    /// albedo there), transmittance (to the background). Path integrator only.
+    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    pub aov: Vec<String>,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
@@ -105,6 +110,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .or_else(|| scene.output.clone())
         .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
     let preview = args.preview.clone().or_else(|| scene.preview.clone());
+    for a in &args.aov {
+        anyhow::ensure!(
+            ["depth", "albedo", "transmittance"].contains(&a.as_str()),
+            "--aov: unknown AOV `{a}` (expected depth, albedo, transmittance)"
+        );
+    }
+    if !args.aov.is_empty() {
+        anyhow::ensure!(
+            matches!(scene.integrator, brume::integrator::Integrator::Path(_)),
+            "--aov needs integrator type = \"path\""
+        );
+        anyhow::ensure!(
+            !args.resume,
+            "--aov cannot be combined with --resume (checkpoints hold no AOVs)"
+        );
+    }
     if let Some(c) = args.checkpoint {
         anyhow::ensure!(
             c.is_finite() && c >= 0.0,
@@ -153,12 +174,32 @@ pub fn run(args: RenderArgs) -> Result<()> {
         checkpoint_interval: args.checkpoint.unwrap_or(f64::INFINITY),
         scene_hash,
         resume,
+        aovs: !args.aov.is_empty(),
     };
     let out = render(&scene, &opts)?;
     let (w, h) = (scene.width as usize, scene.height as usize);
     let rgba = out.film.rgba_f32();
     let channel = |i: usize| rgba.iter().map(|p| p[i]).collect::<Vec<f32>>();
     let [se_r, se_g, se_b] = out.film.std_error_planes();
+    let aov = out.film.aov_means();
+    let mut aov_channels: Vec<(String, Vec<f32>)> = Vec::new();
+    for a in &args.aov {
+        match a.as_str() {
+            "depth" => {
+                aov_channels.push(("depth.Z".into(), aov.iter().map(|v| v.0 as f32).collect()))
+            }
+            "albedo" | "transmittance" => {
+                for (k, c) in ["R", "G", "B"].iter().enumerate() {
+                    let data = aov
+                        .iter()
+                        .map(|v| (if a == "albedo" { v.1 } else { v.2 })[k] as f32)
+                        .collect();
+                    aov_channels.push((format!("{a}.{c}"), data));
+                }
+            }
+            _ => {}
+        }
+    }
     let err = out.film.error_summary();
     let scene_file = args
         .scene
@@ -176,7 +217,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
             ("stderr.R".into(), se_r),
             ("stderr.G".into(), se_g),
             ("stderr.B".into(), se_b),
-        ],
+        ]
+        .into_iter()
+        .chain(aov_channels)
+        .collect(),
         attributes: vec![
             ("brume/spp".into(), ExrMeta::Int(out.spp as i32)),
             ("brume/seed".into(), ExrMeta::Text(opts.seed.to_string())),

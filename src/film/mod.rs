@@ -31,6 +31,29 @@ pub struct SampleValue {
     pub rgb: Rgb,
     /// 1 − (mean RGB) transmittance to the background.
     pub alpha: f64,
+    /// Compositing data, for integrators that produce it.
+    pub aov: Aov,
+}
+
+/// Compositing data of one camera sample (path tracer): the first scattering event or surface
+/// hit along the camera ray, if any, and the transmittance to the background.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Aov {
+    /// Distance along the camera ray to the first real event and the single-scattering albedo
+    /// there (σs/σt per channel, or a surface's albedo); `None` when the ray met nothing.
+    pub first_event: Option<(f64, Rgb)>,
+    /// An unbiased estimate of the transmittance to the background along the camera ray.
+    pub transmittance: Rgb,
+}
+
+/// Per-pixel AOV sums.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AovSum {
+    pub depth: f64,
+    pub albedo: Rgb,
+    /// Samples that met an event (the denominator of depth and albedo).
+    pub events: u32,
+    pub transmittance: Rgb,
 }
 
 /// Number of interleaved sample batches per pixel for the error estimate (sample `s` of a pixel
@@ -46,6 +69,8 @@ pub struct Film {
     /// Per pixel, per batch, the RGB sum of that batch's samples (f32 to keep memory at 96 bytes
     /// per pixel; each batch sum is small relative to f32 precision needs of an error estimate).
     batches: Vec<[[f32; 3]; BATCHES]>,
+    /// AOV sums, when requested ([`Film::with_aovs`]).
+    aovs: Vec<AovSum>,
 }
 
 /// The image-level error estimate (see [`Film::error_summary`]).
@@ -67,13 +92,51 @@ impl Film {
             height,
             pixels: vec![PixelSum::default(); n],
             batches: vec![[[0.0; 3]; BATCHES]; n],
+            aovs: Vec::new(),
         }
+    }
+
+    /// Also accumulate compositing AOVs.
+    pub fn with_aovs(mut self) -> Self {
+        self.aovs = vec![AovSum::default(); self.pixels.len()];
+        self
+    }
+
+    /// Whether AOVs are accumulated.
+    pub fn has_aovs(&self) -> bool {
+        !self.aovs.is_empty()
+    }
+
+    /// Per pixel: mean depth and albedo of the first event (over the samples that met one; NaN
+    /// depth and zero albedo where none did) and mean transmittance, row-major.
+    pub fn aov_means(&self) -> Vec<(f64, Rgb, Rgb)> {
+        self.aovs
+            .iter()
+            .zip(&self.pixels)
+            .map(|(a, p)| {
+                let e = a.events as f64;
+                let n = p.n.max(1) as f64;
+                if a.events == 0 {
+                    (f64::NAN, Rgb::ZERO, a.transmittance / n)
+                } else {
+                    (a.depth / e, a.albedo / e, a.transmittance / n)
+                }
+            })
+            .collect()
     }
 
     /// Add a sample to pixel `(x, y)`.
     #[inline]
     pub fn add(&mut self, x: u32, y: u32, v: SampleValue) {
         let i = (y * self.width + x) as usize;
+        if let Some(a) = self.aovs.get_mut(i) {
+            if let Some((d, al)) = v.aov.first_event {
+                a.depth += d;
+                a.albedo += al;
+                a.events += 1;
+            }
+            a.transmittance += v.aov.transmittance;
+        }
         let p = &mut self.pixels[i];
         let b = &mut self.batches[i][p.n as usize % BATCHES];
         b[0] += v.rgb.x as f32;

@@ -71,6 +71,7 @@ impl EmissionAbsorption {
         SampleValue {
             rgb,
             alpha: 1.0 - math::average(tr),
+            ..Default::default()
         }
     }
 }

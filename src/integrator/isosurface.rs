@@ -109,6 +109,7 @@ impl Isosurface {
             return SampleValue {
                 rgb: scene.background,
                 alpha: 0.0,
+                ..Default::default()
             };
         };
         let p = ray.at(hit.t);
@@ -118,6 +119,7 @@ impl Isosurface {
             return SampleValue {
                 rgb: color * self.shading.ambient,
                 alpha: 1.0,
+                ..Default::default()
             };
         };
         let offset = 1e-3 * self.volume.grid.transform().voxel_size().min_element();
@@ -132,6 +134,10 @@ impl Isosurface {
                 None => 1.0,
             }
         });
-        SampleValue { rgb, alpha: 1.0 }
+        SampleValue {
+            rgb,
+            alpha: 1.0,
+            ..Default::default()
+        }
     }
 }

@@ -62,6 +62,7 @@ impl Mip {
         SampleValue {
             rgb: self.colormap.eval(t),
             alpha: 1.0,
+            ..Default::default()
         }
     }
 }

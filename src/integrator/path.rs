@@ -249,7 +249,11 @@ impl PathTracer {
                 .rgb;
             rgb += l * std::f64::consts::PI; // cos/pdf = π
         }
-        SampleValue { rgb, alpha: 0.0 }
+        SampleValue {
+            rgb,
+            alpha: 0.0,
+            ..Default::default()
+        }
     }
 
     fn trace(
@@ -269,11 +273,12 @@ impl PathTracer {
         let mut depth = 0u32;
         let mut prev = first;
         let mut alpha_t: Option<Rgb> = None; // transmittance estimate of the camera ray
+        let mut first_event: Option<(f64, Rgb)> = None;
         let media = scene.media.as_slice();
         loop {
             let hit = surface::nearest(&scene.surfaces, &ray, EPS, f64::INFINITY);
             let tmax = hit.map_or(f64::INFINITY, |h| h.t);
-            let mut scattered: Option<(Vec3, crate::phase::Phase)> = None;
+            let mut scattered: Option<(Vec3, crate::phase::Phase, f64, Rgb)> = None;
             let mut terminated = false;
             if !media.is_empty() {
                 let max_depth = self.max_depth;
@@ -304,7 +309,25 @@ impl PathTracer {
                             let pdf = c.t_maj[hero] * c.props.sigma_s[hero];
                             beta *= c.t_maj * c.props.sigma_s / pdf;
                             r_u *= c.t_maj * c.props.sigma_s / pdf;
-                            scattered = Some((ray.at(c.t), c.props.phase));
+                            let st = c.props.sigma_a + c.props.sigma_s;
+                            let albedo = Rgb::new(
+                                if st.x > 0.0 {
+                                    c.props.sigma_s.x / st.x
+                                } else {
+                                    0.0
+                                },
+                                if st.y > 0.0 {
+                                    c.props.sigma_s.y / st.y
+                                } else {
+                                    0.0
+                                },
+                                if st.z > 0.0 {
+                                    c.props.sigma_s.z / st.z
+                                } else {
+                                    0.0
+                                },
+                            );
+                            scattered = Some((ray.at(c.t), c.props.phase, c.t, albedo));
                             false
                         } else {
                             let sigma_n =
@@ -333,7 +356,10 @@ impl PathTracer {
                     r_u *= t_maj_end / th;
                 }
             }
-            if let Some((p, phase)) = scattered {
+            if let Some((p, phase, t_event, albedo)) = scattered {
+                if depth == 0 && matches!(first, Prev::Camera) {
+                    first_event = Some((t_event, albedo));
+                }
                 alpha_t.get_or_insert(Rgb::ZERO);
                 if depth >= self.max_depth {
                     break;
@@ -367,6 +393,10 @@ impl PathTracer {
                 }
                 depth += 1;
                 let s = &scene.surfaces[h.index];
+                if depth == 1 && matches!(first, Prev::Camera) {
+                    first_event = Some((h.t, s.albedo));
+                }
+
                 let p = ray.at(h.t) + h.normal * (EPS * (1.0 + ray.at(h.t).abs().max_element()));
                 let n = h.normal;
                 let albedo = s.albedo;
@@ -421,6 +451,10 @@ impl PathTracer {
         SampleValue {
             rgb: l,
             alpha: 1.0 - average(t),
+            aov: crate::film::Aov {
+                first_event,
+                transmittance: t,
+            },
         }
     }
 }

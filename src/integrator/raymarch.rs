@@ -133,6 +133,7 @@ impl RayMarch {
             return SampleValue {
                 rgb: bg,
                 alpha: 0.0,
+                ..Default::default()
             };
         };
         let dt = self.step / iray.d.length();
@@ -185,6 +186,7 @@ impl RayMarch {
         SampleValue {
             rgb: c + bg * tr,
             alpha: 1.0 - tr,
+            ..Default::default()
         }
     }
 
@@ -204,6 +206,7 @@ impl RayMarch {
             return SampleValue {
                 rgb: bg,
                 alpha: 0.0,
+                ..Default::default()
             };
         };
         if !dt.is_finite() || dt <= 0.0 {
@@ -245,6 +248,7 @@ impl RayMarch {
         SampleValue {
             rgb: c + bg * tr,
             alpha: 1.0 - math::average(tr),
+            ..Default::default()
         }
     }
 }

@@ -67,6 +67,7 @@ impl Xray {
         SampleValue {
             rgb: self.colormap.eval(t),
             alpha: 1.0,
+            ..Default::default()
         }
     }
 }
