@@ -283,17 +283,21 @@ pub fn run(args: RenderArgs) -> Result<()> {
                 .map(|p| format!(", {}", p.display()))
                 .unwrap_or_default()
         );
-        println!(
-            "  estimated relative RMSE {:.4} over the image, {:.4} over the {} pixels that see a medium or surface{}",
-            err.rel_rmse,
-            err.rel_rmse_medium,
-            err.medium_pixels,
-            match args.target_error {
-                Some(t) if out.reached_target => format!(" (target {t} reached)"),
-                Some(t) => format!(" (target {t} not reached)"),
-                None => String::new(),
-            }
-        );
+        if err.rel_rmse.is_nan() {
+            println!("  estimated relative RMSE: n/a (needs at least 2 spp)");
+        } else {
+            println!(
+                "  estimated relative RMSE {:.4} over the image, {:.4} over the {} pixels that see a medium or surface{}",
+                err.rel_rmse,
+                err.rel_rmse_medium,
+                err.medium_pixels,
+                match args.target_error {
+                    Some(t) if out.reached_target => format!(" (target {t} reached)"),
+                    Some(t) => format!(" (target {t} not reached)"),
+                    None => String::new(),
+                }
+            );
+        }
         if out.stats.collisions > 0 {
             println!(
                 "  {:.1} medium lookups per sample, {:.1} tentative collisions per sample, mean σt/σmaj {:.3}",

@@ -203,8 +203,16 @@ impl Film {
         Rgb::new(var.x.sqrt(), var.y.sqrt(), var.z.sqrt())
     }
 
-    /// The estimated relative RMSE of the image (batch standard errors).
+    /// The estimated relative RMSE of the image (batch standard errors); NaN when a pixel has
+    /// fewer than 2 samples (no spread to estimate from).
     pub fn error_summary(&self) -> ErrorSummary {
+        if self.pixels.iter().any(|p| p.n < 2) {
+            return ErrorSummary {
+                rel_rmse: f64::NAN,
+                rel_rmse_medium: f64::NAN,
+                medium_pixels: 0,
+            };
+        }
         let (mut all, mut med, mut nmed) = (0.0, 0.0, 0usize);
         for y in 0..self.height {
             for x in 0..self.width {
