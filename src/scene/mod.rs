@@ -12,7 +12,7 @@ mod locate;
 pub mod pbrt;
 mod validate;
 
-pub use build::load_grid;
+pub use build::{load_env_map, load_grid};
 pub use locate::{line_of_key, parse_toml};
 
 use crate::camera::Camera;
