@@ -44,6 +44,10 @@ pub struct RenderOptions {
     pub resume: Option<(Film, u32)>,
     /// Accumulate compositing AOVs (depth, albedo, transmittance).
     pub aovs: bool,
+    /// Spend passes after a uniform floor on the pixels with the highest estimated relative
+    /// error (same total budget spp × pixels). Per-pixel stopping decisions depend on each
+    /// pixel's own samples, which biases the result slightly (documented in scene-format.md).
+    pub adaptive: bool,
 }
 
 /// What a render produced.
@@ -137,10 +141,13 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
     scene.integrator.radiance(scene, &ray, &mut sampler)
 }
 
-fn run_pass(scene: &Scene, seed: u64, s: u32, total: u32, film: &mut Film) -> u64 {
+/// One pass: one more sample in every pixel (or in the pixels `mask` selects). A pixel's next
+/// sample index is the number of samples it already has, so uniform passes use index = pass.
+fn run_pass(scene: &Scene, seed: u64, total: u32, film: &mut Film, mask: Option<&[bool]>) -> u64 {
     let (w, h) = (scene.width, scene.height);
     let tiles_x = w.div_ceil(TILE);
     let tiles_y = h.div_ceil(TILE);
+    let current: &Film = film;
     let results: Vec<(u32, Vec<SampleValue>)> = (0..tiles_x * tiles_y)
         .into_par_iter()
         .map(|t| {
@@ -148,6 +155,10 @@ fn run_pass(scene: &Scene, seed: u64, s: u32, total: u32, film: &mut Film) -> u6
             let mut v = Vec::with_capacity((TILE * TILE) as usize);
             for y in y0..(y0 + TILE).min(h) {
                 for x in x0..(x0 + TILE).min(w) {
+                    if mask.is_some_and(|m| !m[(y * w + x) as usize]) {
+                        continue;
+                    }
+                    let s = current.sum(x, y).n;
                     v.push(pixel_sample(scene, seed, x, y, s, total));
                 }
             }
@@ -161,6 +172,9 @@ fn run_pass(scene: &Scene, seed: u64, s: u32, total: u32, film: &mut Film) -> u6
         let mut it = values.into_iter();
         for y in y0..(y0 + TILE).min(h) {
             for x in x0..(x0 + TILE).min(w) {
+                if mask.is_some_and(|m| !m[(y * w + x) as usize]) {
+                    continue;
+                }
                 let mut v = it.next().unwrap_or_default();
                 if !(math::is_finite(v.rgb) && v.alpha.is_finite()) {
                     nonfinite += 1;
@@ -213,6 +227,11 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     };
     let mut nonfinite = 0;
     let mut done = first;
+    // Adaptive sampling: a uniform floor of 2·BATCHES spp (so every pixel has an error
+    // estimate), then passes over the half of the pixels with the highest relative error, until
+    // the sample budget spp × pixels is spent.
+    let adaptive_floor = total.min(2 * crate::film::BATCHES as u32);
+    let mut taken = first as u64 * pixels;
     let mut last_checkpoint = Instant::now();
     let mut checkpoint_error: Option<crate::Error> = None;
     let save = |film: &Film, done: u32| -> crate::Result<()> {
@@ -247,7 +266,11 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                     break;
                 }
             }
-            nonfinite += run_pass(scene, opts.seed, s, total, &mut film);
+            if opts.adaptive && s >= adaptive_floor {
+                break;
+            }
+            nonfinite += run_pass(scene, opts.seed, total, &mut film, None);
+            taken += pixels;
             done = s + 1;
             if opts.checkpoint.is_some()
                 && last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_interval
@@ -280,6 +303,55 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             }
             bar.set_message(msg);
         }
+        let budget = total as u64 * pixels;
+        let mut adaptive_passes = 0u32;
+        while opts.adaptive
+            && !interrupted
+            && !reached_target
+            && taken < budget
+            && done >= adaptive_floor
+        {
+            let elapsed = start.elapsed().as_secs_f64();
+            let per_pass = elapsed / ((done - first) + adaptive_passes).max(1) as f64;
+            let stopped = opts
+                .stop
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed));
+            if opts.time_limit.is_some_and(|l| elapsed + per_pass > l) || stopped {
+                interrupted = true;
+                break;
+            }
+            let errs = film.pixel_rel_errors();
+            let mut sorted = errs.clone();
+            let mid = sorted.len() / 2;
+            let (_, median, _) = sorted.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+            let threshold = *median;
+            let left = budget - taken;
+            let mut chosen = 0u64;
+            let mask: Vec<bool> = errs
+                .iter()
+                .map(|&e| {
+                    let pick = e > 0.0 && e >= threshold && chosen < left;
+                    chosen += u64::from(pick);
+                    pick
+                })
+                .collect();
+            if chosen == 0 {
+                break;
+            }
+            nonfinite += run_pass(scene, opts.seed, total, &mut film, Some(&mask));
+            taken += chosen;
+            adaptive_passes += 1;
+            bar.set_position(taken / pixels.max(1));
+            if let Some(target) = opts.target_error {
+                if film.error_summary().rel_rmse <= target {
+                    reached_target = true;
+                }
+            }
+        }
+        if opts.adaptive {
+            done = (taken / pixels.max(1)) as u32;
+        }
     });
     bar.finish_and_clear();
     if let Some(e) = checkpoint_error {
@@ -292,7 +364,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         film,
         spp: done,
         seconds: start.elapsed().as_secs_f64(),
-        samples: (done - first) as u64 * pixels,
+        samples: taken - first as u64 * pixels,
         nonfinite,
         interrupted,
         stats: crate::stats::totals(),

@@ -54,6 +54,11 @@ pub struct RenderArgs {
     /// albedo there), transmittance (to the background). Path integrator only.
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     pub aov: Vec<String>,
+    /// After a floor of 16 spp everywhere, spend the rest of the budget (spp × pixels samples)
+    /// on the pixels with the highest estimated relative error. The EXR's `brume/spp` is then the
+    /// mean samples per pixel. Slightly biased (see docs/scene-format.md).
+    #[arg(long)]
+    pub adaptive: bool,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
@@ -126,6 +131,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "--aov cannot be combined with --resume (checkpoints hold no AOVs)"
         );
     }
+    anyhow::ensure!(
+        !(args.adaptive && (args.checkpoint.is_some() || args.resume)),
+        "--adaptive cannot be combined with --checkpoint or --resume yet"
+    );
     if let Some(c) = args.checkpoint {
         anyhow::ensure!(
             c.is_finite() && c >= 0.0,
@@ -175,6 +184,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         scene_hash,
         resume,
         aovs: !args.aov.is_empty(),
+        adaptive: args.adaptive,
     };
     let out = render(&scene, &opts)?;
     let (w, h) = (scene.width as usize, scene.height as usize);

@@ -239,6 +239,20 @@ impl Film {
         }
     }
 
+    /// Per pixel, row-major: the estimated relative error² |se|²/(|L|² + 10⁻⁴) (0 with < 2 samples).
+    pub fn pixel_rel_errors(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.pixels.len());
+        for y in 0..self.height {
+            for x in 0..self.width {
+                let (m, _) = self.mean(x, y);
+                let se = self.batch_std_error(x, y);
+                let r = se.length_squared() / (m.length_squared() + 1e-4);
+                out.push(if r.is_finite() { r } else { 0.0 });
+            }
+        }
+        out
+    }
+
     /// Per-channel batch standard errors as f32 planes (R, G, B), row-major.
     pub fn std_error_planes(&self) -> [Vec<f32>; 3] {
         let mut out = [Vec::new(), Vec::new(), Vec::new()];
