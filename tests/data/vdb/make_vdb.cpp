@@ -3,7 +3,7 @@
 // count and a few hundred sampled voxels: active, inactive, tiles at every level, outside points).
 //
 // Build and run from this directory (Debian: libopenvdb-dev):
-//   g++ -O1 -std=c++17 make_vdb.cpp -o /tmp/make_vdb -lopenvdb -ltbb -lImath-3_1 && /tmp/make_vdb
+//   g++ -O1 -std=c++17 make_vdb.cpp -o make_vdb -lopenvdb -ltbb -lImath-3_1 && ./make_vdb
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>
 #include <cmath>
