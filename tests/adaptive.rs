@@ -8,32 +8,6 @@
 mod common;
 use brume::render::{render, RenderOptions};
 
-fn scene() -> brume::scene::Scene {
-    common::scenes::scene(
-        r#"
-        [integrator]
-        type = "path"
-        [camera]
-        type = "perspective"
-        position = [0, 0, 6]
-        look_at = [0, 0, 0]
-        fov = 40
-        [film]
-        resolution = [32, 32]
-        [[light]]
-        type = "directional"
-        direction = [-1, -0.4, -0.5]
-        irradiance = 3.0
-        [[medium]]
-        type = "homogeneous"
-        shape = { type = "sphere", center = [0.3, 0.1, 0], radius = 0.7 }
-        sigma_s = [2.0, 3.0, 4.0]
-        sigma_a = 0.2
-        phase = { type = "hg", g = 0.6 }
-        "#,
-    )
-}
-
 fn true_mse(f: &brume::film::Film, reference: &brume::film::Film) -> f64 {
     let mut s = 0.0;
     for y in 0..f.height {
@@ -47,7 +21,7 @@ fn true_mse(f: &brume::film::Film, reference: &brume::film::Film) -> f64 {
 
 #[test]
 fn adaptive_beats_uniform_at_equal_samples_and_keeps_the_floor_and_budget() {
-    let s = scene();
+    let s = common::scenes::lit_sphere(None);
     let reference = render(
         &s,
         &RenderOptions {

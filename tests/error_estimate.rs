@@ -5,35 +5,6 @@ mod common;
 use brume::render::{render, RenderOptions};
 use brume::scene::Scene;
 
-fn scene() -> Scene {
-    common::scenes::scene(
-        r#"
-        [integrator]
-        type = "path"
-        [camera]
-        type = "perspective"
-        position = [0, 0, 4]
-        look_at = [0, 0, 0]
-        fov = 35
-        [film]
-        resolution = [32, 32]
-        [[light]]
-        type = "directional"
-        direction = [-1, -0.5, -0.6]
-        irradiance = 3.0
-        [[light]]
-        type = "environment"
-        radiance = [0.1, 0.15, 0.25]
-        [[medium]]
-        type = "homogeneous"
-        shape = { type = "sphere", center = [0, 0, 0], radius = 1 }
-        sigma_s = [2.0, 2.5, 3.0]
-        sigma_a = 0.2
-        phase = { type = "hg", g = 0.5 }
-        "#,
-    )
-}
-
 /// (true MSE against the reference minus the reference's own noise, estimated MSE).
 fn mse(scene: &Scene, reference: &brume::film::Film, spp: u32, seed: u64) -> (f64, f64) {
     let f = render(
@@ -62,7 +33,7 @@ fn mse(scene: &Scene, reference: &brume::film::Film, spp: u32, seed: u64) -> (f6
 
 #[test]
 fn estimated_error_matches_the_true_error_and_falls_as_one_over_root_spp() {
-    let s = scene();
+    let s = common::scenes::lit_sphere(Some("[0.1, 0.15, 0.25]"));
     let reference = render(
         &s,
         &RenderOptions {
@@ -91,7 +62,7 @@ fn estimated_error_matches_the_true_error_and_falls_as_one_over_root_spp() {
 
 #[test]
 fn target_error_stops_once_the_estimate_is_met() {
-    let s = scene();
+    let s = common::scenes::lit_sphere(Some("[0.1, 0.15, 0.25]"));
     let opts = RenderOptions {
         spp: 100_000,
         seed: 3,

@@ -2,11 +2,9 @@
 //! translation's conventions (camera fov, lights, grid lookups, errors).
 
 use brume::camera::Camera;
-use brume::film::Film;
 use brume::math::{Rgb, Vec3};
 use brume::medium::Medium;
 use brume::pbrt::parse_str;
-use brume::render::{render, RenderOptions};
 use brume::scene::pbrt::{from_str, translate, PbrtLoaded};
 use brume::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -17,18 +15,8 @@ fn example(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn film(scene: &Scene, spp: u32, seed: u64) -> Film {
-    render(
-        scene,
-        &RenderOptions {
-            spp,
-            seed,
-            ..Default::default()
-        },
-    )
-    .unwrap()
-    .film
-}
+mod common;
+use common::scenes::film;
 
 fn load(text: &str) -> PbrtLoaded {
     match from_str(text, Path::new("scene.pbrt"), false) {

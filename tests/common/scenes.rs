@@ -51,3 +51,35 @@ pub fn assert_close(what: &str, mean: [f64; 3], se: [f64; 3], expect: [f64; 3], 
         );
     }
 }
+
+/// A 32×32 view of a scattering sphere lit by a directional light, with an optional constant
+/// environment (`env`, e.g. `"[0.1, 0.15, 0.25]"`; `None` leaves the background empty).
+pub fn lit_sphere(env: Option<&str>) -> Scene {
+    let env = env
+        .map(|r| format!("[[light]]\ntype = \"environment\"\nradiance = {r}\n"))
+        .unwrap_or_default();
+    scene(&format!(
+        r#"
+        [integrator]
+        type = "path"
+        [camera]
+        type = "perspective"
+        position = [0, 0, 6]
+        look_at = [0, 0, 0]
+        fov = 40
+        [film]
+        resolution = [32, 32]
+        [[light]]
+        type = "directional"
+        direction = [-1, -0.4, -0.5]
+        irradiance = 3.0
+        {env}
+        [[medium]]
+        type = "homogeneous"
+        shape = {{ type = "sphere", center = [0.3, 0.1, 0], radius = 0.7 }}
+        sigma_s = [2.0, 3.0, 4.0]
+        sigma_a = 0.2
+        phase = {{ type = "hg", g = 0.6 }}
+        "#
+    ))
+}
