@@ -1,78 +1,25 @@
 //! An environment light: radiance arriving from infinitely far away in every direction, either
-//! constant or from an equirectangular (latitude–longitude) HDR EXR map, importance-sampled in
-//! proportion to luminance × sin θ.
+//! constant or from an HDR EXR map ([`EnvMap`]: equirectangular or equal-area octahedral),
+//! importance-sampled texel by texel.
 //!
-//! Map convention: +y is up; θ is measured from +y (v = θ/π, top row = up) and the azimuth
-//! φ = atan2(x, −z) (u = ½ + φ/2π, so the image centre looks along −z and u grows towards +x).
-//! Pixels are piecewise constant; the direction pdf is pdf(u, v) / (2π² sin θ).
+//! Equirect convention (the default): +y is up; θ is measured from +y (v = θ/π, top row = up)
+//! and the azimuth φ = atan2(x, −z) (u = ½ + φ/2π, so the image centre looks along −z and u
+//! grows towards +x). Equal-area maps: see [`super::equal_area`] and [`EnvMap`].
 //!
 //! Parameters:
 //! - `radiance` (RGB ≥ 0, default 1): the constant radiance, or the map's multiplier.
 //! - `map` (path to an `.exr`, optional): channels R, G, B (a Y-only map is used as grey).
+//! - `mapping` (`"equirect"` (default) or `"equal_area"`): the map's parameterisation; an
+//!   equal-area map must be square.
 //!
 //! Scene snippets: `[[light]] type = "environment", radiance = 1` and
 //! `[[light]] type = "environment", map = "sky.exr", radiance = 0.5`.
 
+pub use super::env_map::{read_rgb_exr, EnvMap, EnvSample, Mapping};
 use super::LightSample;
-use crate::math::{luminance, Rgb, Vec3};
-use crate::sampler::distribution::Distribution2D;
+use crate::math::{Rgb, Vec3};
 use crate::sampler::warp::{uniform_sphere, UNIFORM_SPHERE_PDF};
 use std::f64::consts::PI;
-
-/// An equirectangular map and its sampling distribution.
-#[derive(Clone, Debug, PartialEq)]
-pub struct EnvMap {
-    pub width: usize,
-    pub height: usize,
-    pub texels: Vec<Rgb>,
-    distribution: Option<Distribution2D>,
-}
-
-impl EnvMap {
-    /// A map from `width × height` texels (row-major, top row = up). Errors on negative or
-    /// non-finite texels.
-    pub fn new(width: usize, height: usize, texels: Vec<Rgb>) -> crate::Result<Self> {
-        if width == 0 || height == 0 || texels.len() != width * height {
-            return Err(crate::Error::Invalid(format!(
-                "environment map: {width}×{height} does not match {} texels",
-                texels.len()
-            )));
-        }
-        if let Some(i) = texels
-            .iter()
-            .position(|t| !(crate::math::is_finite(*t) && t.min_element() >= 0.0))
-        {
-            return Err(crate::Error::Invalid(format!(
-                "environment map texel ({}, {}) is negative or not finite: {:?}",
-                i % width,
-                i / width,
-                texels[i]
-            )));
-        }
-        let weights: Vec<f64> = texels
-            .iter()
-            .enumerate()
-            .map(|(i, t)| {
-                let theta = PI * ((i / width) as f64 + 0.5) / height as f64;
-                luminance(*t).max(0.0) * theta.sin()
-            })
-            .collect();
-        let distribution = Distribution2D::new(width, height, &weights).ok();
-        Ok(EnvMap {
-            width,
-            height,
-            texels,
-            distribution,
-        })
-    }
-
-    #[inline]
-    fn lookup(&self, u: f64, v: f64) -> Rgb {
-        let x = ((u * self.width as f64) as usize).min(self.width - 1);
-        let y = ((v * self.height as f64) as usize).min(self.height - 1);
-        self.texels[y * self.width + x]
-    }
-}
 
 /// The environment light.
 #[derive(Clone, Debug, PartialEq)]
@@ -104,59 +51,34 @@ impl Environment {
     pub fn le(&self, dir: Vec3) -> Rgb {
         match &self.map {
             None => self.radiance,
-            Some(m) => {
-                let (u, v) = dir_to_uv(dir);
-                m.lookup(u, v) * self.radiance
-            }
+            Some(m) => m.lookup(dir) * self.radiance,
         }
     }
 
     #[inline]
     pub fn pdf(&self, dir: Vec3) -> f64 {
-        match self.map.as_ref().and_then(|m| m.distribution.as_ref()) {
-            None if self.map.is_some() => 0.0,
+        match &self.map {
             None => UNIFORM_SPHERE_PDF,
-            Some(d) => {
-                let (u, v) = dir_to_uv(dir);
-                let st = (v * PI).sin();
-                if st <= 0.0 {
-                    0.0
-                } else {
-                    d.pdf((u, v)) / (2.0 * PI * PI * st)
-                }
-            }
+            Some(m) => m.pdf(dir),
         }
     }
 
     #[inline]
     pub fn sample(&self, u: (f64, f64)) -> Option<LightSample> {
-        match &self.map {
-            None => {
-                let wi = uniform_sphere(u.0, u.1);
-                Some(LightSample {
-                    wi,
-                    li: self.radiance,
-                    pdf: UNIFORM_SPHERE_PDF,
-                    dist: f64::INFINITY,
-                    delta: false,
-                })
-            }
+        let (wi, li, pdf) = match &self.map {
+            None => (uniform_sphere(u.0, u.1), self.radiance, UNIFORM_SPHERE_PDF),
             Some(m) => {
-                let s = m.distribution.as_ref()?.sample(u.0, u.1)?;
-                let (uu, vv) = s.uv;
-                let st = (vv * PI).sin();
-                if st <= 0.0 || s.pdf <= 0.0 {
-                    return None;
-                }
-                Some(LightSample {
-                    wi: uv_to_dir(uu, vv),
-                    li: m.lookup(uu, vv) * self.radiance,
-                    pdf: s.pdf / (2.0 * PI * PI * st),
-                    dist: f64::INFINITY,
-                    delta: false,
-                })
+                let s = m.sample(u)?;
+                (s.dir, s.radiance * self.radiance, s.pdf)
             }
-        }
+        };
+        Some(LightSample {
+            wi,
+            li,
+            pdf,
+            dist: f64::INFINITY,
+            delta: false,
+        })
     }
 }
 

@@ -1,5 +1,6 @@
 //! Lights: directional (sun or side light, optional angular radius), point, spot and
-//! environment (constant or an equirectangular HDR map, importance-sampled).
+//! environment (constant or an HDR map, equirectangular or equal-area octahedral,
+//! importance-sampled).
 //!
 //! `sample` returns a direction `wi` from the shading point towards the light, the radiance
 //! (or, for delta lights, the irradiance-like quantity) `li` arriving along it before any
@@ -8,7 +9,9 @@
 //! directional light with an angular radius) answer `le(dir)` and `pdf(dir)` for MIS.
 
 mod directional;
+mod env_map;
 pub mod environment;
+pub mod equal_area;
 mod point;
 mod spot;
 

@@ -127,15 +127,16 @@ pub enum PbrtLight {
     /// Constant environment radiance from every direction.
     InfiniteUniform { radiance: Rgb },
     /// Environment map. pbrt-v4 reads *square, equal-area octahedral* images
-    /// (`EqualAreaSquareToSphere`), in light space with +z up; the pixel RGB times `scale` is
-    /// the radiance. When `illuminance` is given, pbrt-v4 further multiplies by `E_v / k_e` with
-    /// `k_e = Σ_{pixels with w.z > 0} Y(pixel) · w.z · 4π / N` (the image's illuminance on an
-    /// upward-facing patch in light space, `N` pixels, `Y` the luminance): that needs the image,
-    /// so it is left to the consumer.
+    /// (`EqualAreaSquareToSphere`), in light space (`light_to_world`, the CTM at the directive)
+    /// with the image centre at +z; the pixel RGB times `scale` is the radiance. When
+    /// `illuminance` is given the radiance is further multiplied by `E_v / k_e` with `k_e` the
+    /// image's illuminance on an upward-facing (light-space +z) patch: that needs the image, so
+    /// it is left to the consumer. `location` is the directive's `file:line`.
     InfiniteImage {
         filename: PathBuf,
         scale: f64,
         illuminance: Option<f64>,
+        location: String,
         light_to_world: DMat4,
     },
 }

@@ -16,8 +16,10 @@
 //!   distant light gives unit illuminance on a perpendicular patch).
 //! - `infinite` (`L` or `filename`, `scale`, `illuminance`; `portal` is an error): uniform
 //!   `L`: when `illuminance` E > 0, scale ·= E / π (the illuminance of unit uniform radiance on
-//!   an upward-facing patch is π). With `filename`, the resolved path, the scale and the
-//!   illuminance target are recorded ([`PbrtLight::InfiniteImage`]).
+//!   an upward-facing patch is π). With `filename`, the resolved path, the scale, the
+//!   illuminance target, the CTM (light to world) and the directive's location are recorded
+//!   ([`PbrtLight::InfiniteImage`]); the image is read when the scene is translated
+//!   (`scene::pbrt::lights`).
 //!
 //! Positions and directions are mapped to world space by the CTM at the directive. Point and
 //! spot lights take the current *outside* medium.
@@ -135,6 +137,7 @@ impl Parser {
                         filename: self.resolve(loc, &f),
                         scale,
                         illuminance: e_v,
+                        location: loc.to_string(),
                         light_to_world: ctm,
                     },
                 }

@@ -47,22 +47,7 @@ fn phase(p: &PhaseDesc) -> Result<Phase> {
 
 /// Read an equirectangular environment map from an EXR file (R, G, B channels, or Y).
 pub fn load_env_map(path: &Path) -> Result<EnvMap> {
-    let img = crate::film::read_exr(path)?;
-    let n = img.width * img.height;
-    let get = |names: &[&str]| names.iter().find_map(|c| img.channel(c));
-    let texels: Vec<Rgb> = match (get(&["R"]), get(&["G"]), get(&["B"]), get(&["Y"])) {
-        (Some(r), Some(g), Some(b), _) => (0..n)
-            .map(|i| Rgb::new(r[i] as f64, g[i] as f64, b[i] as f64))
-            .collect(),
-        (_, _, _, Some(y)) => (0..n).map(|i| Rgb::splat(y[i] as f64)).collect(),
-        _ => {
-            return Err(Error::format(
-                path,
-                "an environment map needs R, G and B channels (or Y)",
-            ));
-        }
-    };
-    EnvMap::new(img.width, img.height, texels).map_err(|e| Error::format(path, e.to_string()))
+    EnvMap::load(path, Default::default())
 }
 
 /// Load one grid source (paths resolved against the scene file).
@@ -318,11 +303,15 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
                 cone_angle.to_radians(),
                 cone_delta.to_radians(),
             )),
-            LightDesc::Environment { radiance, map } => {
+            LightDesc::Environment {
+                radiance,
+                map,
+                mapping,
+            } => {
                 let map = match map {
                     None => None,
                     Some(p) => Some(
-                        load_env_map(&resolve(file, p))
+                        EnvMap::load(&resolve(file, p), *mapping)
                             .map_err(|e| scene_err(format!("light[{i}].map"), e.to_string()))?,
                     ),
                 };

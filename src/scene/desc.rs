@@ -551,6 +551,9 @@ pub enum LightDesc {
         #[serde(default = "one_rgb")]
         radiance: RgbDesc,
         map: Option<PathBuf>,
+        /// The map's parameterisation: `"equirect"` (default) or `"equal_area"` (square).
+        #[serde(default)]
+        mapping: crate::light::environment::Mapping,
     },
 }
 

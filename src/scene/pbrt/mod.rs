@@ -3,6 +3,7 @@
 //!
 //! - [`camera`]: the camera (fov on the shorter axis, screen window, pbrt's left-handed frame:
 //!   brume's image equals pbrt's, not its mirror);
+//! - [`lights`]: lights, image environment maps included;
 //! - [`media`]: named media over the regions their interfaces enclose, grids with pbrt's sample
 //!   positions;
 //! - [`surfaces`]: diffuse shapes.
@@ -14,24 +15,23 @@
 //! medium emission only at depths below it — and Russian roulette after depth 1 (as pbrt-v4).
 //! Lights: `distant` → directional (travel direction `to − from`, irradiance `scale·L` on a
 //! perpendicular patch), `point` → point (intensity), `spot` → spot (same smoothstep falloff),
-//! uniform `infinite` → constant environment; an image `infinite` light is an error (pbrt-v4
-//! reads equal-area octahedral maps, brume equirectangular ones). Light media are ignored
-//! (brume media are global).
+//! `infinite` → environment (constant, or an equal-area octahedral map, see [`lights`]). Light
+//! media are ignored (brume media are global).
 //!
 //! Strict mode: anything brume can't reproduce is an error naming the file and line. Lenient
 //! mode: it becomes a warning and the construct is dropped (or approximated, as said). Known
 //! approximations are warnings in both modes (the IR's own warnings are passed on first).
 
 pub mod camera;
+pub mod lights;
 pub mod media;
 pub mod surfaces;
 
 use super::Scene;
 use crate::film::ToneSettings;
 use crate::integrator::{Integrator, PathTracer};
-use crate::light::{Directional, Environment, Light, Point, Spot};
 use crate::math::Rgb;
-use crate::pbrt::{PbrtFilter, PbrtLight, PbrtScene};
+use crate::pbrt::{PbrtFilter, PbrtScene};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -77,63 +77,6 @@ impl Issues {
             Err(located(location, message))
         }
     }
-}
-
-fn lights(ir: &PbrtScene, file: &Path, issues: &mut Issues) -> Result<Vec<Light>> {
-    let mut out = Vec::new();
-    let here = file.display().to_string();
-    for l in &ir.lights {
-        match l {
-            PbrtLight::Distant {
-                direction,
-                radiance,
-            } => out.push(Light::Directional(Directional::new(
-                -*direction,
-                *radiance,
-                0.0,
-            ))),
-            PbrtLight::Point {
-                position,
-                intensity,
-                ..
-            } => out.push(Light::Point(Point {
-                position: *position,
-                intensity: *intensity,
-            })),
-            PbrtLight::Spot {
-                position,
-                axis,
-                intensity,
-                cos_falloff_start,
-                cos_falloff_end,
-                ..
-            } => {
-                let cone = cos_falloff_end.clamp(-1.0, 1.0).acos();
-                let start = cos_falloff_start.clamp(-1.0, 1.0).acos();
-                out.push(Light::Spot(Spot::new(
-                    *position,
-                    *position + *axis,
-                    *intensity,
-                    cone,
-                    (cone - start).max(0.0),
-                )))
-            }
-            PbrtLight::InfiniteUniform { radiance } => {
-                out.push(Light::Environment(Environment {
-                    radiance: *radiance,
-                    map: None,
-                }))
-            }
-            PbrtLight::InfiniteImage { filename, .. } => issues.unsupported(
-                &here,
-                format!(
-                    "LightSource \"infinite\" with image {}: pbrt-v4 maps are equal-area octahedral, brume's are equirectangular; not supported",
-                    filename.display()
-                ),
-            )?,
-        }
-    }
-    Ok(out)
 }
 
 /// Translate a parsed pbrt-v4 scene read from `file`.
@@ -184,7 +127,7 @@ pub fn translate(ir: &PbrtScene, file: &Path, lenient: bool) -> Result<PbrtLoade
             "{here}: volpath \"regularize\" is ignored (brume does not regularise)"
         ));
     }
-    let lights = lights(ir, file, &mut issues)?;
+    let lights = lights::lights(ir, &mut issues)?;
     let media = media::media(ir, &mut issues)?;
     let surfaces = surfaces::surfaces(ir, &mut issues)?;
     let name = file
