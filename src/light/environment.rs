@@ -31,7 +31,8 @@ pub struct Environment {
 /// Direction → (u, v).
 #[inline]
 pub fn dir_to_uv(d: Vec3) -> (f64, f64) {
-    let theta = d.y.clamp(-1.0, 1.0).acos();
+    // atan2 rather than acos(y): accurate near the poles too.
+    let theta = (d.x * d.x + d.z * d.z).sqrt().atan2(d.y);
     let phi = d.x.atan2(-d.z);
     let u = (0.5 + phi / (2.0 * PI)).rem_euclid(1.0);
     (u, theta / PI)
