@@ -103,15 +103,16 @@ fn illuminance_sets_the_irradiance_of_an_upward_patch() {
     )
     .unwrap();
     assert!(
-        l.warnings.iter().any(|w| w.contains("twice as bright")),
+        l.warnings.iter().any(|w| w.contains("twice the requested value")),
         "{:?}",
         l.warnings
     );
-    // The normalisation is pbrt-v4's midpoint sum over texel centres, so the map's true
-    // illuminance is 5 up to that sum's quadrature error: check both.
+    // The normalisation is pbrt-v4's midpoint sum over texel centres with 2π/N² per texel
+    // (half the solid angle), so the map's true illuminance is 2 × 5 up to that sum's
+    // quadrature error: check both.
     let truth = quadrature(env(&l), Vec3::Z);
     assert!(
-        (truth.x / 5.0 - 1.0).abs() < 0.02,
+        (truth.x / 10.0 - 1.0).abs() < 0.02,
         "map illuminance {truth}"
     );
     let (m, se) = irradiance(&l, Vec3::Z, 40_000, 1);

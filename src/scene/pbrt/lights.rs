@@ -13,12 +13,12 @@
 //!   `normalize(M⁻¹ ω)` (nearest texel, as pbrt-v4's `LookupNearest`). Negative texels are
 //!   clamped to zero (pbrt-v4's `ClampZero`); infinite or NaN texels are an error. Radiance =
 //!   `scale` × texel RGB (an RGB illuminant spectrum normalised to 1 nit is the RGB itself).
-//! - `illuminance` E > 0 with an image: the radiance is multiplied by `E / k_e` with
-//!   `k_e = Σ_{texels, w.z > 0} Y(texel) · w.z · 4π/N²` (texel centres `w`, `Y` the Rec.709
-//!   luminance of the unclamped RGB): the map's illuminance on an upward-facing light-space
-//!   patch, so that patch receives exactly E. pbrt-v4's `lights.cpp` weighs each texel by
-//!   `2π/N²` instead — every texel subtends `4π/N²` — and so renders such a sky twice as
-//!   bright as its `illuminance` says; brume follows the definition and says so in a warning.
+//! - `illuminance` E > 0 with an image: the radiance is multiplied by `E / k_e`, where `k_e` is
+//!   computed exactly as pbrt-v4 does, `Σ_{texels, w.z > 0} Y(texel) · w.z · 2π/N²` (texel
+//!   centres `w`, `Y` the Rec.709 luminance of the unclamped RGB), so a `.pbrt` file renders the
+//!   same image in both renderers. Every texel subtends `4π/N²`, so that `k_e` is half the map's
+//!   true illuminance on an upward light-space patch and the patch receives 2·E, in pbrt-v4 and
+//!   in brume alike; a warning says so (write `illuminance` 2× smaller, or use `scale`, to get E).
 //!   A map that is black over the upper hemisphere cannot meet a target: an error.
 
 use super::{located, Issues};
@@ -140,9 +140,11 @@ fn image_light(
                 ),
             ));
         }
-        k *= e / k_e;
+        // pbrt-v4 weighs each texel by 2π/N², half its solid angle: reproduce its image.
+        k *= e / (0.5 * k_e);
         issues.warn(format!(
-            "{location}: {what}: \"illuminance\" {e}: brume scales the map so an upward patch receives {e}; pbrt-v4 weighs texels by 2π/N² instead of 4π/N² and renders it twice as bright"
+            "{location}: {what}: \"illuminance\" {e}: like pbrt-v4 (which weighs texels by 2π/N², half their solid angle), an upward patch receives {}, twice the requested value",
+            2.0 * e
         ));
     }
     let texels = texels.into_iter().map(|t| t.max(Rgb::ZERO)).collect();
