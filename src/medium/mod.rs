@@ -6,13 +6,17 @@
 //! a ray. Every tracking estimator (`crate::tracking`) is written once over it. Where media
 //! overlap, their coefficients add.
 
+mod cloud;
 mod grid;
 mod height_fog;
 mod homogeneous;
+mod rgb_grid;
 
+pub use cloud::CloudMedium;
 pub use grid::{BlackbodyTable, GridEmission, GridMedium};
 pub use height_fog::HeightFog;
 pub use homogeneous::Homogeneous;
+pub use rgb_grid::{Channel, ClipBox, RgbEmission, RgbGridMedium};
 
 use crate::math::{Ray, Rgb, Vec3};
 use crate::phase::Phase;
@@ -68,6 +72,8 @@ pub enum Medium {
     Homogeneous(Homogeneous),
     HeightFog(HeightFog),
     Grid(GridMedium),
+    RgbGrid(RgbGridMedium),
+    Cloud(CloudMedium),
 }
 
 impl Medium {
@@ -77,6 +83,7 @@ impl Medium {
         match self {
             Medium::Homogeneous(m) => m.span(ray, tmin, tmax),
             Medium::HeightFog(_) | Medium::Grid(_) => None,
+            Medium::RgbGrid(_) | Medium::Cloud(_) => None,
         }
     }
 
@@ -87,6 +94,8 @@ impl Medium {
             Medium::Homogeneous(m) => m.properties(p),
             Medium::HeightFog(m) => m.properties(p),
             Medium::Grid(m) => m.properties(p),
+            Medium::RgbGrid(m) => m.properties(p),
+            Medium::Cloud(m) => m.properties(p),
         }
     }
 
@@ -97,6 +106,8 @@ impl Medium {
             Medium::Homogeneous(m) => m.majorants(ray, tmin, tmax, out),
             Medium::HeightFog(m) => m.majorants(ray, tmin, tmax, out),
             Medium::Grid(m) => m.majorants(ray, tmin, tmax, out),
+            Medium::RgbGrid(m) => m.majorants(ray, tmin, tmax, out),
+            Medium::Cloud(m) => m.majorants(ray, tmin, tmax, out),
         }
     }
 
@@ -107,6 +118,7 @@ impl Medium {
             Medium::Homogeneous(m) => Some(m.optical_depth(ray, t0, t1)),
             Medium::HeightFog(m) => Some(m.optical_depth(ray, t0, t1)),
             Medium::Grid(_) => None,
+            Medium::RgbGrid(_) | Medium::Cloud(_) => None,
         }
     }
 
@@ -116,6 +128,7 @@ impl Medium {
         match self {
             Medium::Grid(m) => m.density.gradient_world(p) * m.sigma_t_scale(),
             Medium::Homogeneous(_) | Medium::HeightFog(_) => Vec3::ZERO,
+            Medium::RgbGrid(_) | Medium::Cloud(_) => Vec3::ZERO,
         }
     }
 
@@ -127,6 +140,8 @@ impl Medium {
             }
             Medium::HeightFog(_) => false,
             Medium::Grid(m) => m.emits(),
+            Medium::RgbGrid(m) => m.emits(),
+            Medium::Cloud(_) => false,
         }
     }
 }
