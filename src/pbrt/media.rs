@@ -11,7 +11,9 @@
 //!   `temperaturescale` (1), `Lescale`; `Le` together with `temperature` is an error;
 //! - `rgbgrid`: `sigma_a` and/or `sigma_s` (nx·ny·nz RGB each), `Le` (nx·ny·nz RGB, needs
 //!   `sigma_a`), `Lescale` (1), `nx`, `ny`, `nz`, `p0`, `p1`;
-//! - `cloud`: `density` (1), `wispiness` (1), `frequency` (5), `p0`, `p1`;
+//! - `rgbgrid` arrays must hold whole rgb triples, finite and ≥ 0;
+//! - `cloud`: `density` (1), `wispiness` (1), `frequency` (5), `p0`, `p1`, `sigma_a`,
+//!   `sigma_s`, `g` — no `scale` (pbrt-v4's `CloudMedium::Create` reads none);
 //! - `nanovdb`: `filename` (resolved path recorded), `Lescale` (1), `temperatureoffset` /
 //!   `temperaturecutoff` (0), `temperaturescale` (1).
 
@@ -105,8 +107,28 @@ fn rgb_grid(ps: &ParamSet, name: &str, want: usize) -> Result<Option<Vec<[f32; 3
             p.ty.name()
         )));
     }
+    if v.len() % 3 != 0 {
+        return Err(p.loc.error(format!(
+            "{}: `{name}` has {} numbers, not a whole number of rgb triples",
+            ps.owner,
+            v.len()
+        )));
+    }
     if v.len() / 3 != want {
         return Err(count_error(ps, name, v.len() / 3, want));
+    }
+    if let Some((i, x)) = v
+        .iter()
+        .enumerate()
+        .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
+    {
+        return Err(p.loc.error(format!(
+            "{}: `{name}` value {} (voxel {}, channel {}) is {x}; values must be finite and >= 0",
+            ps.owner,
+            i,
+            i / 3,
+            ["r", "g", "b"][i % 3]
+        )));
     }
     Ok(Some(
         v.chunks_exact(3)
@@ -228,7 +250,8 @@ impl Parser {
                     frequency: ps.float("frequency", 5.0)?,
                     sigma_a: sigma(&ps, "sigma_a")?,
                     sigma_s: sigma(&ps, "sigma_s")?,
-                    scale: ps.float("scale", 1.0)?,
+                    // pbrt-v4's cloud reads no `scale` (an unused parameter if given).
+                    scale: 1.0,
                     g: g_param(&ps)?,
                 }
             }

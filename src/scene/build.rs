@@ -283,6 +283,9 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
                 sigma_s: Rgb::from(*sigma_s),
                 phase: ph(p)?,
             }),
+            MediumDesc::RgbGrid { .. } | MediumDesc::PbrtCloud { .. } => {
+                build_pbrt_medium(i, m, ph(m_phase(m))?, &mut get_grid, file)?
+            }
         });
     }
     let integrator = build_viz(&d, viz_desc, integrator, &media, file, &mut get_grid)?;
@@ -390,6 +393,105 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
             tonemap: d.film.tonemap,
         },
     })
+}
+
+/// The phase description of the media built by [`build_pbrt_medium`].
+fn m_phase(m: &MediumDesc) -> &PhaseDesc {
+    match m {
+        MediumDesc::Homogeneous { phase, .. }
+        | MediumDesc::Grid { phase, .. }
+        | MediumDesc::HeightFog { phase, .. }
+        | MediumDesc::RgbGrid { phase, .. }
+        | MediumDesc::PbrtCloud { phase, .. } => phase,
+    }
+}
+
+/// `rgb_grid` and `pbrt_cloud` media (the pbrt-v4 kinds).
+fn build_pbrt_medium(
+    i: usize,
+    m: &MediumDesc,
+    ph: Phase,
+    get_grid: &mut impl FnMut(&str, String) -> Result<Arc<Grid>>,
+    file: &Path,
+) -> Result<Medium> {
+    use crate::medium::{Channel, CloudMedium, RgbEmission, RgbGridMedium};
+    let err = |key: &str, e: Error| Error::Scene {
+        file: file.to_path_buf(),
+        line: None,
+        key: format!("medium[{i}].{key}"),
+        message: e.to_string(),
+    };
+    match m {
+        MediumDesc::RgbGrid {
+            sigma_a,
+            sigma_s,
+            scale,
+            emission,
+            majorant,
+            ..
+        } => {
+            let mut grids3 = |names: &[String; 3], key: &str| -> Result<[Arc<Grid>; 3]> {
+                Ok([
+                    get_grid(&names[0], format!("medium[{i}].{key}"))?,
+                    get_grid(&names[1], format!("medium[{i}].{key}"))?,
+                    get_grid(&names[2], format!("medium[{i}].{key}"))?,
+                ])
+            };
+            let mut channels = |names: &Option<[String; 3]>, key: &str| -> Result<[Channel; 3]> {
+                Ok(match names {
+                    None => std::array::from_fn(|_| Channel::Constant(0.0)),
+                    Some(n) => grids3(n, key)?.map(|g| Channel::grid(g, *majorant)),
+                })
+            };
+            let sa = channels(sigma_a, "sigma_a")?;
+            let ss = channels(sigma_s, "sigma_s")?;
+            let emission = match emission {
+                None => None,
+                Some(e) => Some(RgbEmission {
+                    grids: grids3(&e.grids, "emission.grids")?,
+                    scale: Rgb::from(e.scale),
+                }),
+            };
+            RgbGridMedium::new(sa, ss, *scale, emission, ph, None)
+                .map(Medium::RgbGrid)
+                .map_err(|e| err("type", e))
+        }
+        MediumDesc::PbrtCloud {
+            p0,
+            p1,
+            density,
+            wispiness,
+            frequency,
+            sigma_a,
+            sigma_s,
+            translate,
+            stretch,
+            ..
+        } => {
+            let to_world = glam::DAffine3::from_scale_rotation_translation(
+                v3(*stretch),
+                glam::DQuat::IDENTITY,
+                v3(*translate),
+            );
+            CloudMedium::new(
+                v3(*p0),
+                v3(*p1),
+                *density,
+                *wispiness,
+                *frequency,
+                Rgb::from(*sigma_a),
+                Rgb::from(*sigma_s),
+                ph,
+                to_world,
+            )
+            .map(Medium::Cloud)
+            .map_err(|e| err("type", e))
+        }
+        _ => Err(err(
+            "type",
+            Error::Invalid("not an rgb_grid or pbrt_cloud medium".into()),
+        )),
+    }
 }
 
 fn shading_of(s: &Option<ShadingDesc>) -> Option<crate::integrator::Shading> {

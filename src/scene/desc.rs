@@ -411,10 +411,58 @@ pub enum MediumDesc {
         #[serde(default)]
         phase: PhaseDesc,
     },
+    /// Per-voxel RGB σa, σs (three grids each, `[r, g, b]`), optional RGB emission grids.
+    RgbGrid {
+        sigma_a: Option<[String; 3]>,
+        sigma_s: Option<[String; 3]>,
+        #[serde(default = "one")]
+        scale: f64,
+        emission: Option<RgbEmissionDesc>,
+        #[serde(default)]
+        phase: PhaseDesc,
+        #[serde(default)]
+        majorant: crate::majorant::RangeParams,
+    },
+    /// pbrt-v4's procedural cloud in the box `[p0, p1]`, placed by `p ↦ stretch ⊙ p + translate`.
+    PbrtCloud {
+        #[serde(default)]
+        p0: [f64; 3],
+        #[serde(default = "ones3")]
+        p1: [f64; 3],
+        #[serde(default = "one")]
+        density: f64,
+        #[serde(default = "one")]
+        wispiness: f64,
+        #[serde(default = "five")]
+        frequency: f64,
+        #[serde(default = "one_rgb")]
+        sigma_a: RgbDesc,
+        #[serde(default = "one_rgb")]
+        sigma_s: RgbDesc,
+        #[serde(default)]
+        phase: PhaseDesc,
+        #[serde(default)]
+        translate: [f64; 3],
+        #[serde(default = "ones3")]
+        stretch: [f64; 3],
+    },
+}
+
+/// Emission of an `rgb_grid` medium: Le = scale ⊙ (r, g, b) grids.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RgbEmissionDesc {
+    pub grids: [String; 3],
+    #[serde(default = "one_rgb")]
+    pub scale: RgbDesc,
 }
 
 fn one() -> f64 {
     1.0
+}
+
+fn five() -> f64 {
+    5.0
 }
 
 /// A named grid source.

@@ -312,6 +312,87 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                     ));
                 }
             }
+            MediumDesc::RgbGrid {
+                sigma_a,
+                sigma_s,
+                scale,
+                emission,
+                phase,
+                majorant,
+            } => {
+                if sigma_a.is_none() && sigma_s.is_none() {
+                    return Err(problem(
+                        format!("{k}.type"),
+                        "rgb_grid needs sigma_a and/or sigma_s (three grid names each)",
+                    ));
+                }
+                for (key, names) in [("sigma_a", sigma_a), ("sigma_s", sigma_s)] {
+                    for n in names.iter().flatten() {
+                        grid_name(d, &format!("{k}.{key}"), n)?;
+                    }
+                }
+                if !(scale.is_finite() && *scale >= 0.0) {
+                    return Err(problem(
+                        format!("{k}.scale"),
+                        format!("must be finite and ≥ 0, got {scale}"),
+                    ));
+                }
+                if let Some(e) = emission {
+                    for n in &e.grids {
+                        grid_name(d, &format!("{k}.emission.grids"), n)?;
+                    }
+                    non_negative_rgb(&format!("{k}.emission.scale"), &e.scale)?;
+                }
+                validate_phase(&format!("{k}.phase"), phase)?;
+                if !(majorant.tight.is_finite()
+                    && majorant.tight >= 0.0
+                    && majorant.merge.is_finite()
+                    && majorant.merge >= 0.0)
+                {
+                    return Err(problem(
+                        format!("{k}.majorant"),
+                        "tight and merge must be finite and ≥ 0",
+                    ));
+                }
+            }
+            MediumDesc::PbrtCloud {
+                p0,
+                p1,
+                density,
+                wispiness,
+                frequency,
+                sigma_a,
+                sigma_s,
+                phase,
+                translate,
+                stretch,
+            } => {
+                let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+                if !(finite(p0) && finite(p1) && (0..3).all(|a| p0[a] < p1[a])) {
+                    return Err(problem(
+                        format!("{k}.p1"),
+                        "p0 and p1 must be finite with p0 < p1 componentwise",
+                    ));
+                }
+                for (key, v) in [
+                    ("density", density),
+                    ("wispiness", wispiness),
+                    ("frequency", frequency),
+                ] {
+                    if !v.is_finite() {
+                        return Err(problem(format!("{k}.{key}"), "must be finite"));
+                    }
+                }
+                non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
+                non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
+                validate_phase(&format!("{k}.phase"), phase)?;
+                if !finite(translate) {
+                    return Err(problem(format!("{k}.translate"), "must be finite"));
+                }
+                if !stretch.iter().all(|x| x.is_finite() && *x > 0.0) {
+                    return Err(problem(format!("{k}.stretch"), "must be finite and > 0"));
+                }
+            }
         }
     }
     if let IntegratorDesc::Path {

@@ -23,14 +23,29 @@
 //!   emission grid likewise. A temperature grid maps to brume's normalised blackbody with
 //!   pbrt's 100 K cutoff, but with a *constant* scale (the tent or per-voxel `Lescale` factor
 //!   is dropped, with a warning);
-//! - `rgbgrid`, `cloud`, `nanovdb`: errors (brume has no RGB grids or pbrt's cloud noise;
-//!   NanoVDB files should be converted to `.vdb`).
+//! - `rgbgrid`: a brume [`RgbGridMedium`] of up to nine scalar grids (σa, σs, Le per channel)
+//!   placed like `uniformgrid` (sample `(i, j, k)` at `p0 + (p1 − p0)·((i, j, k) + ½)/n`, zero
+//!   outside the samples, trilinear in between: pbrt's `SampledGrid::Lookup`), and clipped
+//!   exactly to `[p0, p1]` (index box `[−½, n − ½]³`), so unlike `uniformgrid` there is no shell
+//!   outside the box. σ = `scale`·rgb (pbrt's `RGBUnboundedSpectrum` reproduces its RGB); an
+//!   absent `sigma_a` or `sigma_s` is the constant 1·`scale` inside the box, as in pbrt-v4.
+//!   `Le` is an `RGBIlluminantSpectrum` that pbrt-v4 does *not* divide by its photometric
+//!   value (unlike `homogeneous`/`uniformgrid`), so its `cie1931` sensor records
+//!   `Lescale·CIE_Y_integral·rgb` ≈ 106.857·`Lescale`·rgb: brume uses that radiance; no emission
+//!   when `Lescale` ≤ 0. Majorants: per-channel brick ranges of each grid, summed per channel.
+//! - `cloud`: a brume [`CloudMedium`] — pbrt-v4's noise density evaluated at every lookup, in the
+//!   box `[p0, p1]` of medium space (the region shapes are not used); σ = density·rgb (pbrt's
+//!   cloud reads no `scale`, so `scale` is reported as an unused parameter).
+//! - `nanovdb`: an error (convert NanoVDB files to `.vdb`).
 
 use super::{located, Issues};
 use crate::grid::{Grid, Transform};
 use crate::majorant::RangeParams;
 use crate::math::{Aabb, Rgb, Vec3};
-use crate::medium::{BlackbodyTable, Coefficients, GridEmission, GridMedium, Homogeneous, Medium};
+use crate::medium::{
+    BlackbodyTable, Channel, ClipBox, CloudMedium, Coefficients, GridEmission, GridMedium,
+    Homogeneous, Medium, RgbEmission, RgbGridMedium,
+};
 use crate::pbrt::{GridDims, LeScale, PbrtGeometry, PbrtMedium, PbrtMediumKind, PbrtScene};
 use crate::phase::{Hg, Isotropic, Phase};
 use crate::shape::{Cuboid, Shape, Sphere};
@@ -40,6 +55,11 @@ use std::sync::Arc;
 
 /// pbrt-v4's emission cutoff for blackbody media (kelvin).
 const BLACKBODY_CUTOFF: f64 = 100.0;
+
+/// pbrt-v4's `CIE_Y_integral`: the luminance ∫ȳ·D65 of its colour space's (normalised) D65, which
+/// its `cie1931` sensor (imaging ratio 1) records for an un-normalised `RGBIlluminantSpectrum`
+/// of RGB (1, 1, 1).
+pub const PBRT_CIE_Y_INTEGRAL: f64 = 106.856895;
 
 fn phase(g: f64, loc: &str) -> Result<Phase> {
     if g == 0.0 {
@@ -337,19 +357,84 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
                 phase(*g, loc)?,
             ))])
         }
-        PbrtMediumKind::RgbGrid { .. } => {
-            issues.unsupported(
-                loc,
-                format!("medium \"{name}\": \"rgbgrid\" media are not supported (brume grids are scalar); use \"uniformgrid\""),
-            )?;
-            Ok(Vec::new())
+        PbrtMediumKind::RgbGrid {
+            dims,
+            sigma_a,
+            sigma_s,
+            le,
+            le_scale,
+            scale,
+            g,
+        } => {
+            regions(ir, name)?;
+            let n = [dims.nx, dims.ny, dims.nz];
+            let t = grid_transform(dims, n, &m.medium_to_world, loc)?;
+            let channel_grids = |v: &[[f32; 3]], what: &str| -> Result<[Arc<Grid>; 3]> {
+                let mut out = Vec::with_capacity(3);
+                for (c, cn) in ["r", "g", "b"].iter().enumerate() {
+                    let data: Vec<f32> = v.iter().map(|x| x[c]).collect();
+                    out.push(dense(&format!("{name}.{what}.{cn}"), n, &data, t, loc)?);
+                }
+                out.try_into()
+                    .map_err(|_| located(loc, "internal: three channels expected"))
+            };
+            // pbrt-v4: an absent σ grid is the constant 1 (times `scale`) inside [p0, p1].
+            let channels = |v: &Option<Vec<[f32; 3]>>, what: &str| -> Result<[Channel; 3]> {
+                Ok(match v {
+                    None => std::array::from_fn(|_| Channel::Constant(1.0)),
+                    Some(v) => {
+                        channel_grids(v, what)?.map(|g| Channel::grid(g, RangeParams::default()))
+                    }
+                })
+            };
+            let emission = match le {
+                Some(v) if *le_scale > 0.0 => Some(RgbEmission {
+                    grids: channel_grids(v, "Le")?,
+                    scale: Rgb::splat(*le_scale * PBRT_CIE_Y_INTEGRAL),
+                }),
+                _ => None,
+            };
+            let clip = ClipBox {
+                transform: t,
+                lo: Vec3::splat(-0.5),
+                hi: Vec3::new(n[0] as f64, n[1] as f64, n[2] as f64) - 0.5,
+            };
+            let medium = RgbGridMedium::new(
+                channels(sigma_a, "sigma_a")?,
+                channels(sigma_s, "sigma_s")?,
+                *scale,
+                emission,
+                phase(*g, loc)?,
+                Some(clip),
+            )
+            .map_err(|e| located(loc, format!("medium \"{name}\": {e}")))?;
+            Ok(vec![Medium::RgbGrid(medium)])
         }
-        PbrtMediumKind::Cloud { .. } => {
-            issues.unsupported(
-                loc,
-                format!("medium \"{name}\": \"cloud\" media (pbrt-v4's procedural noise) are not supported; bake it to a \"uniformgrid\""),
-            )?;
-            Ok(Vec::new())
+        PbrtMediumKind::Cloud {
+            p0,
+            p1,
+            density,
+            wispiness,
+            frequency,
+            sigma_a,
+            sigma_s,
+            scale: _,
+            g,
+        } => {
+            regions(ir, name)?;
+            let medium = CloudMedium::new(
+                *p0,
+                *p1,
+                *density,
+                *wispiness,
+                *frequency,
+                *sigma_a,
+                *sigma_s,
+                phase(*g, loc)?,
+                affine(&m.medium_to_world, loc)?,
+            )
+            .map_err(|e| located(loc, format!("medium \"{name}\": {e}")))?;
+            Ok(vec![Medium::Cloud(medium)])
         }
         PbrtMediumKind::NanoVdb { .. } => {
             issues.unsupported(
