@@ -335,9 +335,9 @@ fn unsupported_constructs_name_file_and_line() {
         "{e}"
     );
     let e = fails(&format!(
-        "{head}\nMakeNamedMedium \"c\" \"string type\" \"cloud\"\n"
+        "{head}\nMakeNamedMedium \"c\" \"string type\" \"fancy\"\n"
     ));
-    assert!(e.contains("scene.pbrt:7") && e.contains("cloud"), "{e}");
+    assert!(e.contains("scene.pbrt:7") && e.contains("fancy"), "{e}");
     // A tetrahedron bounding a medium is not a box.
     let e = fails(&format!(
         "{head}MakeNamedMedium \"m\" \"string type\" \"homogeneous\"\nMediumInterface \"m\" \"\"\n\n\
@@ -359,7 +359,7 @@ fn unsupported_constructs_name_file_and_line() {
     );
     // Lenient mode: a warning, and the medium is dropped.
     let l = from_str(
-        &format!("{head}\nMakeNamedMedium \"c\" \"string type\" \"cloud\"\n"),
+        &format!("{head}\nMakeNamedMedium \"c\" \"string type\" \"nanovdb\" \"string filename\" \"c.nvdb\"\n"),
         Path::new("scene.pbrt"),
         true,
     )
@@ -368,7 +368,7 @@ fn unsupported_constructs_name_file_and_line() {
     assert!(
         l.warnings
             .iter()
-            .any(|w| w.starts_with("scene.pbrt:7:") && w.contains("cloud")),
+            .any(|w| w.starts_with("scene.pbrt:7:") && w.contains("NanoVDB")),
         "{:?}",
         l.warnings
     );

@@ -107,13 +107,6 @@ fn rgb_grid(ps: &ParamSet, name: &str, want: usize) -> Result<Option<Vec<[f32; 3
             p.ty.name()
         )));
     }
-    if v.len() % 3 != 0 {
-        return Err(p.loc.error(format!(
-            "{}: `{name}` has {} numbers, not a whole number of rgb triples",
-            ps.owner,
-            v.len()
-        )));
-    }
     if v.len() / 3 != want {
         return Err(count_error(ps, name, v.len() / 3, want));
     }
