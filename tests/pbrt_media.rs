@@ -679,6 +679,17 @@ fn cloud_density_respects_its_majorant_and_looks_like_a_cloud() {
         sum_low += c.density_medium(c.p0 + (c.p1 - c.p0) * u);
     }
     assert!(sum_low / 2000.0 >= 0.5, "{}", sum_low / 2000.0);
+    // Zero outside [p0, p1] (world box [-2, 2] × [-1, 1.4] × [-2, 2]), though the formula is not.
+    let mut outside = 0;
+    while outside < 2000 {
+        let pw = (uniform3(&mut r) * 2.0 - 1.0) * 3.0;
+        let pm = (pw - Vec3::new(0.0, -1.0, 0.0)) / 2.0;
+        if pm.cmpge(c.p0).all() && pm.cmple(c.p1).all() {
+            continue;
+        }
+        assert_eq!(media[0].properties(pw).sigma_s, Rgb::ZERO, "{pw}");
+        outside += 1;
+    }
     eprintln!("cloud: mean density above y=½ {mean_top:.3}, {partial}/{n_top} partial");
     // Ray majorants bound σt along random rays.
     let (mut checked, mut hits) = (0, 0);

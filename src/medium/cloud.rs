@@ -10,9 +10,12 @@
 //!
 //! σa = d·sigma_a and σs = d·sigma_s (pbrt's cloud has no `scale`), no emission.
 //!
-//! Majorant: pbrt bounds d by 1 (`σmaj = σt`). brume uses the same bound refined by height: with
-//! |N| ≤ 2 (a trilinear blend, with weights in [0, 1], of gradient dot products |±u ± v| ≤ 2),
-//! |f| ≤ 2·(1 − 2⁻⁵), so over a ray piece whose `p_y` lies in `[y0, y1]`,
+//! Majorant: pbrt bounds d by 1 (`σmaj = σt`). brume uses the same bound refined by height, from
+//! |N| ≤ 3/2: N is a blend of the corners' gradient terms with weights `w_c ≥ 0` summing to 1,
+//! each term is `±u ± v` for two components of the corner offset `o_c`, so
+//! `|N| ≤ Σ_c w_c |o_c|₁ = Σ_axes g(t)` with `g(t) = (1 − s(t))·t + s(t)·(1 − t)` and `s` the fade;
+//! `g(t) − ½ = (t − ½)(1 − 2s(t)) ≤ 0` because `s` is increasing with `s(½) = ½`, so `|N| ≤ 3/2`.
+//! Hence |f| ≤ (3/2)·(1 − 2⁻⁵), and over a ray piece whose `p_y` lies in `[y0, y1]`,
 //! `d ≤ min(1, min(1, 4.5·|density|·|f|max·max|1 − y|) + 2·max(0, ½ − y0))` and
 //! `d ≥ min(1, 2·max(0, ½ − y1))`. One segment per ray (the box interval).
 //!
@@ -57,7 +60,7 @@ const PERM: [u8; 256] = [
 ];
 
 /// A proven bound on |N| (see the module docs).
-pub const NOISE_BOUND: f64 = 2.0;
+pub const NOISE_BOUND: f64 = 1.5;
 /// Σ of the five octave weights ½ … 1/32.
 const OCTAVE_WEIGHT_SUM: f64 = 1.0 - 1.0 / 32.0;
 
