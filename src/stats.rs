@@ -1,19 +1,29 @@
 //! Cheap per-thread counters of the work estimators do (density lookups, tentative collisions,
-//! σt/σmaj at tentative collisions), flushed into global totals once per tile.
+//! σt/σmaj at tentative collisions) and of majorant violations (tentative collisions where σt
+//! exceeds the majorant by more than [`VIOLATION_EPS`] relative), flushed into global totals
+//! once per tile.
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Relative slack before σt > σmaj counts as a violation (covers f32 rounding of interpolants).
+pub const VIOLATION_EPS: f64 = 1e-5;
 
 thread_local! {
     static LOOKUPS: Cell<u64> = const { Cell::new(0) };
     static COLLISIONS: Cell<u64> = const { Cell::new(0) };
     static RATIO_SUM: Cell<f64> = const { Cell::new(0.0) };
+    static VIOLATIONS: Cell<u64> = const { Cell::new(0) };
+    static WORST: Cell<f64> = const { Cell::new(0.0) };
 }
 
 static TOTAL_LOOKUPS: AtomicU64 = AtomicU64::new(0);
 static TOTAL_COLLISIONS: AtomicU64 = AtomicU64::new(0);
 /// σt/σmaj summed, in units of 1e-6 (fixed point, so it can be an atomic integer).
 static TOTAL_RATIO_MICRO: AtomicU64 = AtomicU64::new(0);
+static TOTAL_VIOLATIONS: AtomicU64 = AtomicU64::new(0);
+/// Bits of the largest σt/σmaj seen at a violation (non-negative f64s order like their bits).
+static TOTAL_WORST_BITS: AtomicU64 = AtomicU64::new(0);
 
 /// Count one medium property lookup.
 #[inline]
@@ -28,14 +38,35 @@ pub fn count_collision(ratio: f64) {
     RATIO_SUM.with(|c| c.set(c.get() + ratio));
 }
 
+/// Count a tentative collision where σt exceeds the majorant: `ratio` = σt/σmaj (> 1, or +∞
+/// when σmaj = 0).
+#[inline]
+pub fn count_violation(ratio: f64) {
+    VIOLATIONS.with(|c| c.set(c.get() + 1));
+    let r = if ratio.is_nan() { f64::INFINITY } else { ratio };
+    WORST.with(|c| c.set(c.get().max(r)));
+}
+
+/// Whether `sigma_t` exceeds `sigma_maj` beyond the rounding slack.
+#[inline(always)]
+pub fn is_violation(sigma_t: f64, sigma_maj: f64) -> bool {
+    sigma_t > sigma_maj * (1.0 + VIOLATION_EPS)
+}
+
 /// Move this thread's counts into the global totals.
 pub fn flush() {
     let l = LOOKUPS.with(|c| c.replace(0));
     let n = COLLISIONS.with(|c| c.replace(0));
     let r = RATIO_SUM.with(|c| c.replace(0.0));
+    let v = VIOLATIONS.with(|c| c.replace(0));
+    let w = WORST.with(|c| c.replace(0.0));
     TOTAL_LOOKUPS.fetch_add(l, Ordering::Relaxed);
     TOTAL_COLLISIONS.fetch_add(n, Ordering::Relaxed);
     TOTAL_RATIO_MICRO.fetch_add((r * 1e6) as u64, Ordering::Relaxed);
+    if v > 0 {
+        TOTAL_VIOLATIONS.fetch_add(v, Ordering::Relaxed);
+        TOTAL_WORST_BITS.fetch_max(w.max(0.0).to_bits(), Ordering::Relaxed);
+    }
 }
 
 /// Global totals since the last [`reset`].
@@ -45,6 +76,11 @@ pub struct Totals {
     pub collisions: u64,
     /// Mean σt/σmaj over tentative collisions (1 = perfectly tight majorant).
     pub mean_tightness: f64,
+    /// Tentative collisions where σt exceeded σmaj (handled unbiasedly, but a sign of a bad
+    /// bound: noisier estimates).
+    pub violations: u64,
+    /// The largest σt/σmaj among those (0 when there were none).
+    pub worst_violation: f64,
 }
 
 /// Read the global totals (call [`flush`] on every thread first).
@@ -59,6 +95,8 @@ pub fn totals() -> Totals {
         } else {
             0.0
         },
+        violations: TOTAL_VIOLATIONS.load(Ordering::Relaxed),
+        worst_violation: f64::from_bits(TOTAL_WORST_BITS.load(Ordering::Relaxed)),
     }
 }
 
@@ -68,4 +106,6 @@ pub fn reset() {
     TOTAL_LOOKUPS.store(0, Ordering::Relaxed);
     TOTAL_COLLISIONS.store(0, Ordering::Relaxed);
     TOTAL_RATIO_MICRO.store(0, Ordering::Relaxed);
+    TOTAL_VIOLATIONS.store(0, Ordering::Relaxed);
+    TOTAL_WORST_BITS.store(0, Ordering::Relaxed);
 }

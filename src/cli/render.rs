@@ -257,6 +257,24 @@ pub fn run(args: RenderArgs) -> Result<()> {
             out.nonfinite
         );
     }
+    if out.stats.violations > 0 {
+        eprintln!(
+            "warning: density above the majorant at {} tentative collisions (worst σt/σmaj = {:.4}); \
+             handled without bias, but the bound is wrong",
+            out.stats.violations, out.stats.worst_violation
+        );
+    }
+    for m in &scene.media {
+        if let brume::medium::Medium::Grid(g) = m {
+            if g.ranges_widened > 0 {
+                eprintln!(
+                    "warning: grid `{}`: {} majorant ranges were too narrow and were widened",
+                    g.density.name(),
+                    g.ranges_widened
+                );
+            }
+        }
+    }
     if matches!(
         scene.camera,
         brume::camera::Camera::RadianceMeter { .. } | brume::camera::Camera::IrradianceMeter { .. }

@@ -12,6 +12,12 @@
 //! pdfs (`w = p_a / (p_a + p_b)`); the two weights of a direction sum to one, so the result is
 //! unbiased whatever the transmittance estimator.
 //!
+//! Majorant violations (σt > σmaj at a tentative collision, counted in `crate::stats`): events
+//! are picked in proportion to σa, σs and |σn| with σn = σmaj − σt signed — the usual
+//! σx/σmaj when the bound holds — and a null event multiplies `beta` by the signed σn, so the
+//! estimate stays unbiased (weighted delta tracking, Kutz et al. 2017); `beta` may then turn
+//! negative, and Russian roulette uses its magnitude.
+//!
 //! Parameters (`[integrator]`):
 //! - `max_depth` (u32, default 128): scattering/bounce events per path.
 //! - `rr_depth` (u32, default 3): Russian roulette on throughput after this many events.
@@ -298,17 +304,27 @@ impl PathTracer {
                                 l += beta_e * c.props.source / m;
                             }
                         }
-                        let sm = c.sigma_maj[hero];
-                        let pa = c.props.sigma_a[hero] / sm;
-                        let ps = c.props.sigma_s[hero] / sm;
+                        // Event probabilities ∝ σa, σs, |σn| with the signed null coefficient
+                        // σn = σmaj − σt: the usual σx/σmaj when σt ≤ σmaj, and still unbiased
+                        // (a weighted, negative null step) when the majorant is violated.
+                        // `k` = σmaj/(σa + σs + |σn|) per channel (1 without a violation).
+                        let sigma_n = c.sigma_maj - c.props.sigma_a - c.props.sigma_s;
+                        let norm = c.props.sigma_a + c.props.sigma_s + sigma_n.abs();
+                        let k = Rgb::new(
+                            if norm.x > 0.0 { c.sigma_maj.x / norm.x } else { 1.0 },
+                            if norm.y > 0.0 { c.sigma_maj.y / norm.y } else { 1.0 },
+                            if norm.z > 0.0 { c.sigma_maj.z / norm.z } else { 1.0 },
+                        );
+                        let pa = c.props.sigma_a[hero] / norm[hero];
+                        let ps = c.props.sigma_s[hero] / norm[hero];
                         let u = smp.next_f64();
                         if u < pa {
                             terminated = true;
                             false
                         } else if u < pa + ps {
-                            let pdf = c.t_maj[hero] * c.props.sigma_s[hero];
+                            let pdf = c.t_maj[hero] * c.props.sigma_s[hero] * k[hero];
                             beta *= c.t_maj * c.props.sigma_s / pdf;
-                            r_u *= c.t_maj * c.props.sigma_s / pdf;
+                            r_u *= c.t_maj * c.props.sigma_s * k / pdf;
                             let st = c.props.sigma_a + c.props.sigma_s;
                             let albedo = Rgb::new(
                                 if st.x > 0.0 {
@@ -330,15 +346,13 @@ impl PathTracer {
                             scattered = Some((ray.at(c.t), c.props.phase, c.t, albedo));
                             false
                         } else {
-                            let sigma_n =
-                                (c.sigma_maj - c.props.sigma_a - c.props.sigma_s).max(Rgb::ZERO);
-                            let pdf = c.t_maj[hero] * sigma_n[hero];
+                            let pdf = c.t_maj[hero] * sigma_n[hero].abs() * k[hero];
                             if pdf <= 0.0 {
                                 beta = Rgb::ZERO;
                                 return false;
                             }
                             beta *= c.t_maj * sigma_n / pdf;
-                            r_u *= c.t_maj * sigma_n / pdf;
+                            r_u *= c.t_maj * sigma_n.abs() * k / pdf;
                             beta != Rgb::ZERO && r_u != Rgb::ZERO
                         }
                     });
@@ -438,7 +452,7 @@ impl PathTracer {
             if m <= 0.0 {
                 break;
             }
-            let rr = max_component(beta / m);
+            let rr = max_component((beta / m).abs());
             if depth > self.rr_depth && rr < 1.0 {
                 let q = (1.0 - rr).max(0.0);
                 if sampler.next_f64() < q {

@@ -19,8 +19,12 @@
 //! - `mode` (default `Hierarchy`): `Global` yields one segment with the whole grid's range.
 //!
 //! Grids whose node bounding box exceeds 2²² nodes (very scattered bricks) fall back to `Global`.
+//!
+//! [`RangeGrid::verify`] (module `verify`) checks a built hierarchy against its grid and widens
+//! any range that misses a value; the grid medium runs it once at build time.
 
 mod dda;
+mod verify;
 
 pub use dda::Segments;
 

@@ -119,6 +119,9 @@ pub struct GridMedium {
     pub sigma_s: Rgb,
     pub emission: GridEmission,
     pub phase: Phase,
+    /// Ranges the build-time check had to widen (0 for a correct majorant build; see
+    /// [`RangeGrid::verify`]).
+    pub ranges_widened: usize,
     bounds: Aabb,
 }
 
@@ -131,11 +134,13 @@ impl GridMedium {
         emission: GridEmission,
         phase: Phase,
     ) -> Self {
-        let ranges = Arc::new(RangeGrid::build(&density, range_params));
+        let mut ranges = RangeGrid::build(&density, range_params);
+        let ranges_widened = ranges.verify(&density);
         let bounds = density.world_bbox();
         GridMedium {
             density,
-            ranges,
+            ranges: Arc::new(ranges),
+            ranges_widened,
             sigma_a,
             sigma_s,
             emission,

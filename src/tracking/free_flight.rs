@@ -6,6 +6,15 @@
 //! returns whether to keep walking. The return value is the majorant transmittance from the last
 //! tentative collision to `tmax` (the caller divides by its hero component when the flight
 //! escapes). This is pbrt-v4's `SampleT_maj` in spirit, written for RGB.
+//!
+//! **Majorant violations.** A tentative collision where σt exceeds σmaj in some channel (beyond
+//! [`crate::stats::VIOLATION_EPS`] relative) is counted in [`crate::stats`]. The walk itself
+//! stays valid — tentative collisions only need a positive rate — but the null coefficient
+//! σn = σmaj − σt is negative there, so the caller must not treat σa/σmaj, σs/σmaj as
+//! probabilities: the path tracer then picks absorb / scatter / null in proportion to σa, σs
+//! and |σn| and weights by the signed σn (weighted delta tracking, Kutz et al. 2017; see
+//! [`crate::integrator::PathTracer`]). Where σmaj = 0 nothing is sampled at all, so such a
+//! violation is invisible here; the build-time check of grid majorants covers it.
 
 use super::{sample_exponential, tau, Media};
 use crate::math::{exp_neg, Ray, Rgb};
@@ -52,7 +61,14 @@ pub fn free_flight<M: Media + ?Sized>(
             t_maj *= exp_neg(sm * dt);
             let u = sampler.next_f64();
             let props = media.properties(ray.at(tn), u, hero);
-            crate::stats::count_collision((props.sigma_a[hero] + props.sigma_s[hero]) / sm[hero]);
+            let st = props.sigma_a + props.sigma_s;
+            crate::stats::count_collision(st[hero] / sm[hero]);
+            if (0..3).any(|c| crate::stats::is_violation(st[c], sm[c])) {
+                let worst = (0..3)
+                    .map(|c| if st[c] > 0.0 { st[c] / sm[c] } else { 0.0 })
+                    .fold(0.0, f64::max);
+                crate::stats::count_violation(worst);
+            }
             let c = Collision {
                 t: tn,
                 props,

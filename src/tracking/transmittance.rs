@@ -7,8 +7,18 @@
 //!   T = e^(−σc·ℓ) · Π (1 − (σt(x_i) − σc)/(μ − μc)), tentative collisions at rate μ − μc;
 //! - **delta tracking**: a binary estimator per channel (for tests and comparisons).
 //!
-//! Russian roulette: once every channel's weight is below `rr_threshold`, the walk stops with
+//! Russian roulette: once every channel's |weight| is below `rr_threshold`, the walk stops with
 //! probability 1 − `rr_survive` and survivors are divided by `rr_survive` (unbiased).
+//!
+//! **Majorant violations.** A tentative collision where σt exceeds the segment's majorant (by
+//! more than [`crate::stats::VIOLATION_EPS`] relative) is counted in [`crate::stats`] and
+//! handled without bias: ratio tracking's factor 1 − σt/μ simply goes negative (the estimator
+//! only needs tentative collisions at rate μ > 0, not μ ≥ σt); delta tracking takes a *weighted*
+//! null-collision step there (Kutz et al. 2017, weighted delta tracking): it picks "real" with
+//! probability σt/(σt + |σn|) and "null" with probability |σn|/(σt + |σn|), σn = μ − σt, and a
+//! null step multiplies the weight by σn/(μ·P_null) = −(2σt − μ)/μ. Where σmaj = 0 no collision
+//! is ever sampled, so a density there cannot be seen at run time; the build-time check
+//! ([`crate::majorant::RangeGrid::verify`]) guards against that.
 
 use super::{sample_exponential, tau, Media};
 use crate::math::{exp_neg, max_component, Ray, Rgb};
@@ -48,7 +58,7 @@ impl Default for TransmittanceOptions {
 
 #[inline]
 fn roulette(w: &mut Rgb, opts: &TransmittanceOptions, sampler: &mut Sampler) -> bool {
-    if max_component(*w) < opts.rr_threshold && opts.rr_survive < 1.0 {
+    if max_component(w.abs()) < opts.rr_threshold && opts.rr_survive < 1.0 {
         if sampler.next_f64() >= opts.rr_survive {
             *w = Rgb::ZERO;
             return false;
@@ -113,11 +123,14 @@ fn ratio<M: Media + ?Sized>(
                 break;
             }
             let st = media.sigma_t(ray.at(t));
-            crate::stats::count_collision(
-                max_component(st) / max_component(seg.sigma_maj).max(1e-300),
-            );
-            let r = (st - control) / mu;
-            w *= (Rgb::ONE - r).max(Rgb::ZERO);
+            let maj = max_component(seg.sigma_maj);
+            crate::stats::count_collision(max_component(st) / maj.max(1e-300));
+            if (0..3).any(|c| crate::stats::is_violation(st[c], seg.sigma_maj[c])) {
+                crate::stats::count_violation(max_ratio(st, seg.sigma_maj));
+            }
+            // No clamp at 0: above the majorant the factor turns negative, which keeps the
+            // estimate unbiased.
+            w *= Rgb::ONE - (st - control) / mu;
             if w == Rgb::ZERO || !roulette(&mut w, opts, sampler) {
                 return Rgb::ZERO;
             }
@@ -133,6 +146,7 @@ fn delta<M: Media + ?Sized>(
     c: usize,
     sampler: &mut Sampler,
 ) -> f64 {
+    let mut w = 1.0;
     for seg in segments {
         let mu = seg.sigma_maj[c];
         if mu <= 0.0 {
@@ -145,10 +159,33 @@ fn delta<M: Media + ?Sized>(
                 break;
             }
             let st = media.sigma_t(ray.at(t))[c];
-            if sampler.next_f64() * mu < st {
+            if crate::stats::is_violation(st, mu) {
+                crate::stats::count_violation(st / mu);
+                // Weighted null-collision step (see the module docs).
+                let sn = mu - st;
+                if sampler.next_f64() * (st - sn) < st {
+                    return 0.0;
+                }
+                w *= (sn - st) / mu;
+            } else if sampler.next_f64() * mu < st {
                 return 0.0;
             }
         }
     }
-    1.0
+    w
+}
+
+/// The largest σt/σmaj over channels (+∞ where σmaj = 0 < σt).
+fn max_ratio(st: Rgb, maj: Rgb) -> f64 {
+    (0..3)
+        .map(|c| {
+            if st[c] <= 0.0 {
+                0.0
+            } else if maj[c] > 0.0 {
+                st[c] / maj[c]
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(0.0, f64::max)
 }
