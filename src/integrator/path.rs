@@ -311,9 +311,21 @@ impl PathTracer {
                         let sigma_n = c.sigma_maj - c.props.sigma_a - c.props.sigma_s;
                         let norm = c.props.sigma_a + c.props.sigma_s + sigma_n.abs();
                         let k = Rgb::new(
-                            if norm.x > 0.0 { c.sigma_maj.x / norm.x } else { 1.0 },
-                            if norm.y > 0.0 { c.sigma_maj.y / norm.y } else { 1.0 },
-                            if norm.z > 0.0 { c.sigma_maj.z / norm.z } else { 1.0 },
+                            if norm.x > 0.0 {
+                                c.sigma_maj.x / norm.x
+                            } else {
+                                1.0
+                            },
+                            if norm.y > 0.0 {
+                                c.sigma_maj.y / norm.y
+                            } else {
+                                1.0
+                            },
+                            if norm.z > 0.0 {
+                                c.sigma_maj.z / norm.z
+                            } else {
+                                1.0
+                            },
                         );
                         let pa = c.props.sigma_a[hero] / norm[hero];
                         let ps = c.props.sigma_s[hero] / norm[hero];

@@ -235,7 +235,9 @@ fn leaf_part(grid: &Grid, leaf: usize, o: usize) -> (f32, f32) {
     for x in 0..ext(c.x) {
         for y in 0..ext(c.y) {
             for z in 0..ext(c.z) {
-                let v = grid.values.get(leaf * 512 + ((x << 6) | (y << 3) | z) as usize);
+                let v = grid
+                    .values
+                    .get(leaf * 512 + ((x << 6) | (y << 3) | z) as usize);
                 r = (r.0.min(v), r.1.max(v));
             }
         }
