@@ -76,9 +76,7 @@ fn tol(se: [f64; 3], p: [f64; 3], scale: [f64; 3], n: u32) -> [f64; 3] {
 }
 
 fn check(what: &str, mean: [f64; 3], se: [f64; 3], expect: [f64; 3]) {
-    for c in 0..3 {
-        assert!(mean[c].is_finite(), "{what}: channel {c} is {}", mean[c]);
-    }
+    assert!(mean.iter().all(|v| v.is_finite()), "{what}: {mean:?}");
     assert_close(what, mean, se, expect, 5.0, 1e-300);
 }
 
@@ -339,7 +337,7 @@ fn henyey_greenstein_at_g_999_is_normalised_with_mean_cosine_g() {
             let s = (1.0 - mu * mu).max(0.0).sqrt();
             phase.eval(wo, frame.to_world(Vec3::new(s, 0.0, mu)).normalize())
         };
-        let norm = 2.0 * std::f64::consts::PI * integrate_mu(&p);
+        let norm = 2.0 * std::f64::consts::PI * integrate_mu(p);
         let mean = 2.0 * std::f64::consts::PI * integrate_mu(|mu| mu * p(mu));
         assert!((norm - 1.0).abs() < 1e-6, "g={g}: ∫p = {norm}");
         assert!((mean - g).abs() < 1e-6, "g={g}: mean cosine {mean}");
