@@ -167,7 +167,32 @@ fn voxel_sizes_from_1e_minus_6_to_1e6_give_the_same_transmittance() {
                 10 + i as u64,
             );
         }
+        // Free flights: the meter through the emissive absorbing grid sees Le·(1 − e^−τ).
+        let ray = Ray {
+            o: origins[1] * h,
+            d: dirs[1],
+        };
+        let tau = sigma * line_integral(&grid, &ray, 0.0, 60.0 * h);
+        emissive_meter(&format!("h={h:e}"), grid, sigma, &ray, tau, 20 + k as u64);
     }
+}
+
+/// The meter along `ray` through `grid` as a purely absorbing emitter of σa = `sigma`·density.
+fn emissive_meter(what: &str, grid: Arc<Grid>, sigma: f64, ray: &Ray, tau: f64, seed: u64) {
+    let le = Rgb::new(1.0, 3.0, 0.5);
+    let mut s = meter(ray.o, ray.d, None);
+    s.media = vec![Medium::Grid(GridMedium::new(
+        grid,
+        RangeParams::default(),
+        Rgb::splat(sigma),
+        Rgb::ZERO,
+        GridEmission::Constant(le),
+        Phase::default(),
+    ))];
+    let (mean, se) = run(&s, 3000, seed);
+    let k = -(-tau).exp_m1();
+    let what = format!("{what}: emissive meter, τ={tau}");
+    assert_close(&what, mean, se, (le * k).to_array(), 5.0, 0.0);
 }
 
 #[test]
@@ -208,6 +233,8 @@ fn a_grid_1e6_from_the_origin_matches_the_one_at_the_origin() {
             tau,
             30 + i as u64,
         );
+        let what = format!("shifted ray {i}");
+        emissive_meter(&what, far.clone(), sigma, &ray, tau, 40 + i as u64);
     }
 }
 

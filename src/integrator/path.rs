@@ -309,24 +309,12 @@ impl PathTracer {
                         // (a weighted, negative null step) when the majorant is violated.
                         // `k` = σmaj/(σa + σs + |σn|) per channel (1 without a violation).
                         let sigma_n = c.sigma_maj - c.props.sigma_a - c.props.sigma_s;
-                        let norm = c.props.sigma_a + c.props.sigma_s + sigma_n.abs();
-                        let k = Rgb::new(
-                            if norm.x > 0.0 {
-                                c.sigma_maj.x / norm.x
-                            } else {
-                                1.0
-                            },
-                            if norm.y > 0.0 {
-                                c.sigma_maj.y / norm.y
-                            } else {
-                                1.0
-                            },
-                            if norm.z > 0.0 {
-                                c.sigma_maj.z / norm.z
-                            } else {
-                                1.0
-                            },
+                        let norm = Rgb::select(
+                            sigma_n.cmpge(Rgb::ZERO),
+                            c.sigma_maj,
+                            c.props.sigma_a + c.props.sigma_s - sigma_n,
                         );
+                        let k = Rgb::select(norm.cmpgt(Rgb::ZERO), c.sigma_maj / norm, Rgb::ONE);
                         let pa = c.props.sigma_a[hero] / norm[hero];
                         let ps = c.props.sigma_s[hero] / norm[hero];
                         let u = smp.next_f64();
