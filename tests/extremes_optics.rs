@@ -424,36 +424,35 @@ fn zero_coefficients_and_zero_majorants_give_no_nan() {
             );
         }
     }
-    // One channel empty: σa = (2, 0, 1e-6) in an emissive slab: Le·(1 − e^−σa) per channel,
-    // with the empty channel exactly 0 although it is the hero of a third of the samples.
-    let sa = Rgb::new(2.0, 0.0, 1e-6);
-    for (name, m) in [
-        (
-            "homogeneous",
-            cube(sa, Rgb::ZERO, Rgb::ONE, Phase::default()),
-        ),
-        (
-            "grid",
-            block(
-                sa,
-                Rgb::ZERO,
-                GridEmission::Constant(Rgb::ONE),
-                Phase::default(),
+    // One channel empty: σa = (s, 0, 1e-6) in an emissive slab, s = 2 and 1e5 (underflow in
+    // one channel next to an empty one): Le·(1 − e^−σa) per channel, with the empty channel
+    // exactly 0 although it is the hero of a third of the samples.
+    for (i, s0) in [2.0, 1e5].into_iter().enumerate() {
+        let sa = Rgb::new(s0, 0.0, 1e-6);
+        for (name, m) in [
+            (
+                "homogeneous",
+                cube(sa, Rgb::ZERO, Rgb::ONE, Phase::default()),
             ),
-        ),
-    ] {
-        let mut s = meter_scene([-0.5, 0.5, 0.5], [1.0, 0.0, 0.0], None, 128);
-        s.media = vec![m];
-        let spp = 20_000;
-        let (_, mean, se) = run(&s, spp, 11);
-        let expect = [-(-2.0f64).exp_m1(), 0.0, -(-1e-6f64).exp_m1()];
-        check(
-            &format!("{name} chromatic zero"),
-            mean,
-            tol(se, expect, [1.0; 3], spp),
-            expect,
-        );
-        assert_eq!(mean[1], 0.0, "{name}");
+            (
+                "grid",
+                block(
+                    sa,
+                    Rgb::ZERO,
+                    GridEmission::Constant(Rgb::ONE),
+                    Phase::default(),
+                ),
+            ),
+        ] {
+            let mut s = meter_scene([-0.5, 0.5, 0.5], [1.0, 0.0, 0.0], None, 128);
+            s.media = vec![m];
+            let spp = 20_000;
+            let (_, mean, se) = run(&s, spp, 11 + i as u64);
+            let expect = [-(-s0).exp_m1(), 0.0, -(-1e-6f64).exp_m1()];
+            let what = format!("{name} chromatic zero, σa = {sa}");
+            check(&what, mean, tol(se, expect, [1.0; 3], spp), expect);
+            assert_eq!(mean[1], 0.0, "{what}");
+        }
     }
 }
 

@@ -3,7 +3,9 @@
 //!
 //! Data, optics and acceleration stay apart: the [`Grid`] stores and interpolates values
 //! (trilinear), this medium maps them to coefficients, and the [`RangeGrid`] derived once at build
-//! time gives exact per-brick majorants for delta tracking and empty-space skipping.
+//! time gives exact per-brick majorants for delta tracking and empty-space skipping; it is
+//! verified once against the grid (`RangeGrid::verify`), widening any range too narrow, and the
+//! count is kept in `ranges_widened`.
 //! Negative densities are treated as 0 (the majorant uses max(min, 0), max(max, 0)).
 //!
 //! Parameters (`[[medium]] type = "grid"`):
