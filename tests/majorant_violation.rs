@@ -291,7 +291,7 @@ fn verification_widens_a_corrupted_range_grid() {
                 let t = s.t0 + (s.t1 - s.t0) * j as f64 / 16.0;
                 let v = grid.sample_index(o + glam::DVec3::X * t);
                 assert!(
-                    s.min <= v && v <= s.max,
+                    bounded(s.min, s.max, v),
                     "y {y}: value {v} outside [{}, {}]",
                     s.min,
                     s.max
@@ -349,7 +349,7 @@ fn verification_covers_tiles_background_and_constant_bricks() {
                     let t = s.t0 + (s.t1 - s.t0) * j as f64 / 32.0;
                     let v = grid.sample_index(o + d * t);
                     assert!(
-                        s.min <= v && v <= s.max,
+                        bounded(s.min, s.max, v),
                         "{o} {d} t {t}: {v} ∉ [{}, {}]",
                         s.min,
                         s.max
@@ -358,4 +358,105 @@ fn verification_covers_tiles_background_and_constant_bricks() {
             }
         }
     }
+}
+
+/// A random grid: leaves of signed values (some sparse), constant bricks, large tiles and a
+/// background, scattered far enough apart to use the hashed top level now and then.
+fn random_grid(seed: u64) -> Grid {
+    let mut s = seed;
+    let mut next = move || {
+        s = brume::sampler::mix64(s.wrapping_add(0x9e37_79b9_7f4a_7c15));
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let bg = if next() < 0.5 {
+        0.0
+    } else {
+        next() as f32 - 0.3
+    };
+    let mut b = GridBuilder::new("random", bg, Transform::default());
+    if next() < 0.6 {
+        let o = IVec3::new(-128 + 128 * (next() * 3.0) as i32, 0, -128);
+        b.fill_tile(o, 128, next() as f32 * 2.0);
+    }
+    let spread = if next() < 0.3 { 4000.0 } else { 60.0 };
+    for _ in 0..(2 + (next() * 12.0) as usize) {
+        let o = IVec3::new(
+            ((next() - 0.5) * spread) as i32,
+            ((next() - 0.5) * spread) as i32,
+            ((next() - 0.5) * spread) as i32,
+        ) & !7;
+        if next() < 0.25 {
+            let v = next() as f32 * 3.0 - 1.0;
+            b.set_leaf(o, &[v; 512]);
+        } else {
+            let sparsity = next();
+            let vals: [f32; 512] = std::array::from_fn(|_| {
+                let u = next();
+                if u < sparsity {
+                    0.0
+                } else {
+                    (u * 4.0 - 1.0) as f32
+                }
+            });
+            b.set_leaf(o, &vals);
+        }
+    }
+    b.build(Storage::F32)
+}
+
+#[test]
+fn verification_never_widens_a_correct_build() {
+    // No false alarms: fresh builds of random grids verify clean under every parameter set,
+    // and a zeroed copy is widened back into a bound that holds along rays.
+    for seed in 0..12u64 {
+        let grid = random_grid(seed);
+        for params in [
+            RangeParams::default(),
+            RangeParams {
+                tight: 0.0,
+                merge: 0.0,
+                ..Default::default()
+            },
+            RangeParams {
+                tight: 10.0,
+                merge: 0.5,
+                ..Default::default()
+            },
+        ] {
+            let mut rg = RangeGrid::build(&grid, params);
+            assert_eq!(rg.clone().verify(&grid), 0, "seed {seed} {params:?}");
+            rg.scale_ranges_for_testing(0.0);
+            rg.verify(&grid);
+            let Some((lo, hi)) = grid.index_bbox() else {
+                continue;
+            };
+            let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+            for k in 0..8 {
+                let a = lo - 2.0 + (hi - lo + 4.0) * glam::DVec3::new(0.13 * k as f64, 0.5, 0.71);
+                let b =
+                    lo - 2.0 + (hi - lo + 4.0) * glam::DVec3::new(0.97 - 0.1 * k as f64, 0.2, 0.05);
+                let d = (b - a).normalize();
+                let len = (b - a).length();
+                for s in rg.segments(a, d, 0.0, len) {
+                    for j in 0..=8 {
+                        let t = s.t0 + (s.t1 - s.t0) * j as f64 / 8.0;
+                        let v = grid.sample_index(a + d * t);
+                        assert!(
+                            bounded(s.min, s.max, v),
+                            "seed {seed}: {v} ∉ [{}, {}]",
+                            s.min,
+                            s.max
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `v ∈ [min, max]` up to the rounding of a sample point at a segment's end landing in the
+/// neighbouring cell (as in `tests/grid_majorant.rs`).
+fn bounded(min: f32, max: f32, v: f32) -> bool {
+    let eps = 1e-5 * (1.0 + v.abs());
+    min - eps <= v && v <= max + eps
 }
