@@ -3,7 +3,9 @@
 //!
 //! Data, optics and acceleration stay apart: the [`Grid`] stores and interpolates values
 //! (trilinear), this medium maps them to coefficients, and the [`RangeGrid`] derived once at build
-//! time gives exact per-brick majorants for delta tracking and empty-space skipping.
+//! time gives exact per-brick majorants for delta tracking and empty-space skipping; it is
+//! verified once against the grid (`RangeGrid::verify`), widening any range too narrow, and the
+//! count is kept in `ranges_widened`.
 //! Negative densities are treated as 0 (the majorant uses max(min, 0), max(max, 0)).
 //!
 //! Parameters (`[[medium]] type = "grid"`):
@@ -119,6 +121,9 @@ pub struct GridMedium {
     pub sigma_s: Rgb,
     pub emission: GridEmission,
     pub phase: Phase,
+    /// Ranges the build-time check had to widen (0 for a correct majorant build; see
+    /// [`RangeGrid::verify`]).
+    pub ranges_widened: usize,
     bounds: Aabb,
 }
 
@@ -131,11 +136,13 @@ impl GridMedium {
         emission: GridEmission,
         phase: Phase,
     ) -> Self {
-        let ranges = Arc::new(RangeGrid::build(&density, range_params));
+        let mut ranges = RangeGrid::build(&density, range_params);
+        let ranges_widened = ranges.verify(&density);
         let bounds = density.world_bbox();
         GridMedium {
             density,
-            ranges,
+            ranges: Arc::new(ranges),
+            ranges_widened,
             sigma_a,
             sigma_s,
             emission,
