@@ -48,6 +48,22 @@ pub const MITSUBA_SCENES: [&str; 2] = [
     "scenes/bench/mitsuba_grid.toml",
 ];
 
+/// Translate `file` at `resolution` and write its job (`NAME.job.json`, without render
+/// settings) and, for a grid medium, `NAME.vol` into `dir`.
+pub fn write_twin(file: &Path, resolution: Option<[u32; 2]>, dir: &Path) -> Result<Twin> {
+    let t = twin(file, resolution)?;
+    let name = t.job["name"].as_str().unwrap_or("scene").to_string();
+    let p = dir.join(format!("{name}.job.json"));
+    let text = serde_json::to_string_pretty(&t.job)
+        .map_err(|e| Error::Invalid(format!("cannot encode the Mitsuba job: {e}")))?;
+    std::fs::write(&p, text + "\n").map_err(|e| Error::io(&p, e))?;
+    if let Some(bytes) = &t.vol {
+        let p = dir.join(format!("{name}.vol"));
+        std::fs::write(&p, bytes).map_err(|e| Error::io(&p, e))?;
+    }
+    Ok(t)
+}
+
 /// A brume render: mean image, per-pixel variance of the mean, render seconds.
 #[derive(Clone, Debug)]
 pub struct BrumeRun {

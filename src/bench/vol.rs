@@ -10,7 +10,7 @@
 //! Matching the fields: brume's voxel `(i, j, k)` sits at index point `(i, j, k)`, trilinear
 //! between voxels, the background outside. Mitsuba's `gridvolume` is cell-centred over the unit
 //! cube: cell `c` of `n` is at `(c + ½)/n`, trilinear between cell centres, clamped to the edge
-//! cells beyond them. The export takes the grid's stored index box `[lo, hi]`, pads it with one
+//! cells beyond them. The export takes the index box `[lo, hi]` of the grid's nonzero voxels, pads it with one
 //! voxel each side (values read from the grid there, i.e. the background, which must be 0) and
 //! places Mitsuba's unit cube over the index box `[lo − 1.5, hi + 1.5]`: cell centres then fall
 //! on brume's voxel positions, the two interpolants agree everywhere inside the cube, and both
@@ -66,7 +66,25 @@ impl VolFile {
     }
 }
 
-/// Where the grid's stored box goes and how large the `.vol` is.
+/// The inclusive index box of the voxels of `[lo, hi]` that differ from 0 (stored boxes are
+/// brick-aligned; trimming keeps the file small). `None` when all are 0.
+fn tight_box(grid: &Grid, lo: IVec3, hi: IVec3) -> Option<(IVec3, IVec3)> {
+    let (mut a, mut b) = (IVec3::MAX, IVec3::MIN);
+    for z in lo.z..=hi.z {
+        for y in lo.y..=hi.y {
+            for x in lo.x..=hi.x {
+                let p = IVec3::new(x, y, z);
+                if grid.value(p) != 0.0 {
+                    a = a.min(p);
+                    b = b.max(p);
+                }
+            }
+        }
+    }
+    (a.x <= b.x).then_some((a, b))
+}
+
+/// Where the grid's nonzero voxels go and how large the `.vol` is.
 pub fn placement(grid: &Grid) -> Result<VolPlacement> {
     let Some((lo, hi)) = grid.index_bbox() else {
         return Err(Error::Invalid(format!(
@@ -81,6 +99,23 @@ pub fn placement(grid: &Grid) -> Result<VolPlacement> {
             grid.background()
         )));
     }
+    let stored = (hi - lo).as_i64vec3() + 1;
+    if stored.x as u64 * stored.y as u64 * stored.z as u64 > MAX_VALUES {
+        return Err(Error::Invalid(format!(
+            "grid `{}`: a stored box of {}×{}×{} voxels exceeds the .vol export limit of \
+             {MAX_VALUES} values",
+            grid.name(),
+            stored.x,
+            stored.y,
+            stored.z
+        )));
+    }
+    let (lo, hi) = tight_box(grid, lo, hi).ok_or_else(|| {
+        Error::Invalid(format!(
+            "grid `{}` holds only zeros: nothing to export as .vol",
+            grid.name()
+        ))
+    })?;
     let first = lo - IVec3::ONE;
     let ext = (hi - lo).as_i64vec3() + 3;
     let count = ext.x as u64 * ext.y as u64 * ext.z as u64;

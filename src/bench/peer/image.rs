@@ -126,13 +126,13 @@ pub fn agreement(a: &Image, var_a: &Image, b: &Image, var_b: &Image) -> Agreemen
     let (mut d2, mut v, mut v2) = (0.0, 0.0, 0.0);
     let mut mean_var = [0.0; 3];
     for i in 0..a.rgb.len() {
-        for c in 0..3 {
+        for (c, mv) in mean_var.iter_mut().enumerate() {
             let d = a.rgb[i][c] - b.rgb[i][c];
             let s = var_a.rgb[i][c] + var_b.rgb[i][c];
             d2 += d * d / n;
             v += s / n;
             v2 += s * s / n;
-            mean_var[c] += s;
+            *mv += s;
         }
     }
     let (ma, mb) = (a.mean(), b.mean());
