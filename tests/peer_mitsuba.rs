@@ -67,6 +67,25 @@ fn brume_agrees_with_mitsuba_on_the_heterogeneous_grid() {
     check_against_reference("mitsuba_grid", 512);
 }
 
+/// JSON equality with numbers equal to 1e-12 (serde_json's default parser is not exactly
+/// round-trip).
+fn same(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    use serde_json::Value as V;
+    match (a, b) {
+        (V::Number(x), V::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            (x - y).abs() <= 1e-12 * x.abs().max(y.abs()).max(1.0)
+        }
+        (V::Array(x), V::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q))
+        }
+        (V::Object(x), V::Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
 #[test]
 fn committed_mitsuba_jobs_match_the_twin_scenes() {
     for name in ["mitsuba_cube", "mitsuba_grid"] {
@@ -74,9 +93,10 @@ fn committed_mitsuba_jobs_match_the_twin_scenes() {
         let t = peer::twin(&file, Some(REF_RES)).unwrap();
         let text = std::fs::read_to_string(data().join(format!("{name}.job.json"))).unwrap();
         let committed: serde_json::Value = serde_json::from_str(&text).unwrap();
-        assert_eq!(
-            t.job, committed,
-            "{name}: re-run bench/peers/make_references.py"
+        assert!(
+            same(&t.job, &committed),
+            "{name}: re-run bench/peers/make_references.py\n{}\n{committed}",
+            t.job
         );
         if let Some(bytes) = t.vol {
             let committed = std::fs::read(data().join(format!("{name}.vol"))).unwrap();

@@ -17,6 +17,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -46,21 +47,24 @@ def main():
     for name in NAMES:
         with open(os.path.join(DATA, f"{name}.job.json"), encoding="utf-8") as f:
             job = json.load(f)
+        if "vol" in job["medium"]:
+            job["medium"]["vol"] = os.path.join(DATA, job["medium"]["vol"])
         images, seconds, version = [], 0.0, ""
-        for k in range(args.seeds):
-            out = f"{name}_tmp{k}.exr"
-            j = dict(job, spp=args.spp, seed=1000 + k, threads=args.threads or None, output=out)
-            path = os.path.join(DATA, f"{name}_tmp{k}.json")
-            with open(path, "w", encoding="utf-8") as f:
-                json.dump(j, f)
-            r = subprocess.run([sys.executable, os.path.join(HERE, "mitsuba_render.py"), path],
-                               check=True, capture_output=True, text=True)
-            info = json.loads(r.stdout.strip().splitlines()[-1])
-            seconds += info["render_seconds"]
-            version = info["mitsuba"]
-            images.append(np.array(mi.Bitmap(os.path.join(DATA, out)), dtype=np.float64)[..., :3])
-            os.remove(path)
-            os.remove(os.path.join(DATA, out))
+        with tempfile.TemporaryDirectory() as tmp:
+            for k in range(args.seeds):
+                out = os.path.join(tmp, f"{name}_{k}.exr")
+                j = dict(job, spp=args.spp, seed=1000 + k, threads=args.threads or None,
+                         output=out)
+                path = os.path.join(tmp, f"{name}_{k}.json")
+                with open(path, "w", encoding="utf-8") as f:
+                    json.dump(j, f)
+                r = subprocess.run(
+                    [sys.executable, os.path.join(HERE, "mitsuba_render.py"), path],
+                    check=True, capture_output=True, text=True)
+                info = json.loads(r.stdout.strip().splitlines()[-1])
+                seconds += info["render_seconds"]
+                version = info["mitsuba"]
+                images.append(np.array(mi.Bitmap(out), dtype=np.float64)[..., :3])
         stack = np.stack(images)
         mean = stack.mean(axis=0)
         se = stack.std(axis=0, ddof=1) / np.sqrt(args.seeds)

@@ -248,7 +248,7 @@ fn plan(quick: bool) -> Plan {
     } else {
         Plan {
             resolution_div: 1,
-            converged: (4096, 2048),
+            converged: (2048, 1024),
             ladder: vec![4, 16, 64, 256],
         }
     }
