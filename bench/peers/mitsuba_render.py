@@ -125,17 +125,23 @@ def scene_dict(mi, job, base):
 def main(argv):
     job, base = load_job(argv)
     import drjit as dr
+
+    # Before Mitsuba starts its pool: N threads = the calling thread + N - 1 workers.
+    if job.get("threads"):
+        dr.set_thread_count(int(job["threads"]))
     import mitsuba as mi
 
     mi.set_variant("scalar_rgb")
     mi.set_log_level(mi.LogLevel.Warn)
-    if job.get("threads"):
-        dr.set_thread_count(int(job["threads"]))
     t0 = time.perf_counter()
     scene = mi.load_dict(scene_dict(mi, job, base))
     t1 = time.perf_counter()
     img = mi.render(scene, spp=int(job["spp"]), seed=int(job["seed"]))
     t2 = time.perf_counter()
+    threads = dr.thread_count()
+    # Mitsuba 3.9's EXR writer hangs without a worker thread: add one after the timed part.
+    if threads < 2:
+        dr.set_thread_count(2)
     out = os.path.join(base, job["output"])
     mi.Bitmap(img).write(out)
     print(
@@ -144,7 +150,7 @@ def main(argv):
                 "load_seconds": t1 - t0,
                 "render_seconds": t2 - t1,
                 "spp": int(job["spp"]),
-                "threads": dr.thread_count(),
+                "threads": threads,
                 "mitsuba": mi.__version__,
             }
         ),
