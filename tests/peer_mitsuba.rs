@@ -236,6 +236,25 @@ fn vol_writer_round_trips_and_matches_brumes_field() {
     assert!(vol::vol_bytes(&g2).is_err());
 }
 
+#[test]
+fn peer_section_skips_absent_peers_with_a_message() {
+    // No interpreter and no pbrt binary under these names: both parts are skipped, cheaply.
+    std::env::set_var("BRUME_PYTHON", "brume-no-such-python");
+    std::env::set_var("BRUME_PBRT", root().join("no-such-pbrt"));
+    let s = peer::peer_section(&PeerOptions {
+        out_dir: std::env::temp_dir().join("brume_peer_skip"),
+        quick: true,
+        threads: Some(1),
+    })
+    .unwrap();
+    assert!(s
+        .markdown
+        .contains("### Mitsuba 3\n\nSkipped: cannot run `brume-no-such-python`"));
+    assert!(s
+        .markdown
+        .contains("### pbrt-v4\n\nSkipped: no pbrt binary on PATH."));
+}
+
 /// Writes the reference jobs (run by `bench/peers/make_references.py`).
 #[test]
 #[ignore]
