@@ -280,3 +280,37 @@ fn peer_section_report() {
     .unwrap();
     println!("{}", s.markdown);
 }
+
+/// The pbrt path end to end with a stand-in `pbrt`: a script taking pbrt-v4's flags that runs
+/// brume's own CLI on the `.pbrt` file (other seeds). Checks the plumbing (flags, output EXR,
+/// timing, tables), not pbrt; run by hand with `--ignored --nocapture` (about a minute).
+#[test]
+#[ignore]
+fn pbrt_path_with_a_stand_in_binary() {
+    let dir = std::env::temp_dir().join("brume_peer_pbrt_stub");
+    std::fs::create_dir_all(&dir).unwrap();
+    let stub = dir.join("pbrt");
+    let script = format!(
+        "#!/bin/sh\nwhile [ $# -gt 1 ]; do case $1 in\n  --outfile) out=$2; shift 2;;\n  \
+         --spp) spp=$2; shift 2;;\n  --seed) seed=$2; shift 2;;\n  --nthreads) th=$2; shift 2;;\n  \
+         --quiet) shift;;\n  *) echo \"unknown flag $1\" >&2; exit 2;;\nesac; done\n\
+         exec '{}' render \"$1\" -o \"$out\" --spp \"$spp\" --seed $((seed + 1000)) --threads \"$th\" -q\n",
+        env!("CARGO_BIN_EXE_brume")
+    );
+    std::fs::write(&stub, script).unwrap();
+    std::process::Command::new("chmod")
+        .arg("+x")
+        .arg(&stub)
+        .status()
+        .unwrap();
+    std::env::set_var("BRUME_PYTHON", "brume-no-such-python");
+    std::env::set_var("BRUME_PBRT", &stub);
+    let s = peer::peer_section(&PeerOptions {
+        out_dir: dir,
+        quick: true,
+        threads: Some(2),
+    })
+    .unwrap();
+    println!("{}", s.markdown);
+    assert!(s.markdown.contains("| fog_box.pbrt | 320×200 |"));
+}

@@ -77,9 +77,9 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
     let dir = opts.out_dir.join("peer_pbrt");
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let (converged, ladder): ((u32, u32), Vec<u32>) = if opts.quick {
-        ((64, 32), vec![4, 16])
+        ((32, 16), vec![4, 8])
     } else {
-        ((512, 256), vec![4, 16, 64])
+        ((256, 128), vec![4, 16, 64])
     };
     let c = compare(
         "fog_box.pbrt",
