@@ -13,6 +13,7 @@
 //!   Both are unit vectors. A ray travelling along `d` has `wo = -d` at the next vertex.
 #![forbid(unsafe_code)]
 
+pub mod bench;
 pub mod camera;
 pub mod error;
 pub mod film;

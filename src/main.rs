@@ -23,6 +23,11 @@ enum Command {
     Probe(cli::probe::ProbeArgs),
     /// A colour-mapped cross-section of a grid with contour lines, as a PNG.
     Slice(cli::slice::SliceArgs),
+    /// Benchmark settings that trade speed for accuracy; write a Markdown report with plots.
+    Bench(cli::bench::BenchArgs),
+    /// Run one benchmark scaling configuration and print its measures as JSON (internal).
+    #[command(hide = true)]
+    BenchChild(cli::bench::ChildArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +37,8 @@ fn main() -> ExitCode {
         Command::Info(args) => cli::info::run(args),
         Command::Probe(args) => cli::probe::run(args),
         Command::Slice(args) => cli::slice::run(args),
+        Command::Bench(args) => cli::bench::run(args),
+        Command::BenchChild(args) => cli::bench::child(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,551 @@
+//! The benchmark report: figures (error against time per study and scene, scaling) and the
+//! Markdown text with its tables.
+
+use super::plot::{log_log, Line, Plot};
+use super::scaling::ScalingRow;
+use super::sweep::{fit_loglog, Series};
+use super::{BenchOptions, BenchRun, SceneResult, Study};
+use crate::Result;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const PLOT_SIZE: (u32, u32) = (720, 480);
+
+/// `x` with three significant digits (plain notation between 0.001 and 10⁶).
+pub fn sig(x: f64) -> String {
+    if !x.is_finite() {
+        return "–".into();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if !(1e-3..1e6).contains(&a) {
+        return format!("{x:.2e}");
+    }
+    let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
+}
+
+fn plot_name(scene: &str, study: Study) -> String {
+    format!("{scene}-{}.png", study.name())
+}
+
+const STUDIES: [Study; 5] = [
+    Study::Estimator,
+    Study::Majorant,
+    Study::Storage,
+    Study::Step,
+    Study::Adaptive,
+];
+
+/// Draw every figure of the report into `dir`; the files written.
+pub fn figures(run: &BenchRun, dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for s in &run.scenes {
+        for study in STUDIES {
+            let lines: Vec<Line> = s
+                .study(study)
+                .map(|series| Line {
+                    label: series.label.clone(),
+                    points: series
+                        .points
+                        .iter()
+                        .map(|p| (p.seconds, p.rel_rmse))
+                        .collect(),
+                })
+                .collect();
+            if lines.is_empty() {
+                continue;
+            }
+            let path = dir.join(plot_name(&s.name, study));
+            let title = format!("{}: {} (error against time)", s.name, study.name());
+            log_log(
+                &path,
+                &Plot {
+                    title: &title,
+                    x_desc: "render seconds",
+                    y_desc: "relative RMSE",
+                    lines: &lines,
+                },
+                PLOT_SIZE,
+            )?;
+            out.push(path);
+        }
+    }
+    for (study, file, x_desc) in [
+        (
+            "grid resolution",
+            "scaling-grid.png",
+            "voxels (resolution³)",
+        ),
+        ("image size", "scaling-image.png", "pixels"),
+    ] {
+        let rows: Vec<&ScalingRow> = run.scaling.iter().filter(|r| r.study == study).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let mut lines = vec![
+            Line {
+                label: "render seconds".into(),
+                points: rows
+                    .iter()
+                    .map(|r| (r.x, r.result.render_seconds))
+                    .collect(),
+            },
+            Line {
+                label: "grid + majorant MB".into(),
+                points: rows
+                    .iter()
+                    .map(|r| (r.x, r.result.data_bytes as f64 / 1e6))
+                    .collect(),
+            },
+        ];
+        if study == "grid resolution" {
+            lines.insert(
+                0,
+                Line {
+                    label: "build seconds".into(),
+                    points: rows.iter().map(|r| (r.x, r.result.build_seconds)).collect(),
+                },
+            );
+        }
+        if rows.iter().all(|r| r.result.peak_rss_kib.is_some()) {
+            lines.push(Line {
+                label: "peak RSS MB".into(),
+                points: rows
+                    .iter()
+                    .map(|r| (r.x, r.result.peak_rss_kib.unwrap_or(0) as f64 * 1.024e-3))
+                    .collect(),
+            });
+        }
+        let path = dir.join(file);
+        let title = format!("scaling: {study}");
+        log_log(
+            &path,
+            &Plot {
+                title: &title,
+                x_desc,
+                y_desc: "seconds or MB",
+                lines: &lines,
+            },
+            PLOT_SIZE,
+        )?;
+        out.push(path);
+    }
+    Ok(out)
+}
+
+fn rel_link(report: &Path, images: &Path, file: &str) -> String {
+    let base = report.parent().unwrap_or(Path::new(""));
+    let rel = images.strip_prefix(base).unwrap_or(images);
+    let mut s: String = rel
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join("/");
+    if !s.is_empty() {
+        s.push('/');
+    }
+    s + file
+}
+
+fn series_table(md: &mut String, series: &[&Series]) {
+    let _ = writeln!(
+        md,
+        "| setting | spp | seconds | samples/s | RMSE | rel. RMSE | lookups/sample | mean σt/σmaj | efficiency 1/(MSE·s) | grid + majorant MB |"
+    );
+    let _ = writeln!(
+        md,
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+    );
+    for s in series {
+        let p = s.last();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.label,
+            p.spp,
+            sig(p.seconds),
+            sig(p.samples_per_second()),
+            sig(p.rmse),
+            sig(p.rel_rmse),
+            sig(p.lookups_per_sample),
+            sig(p.tightness),
+            sig(p.efficiency()),
+            sig(s.data_bytes as f64 / 1e6)
+        );
+    }
+    // The whole ladder: relative RMSE and seconds per sample count.
+    let Some(first) = series.first() else {
+        return;
+    };
+    let _ = write!(md, "\nrel. RMSE / seconds by spp:\n\n| setting |");
+    for p in &first.points {
+        let _ = write!(md, " {} spp |", p.spp);
+    }
+    let _ = write!(md, "\n| --- |");
+    for _ in &first.points {
+        let _ = write!(md, " ---: |");
+    }
+    md.push('\n');
+    for s in series {
+        let _ = write!(md, "| {} |", s.label);
+        for p in &s.points {
+            let _ = write!(md, " {} / {} |", sig(p.rel_rmse), sig(p.seconds));
+        }
+        md.push('\n');
+    }
+    md.push('\n');
+}
+
+/// Adaptive against uniform at equal time: (spp, uniform seconds, uniform RMSE, adaptive
+/// seconds, adaptive RMSE, adaptive/uniform RMSE at the adaptive run's time, uniform seconds to
+/// the adaptive run's RMSE / adaptive seconds), at the top of the ladder.
+pub fn adaptive_summary(s: &SceneResult) -> Option<[f64; 7]> {
+    let uniform = s.study(Study::Adaptive).find(|x| x.label == "default")?;
+    let adaptive = s.study(Study::Adaptive).find(|x| x.label == "adaptive")?;
+    let pts: Vec<(f64, f64)> = uniform.points.iter().map(|p| (p.seconds, p.rmse)).collect();
+    let (a, b) = fit_loglog(&pts)?;
+    let (u, ad) = (uniform.last(), adaptive.last());
+    let e_u_at = (a + b * ad.seconds.ln()).exp();
+    let t_u_for = if b < 0.0 {
+        ((ad.rmse.ln() - a) / b).exp()
+    } else {
+        f64::NAN
+    };
+    Some([
+        ad.spp as f64,
+        u.seconds,
+        u.rmse,
+        ad.seconds,
+        ad.rmse,
+        ad.rmse / e_u_at,
+        t_u_for / ad.seconds,
+    ])
+}
+
+/// The Markdown report.
+pub fn markdown(
+    run: &BenchRun,
+    opts: &BenchOptions,
+    peers: Option<&str>,
+    images: &Path,
+) -> Result<String> {
+    let p = &opts.profile;
+    let mut md = String::new();
+    let _ = writeln!(md, "# brume benchmarks\n");
+    let scenes: Vec<&str> = run.scenes.iter().map(|s| s.file.as_str()).collect();
+    let _ = writeln!(
+        md,
+        "Made by one command, `cargo run --release -- bench{}{} --out bench-out --report \
+         docs/benchmarks.md` (profile `{}`, scenes {}; `--quick` gives a one-minute version). \
+         References are cached in `bench-out/refs`, so a second run only re-renders what \
+         changed.\n",
+        if p.name == "quick" { " --quick" } else { "" },
+        if opts.skip_peers { " --skip-peers" } else { "" },
+        p.name,
+        scenes
+            .iter()
+            .map(|s| format!("`{s}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(md, "## How to read it\n");
+    let _ = writeln!(
+        md,
+        "- **Timings come from a noisy two-core machine shared with other jobs.** Seconds, samples \
+         per second and efficiency move by tens of per cent between runs; compare settings within \
+         one table (they ran minutes apart), not across reports or machines.\n\
+         - **Machine-independent facts**: the errors at a given sample count (images are \
+         bit-identical for a scene, seed and sample count whatever the machine or thread count), \
+         density lookups per sample, mean σt/σmaj, grid and majorant bytes, and the ratios of \
+         lookups between majorant settings.\n\
+         - Each scene renders at 1/{} of its resolution (at least 16 pixels a side). A ladder of \
+         sample counts ({} spp; ray-marched scenes {} spp; adaptive {} spp) is rendered per \
+         setting, each run a separate render with its own seed.\n\
+         - The **reference** is the same scene at {} spp (ray-marched scenes: {} spp) with an \
+         independent seed, rendered once and cached, keyed by a hash of the scene text, the \
+         resolution and the sample count. Estimator, majorant, f32 storage and thread count do \
+         not change the expected image, so they share it. **f16 storage is measured against the \
+         f32 reference on purpose**: its error includes the quantisation bias. The ray-marching \
+         step study is measured against a step-{} reference, so its error includes the step's \
+         bias.\n\
+         - **MSE** is the mean over pixels and RGB channels of (image − reference)², minus the \
+         reference's own estimated variance (from its 8 batch means), so a finite reference does \
+         not flatten the curves. RMSE = √MSE; **relative RMSE** = √(MSE / mean reference²). \
+         **Efficiency** = 1/(MSE · seconds): higher is better, and it compares estimators at equal \
+         time (for an unbiased estimator MSE·seconds is constant along its ladder).\n\
+         - Plots: relative RMSE against render seconds on log–log axes, one line per setting; \
+         an unbiased estimator falls along a line of slope −½, a biased one (f16, a coarse \
+         step) flattens at its bias. Lower-left is better.\n\
+         - Memory: *grid + majorant MB* counts the heap bytes of the scene's grids and majorant \
+         hierarchies from the data structures themselves (exact, per configuration). The scaling \
+         rows also give the peak resident set of a fresh child process per row (`VmHWM`).\n",
+        p.divisor,
+        join(&p.ladder),
+        join(&p.march_ladder),
+        join(&p.adaptive_ladder),
+        p.reference_spp,
+        p.march_reference_spp,
+        p.march_reference_step
+    );
+
+    // Majorant tightness.
+    let tight: Vec<&SceneResult> = run
+        .scenes
+        .iter()
+        .filter(|s| s.study(Study::Majorant).next().is_some())
+        .collect();
+    if !tight.is_empty() {
+        let _ = writeln!(
+            md,
+            "## Majorant tightness: brick hierarchy against one global majorant\n"
+        );
+        let _ = writeln!(
+            md,
+            "Top of the ladder. *lookups ratio* and *time ratio* are global ÷ this setting: how \
+             many times more density lookups (machine-independent) and seconds one global \
+             majorant costs.\n"
+        );
+        let _ = writeln!(
+            md,
+            "| scene | setting | lookups/sample | mean σt/σmaj | seconds | lookups ratio | time ratio | rel. RMSE |"
+        );
+        let _ = writeln!(
+            md,
+            "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"
+        );
+        for s in &tight {
+            let global = s.study(Study::Majorant).find(|x| x.label == "global");
+            for x in s.study(Study::Majorant) {
+                let p = x.last();
+                let (lr, tr) = match global {
+                    Some(g) => (
+                        g.last().lookups_per_sample / p.lookups_per_sample,
+                        g.last().seconds / p.seconds,
+                    ),
+                    None => (f64::NAN, f64::NAN),
+                };
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                    s.name,
+                    x.label,
+                    sig(p.lookups_per_sample),
+                    sig(p.tightness),
+                    sig(p.seconds),
+                    sig(lr),
+                    sig(tr),
+                    sig(p.rel_rmse)
+                );
+            }
+        }
+        md.push('\n');
+    }
+
+    // Adaptive sampling.
+    let adaptive: Vec<(&SceneResult, [f64; 7])> = run
+        .scenes
+        .iter()
+        .filter_map(|s| adaptive_summary(s).map(|a| (s, a)))
+        .collect();
+    if !adaptive.is_empty() {
+        let _ = writeln!(md, "## Adaptive sampling against uniform at equal time\n");
+        let _ = writeln!(
+            md,
+            "Top of the adaptive ladder (same mean spp for both). The uniform runs' RMSE against \
+             seconds is fitted by a power law through its ladder; *RMSE ratio* is adaptive ÷ \
+             uniform at the adaptive run's seconds (below 1: adaptive wins), *time ratio* is the \
+             uniform seconds needed to reach the adaptive run's RMSE ÷ the adaptive seconds \
+             (above 1: adaptive wins). Adaptive sampling decides per pixel from the pixel's own \
+             samples, which biases it slightly; the RMSE here includes that bias.\n"
+        );
+        let _ = writeln!(
+            md,
+            "| scene | spp | uniform s | uniform RMSE | adaptive s | adaptive RMSE | RMSE ratio at equal time | time ratio at equal RMSE |"
+        );
+        let _ = writeln!(
+            md,
+            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+        );
+        for (s, a) in &adaptive {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                s.name,
+                a[0],
+                sig(a[1]),
+                sig(a[2]),
+                sig(a[3]),
+                sig(a[4]),
+                sig(a[5]),
+                sig(a[6])
+            );
+        }
+        let wins = adaptive.iter().filter(|(_, a)| a[5] < 1.0).count();
+        let _ = writeln!(
+            md,
+            "\nAdaptive sampling reached a lower RMSE at equal time on {wins} of {} scenes.\n",
+            adaptive.len()
+        );
+    }
+
+    // Estimators.
+    let est: Vec<&SceneResult> = run
+        .scenes
+        .iter()
+        .filter(|s| s.study(Study::Estimator).next().is_some())
+        .collect();
+    if !est.is_empty() {
+        let _ = writeln!(md, "## Transmittance estimators at equal time\n");
+        let _ = writeln!(
+            md,
+            "Efficiency at the top of the ladder, relative to ratio tracking (above 1: better \
+             than ratio tracking at equal time).\n"
+        );
+        let _ = writeln!(
+            md,
+            "| scene | estimator | efficiency ÷ ratio | lookups/sample |"
+        );
+        let _ = writeln!(md, "| --- | --- | ---: | ---: |");
+        for s in &est {
+            let ratio = s
+                .study(Study::Estimator)
+                .find(|x| x.label == "ratio")
+                .map(|x| x.last().efficiency());
+            for x in s.study(Study::Estimator) {
+                let p = x.last();
+                let r = ratio.map_or(f64::NAN, |r| p.efficiency() / r);
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} |",
+                    s.name,
+                    x.label,
+                    sig(r),
+                    sig(p.lookups_per_sample)
+                );
+            }
+        }
+        md.push('\n');
+    }
+
+    // Per scene.
+    let _ = writeln!(md, "## Scenes\n");
+    for s in &run.scenes {
+        let _ = writeln!(
+            md,
+            "### {} (`{}`, {}×{})\n",
+            s.name, s.file, s.width, s.height
+        );
+        for r in &s.references {
+            let _ = writeln!(
+                md,
+                "Reference{}: {} spp, {} s to render, key `{:016x}`.\n",
+                r.step.map(|st| format!(" (step {st})")).unwrap_or_default(),
+                r.spp,
+                sig(r.seconds),
+                r.key
+            );
+        }
+        for study in STUDIES {
+            let series: Vec<&Series> = s.study(study).collect();
+            if series.is_empty() {
+                continue;
+            }
+            let _ = writeln!(md, "#### {}\n", study.name());
+            let link = rel_link(&opts.report, images, &plot_name(&s.name, study));
+            let _ = writeln!(md, "![{}: {}]({link})\n", s.name, study.name());
+            series_table(&mut md, &series);
+        }
+        if !s.threads.is_empty() {
+            let _ = writeln!(md, "#### threads\n");
+            let _ = writeln!(md, "| threads | spp | seconds | samples/s | speed-up |");
+            let _ = writeln!(md, "| ---: | ---: | ---: | ---: | ---: |");
+            let one = s.threads[0].result.render_seconds;
+            for r in &s.threads {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | {} |",
+                    r.parameter,
+                    r.spp,
+                    sig(r.result.render_seconds),
+                    sig(r.samples_per_second()),
+                    sig(one / r.result.render_seconds)
+                );
+            }
+            md.push('\n');
+        }
+    }
+
+    if !run.scaling.is_empty() {
+        let _ = writeln!(md, "## Scaling\n");
+        let _ = writeln!(
+            md,
+            "A procedural cloud (the scaling cloud: `bench/scaling.rs`) baked at doubling \
+             resolutions and rendered at 80×50; then the image size doubling at a fixed grid. \
+             Build = parse, bake and majorant construction. Peak RSS is the peak resident set of \
+             the process that ran the row ({}).\n",
+            if opts.child_exe.is_some() {
+                "a fresh child process per row"
+            } else {
+                "this process, so it only grows"
+            }
+        );
+        for (study, file) in [
+            ("grid resolution", "scaling-grid.png"),
+            ("image size", "scaling-image.png"),
+        ] {
+            let rows: Vec<&ScalingRow> = run.scaling.iter().filter(|r| r.study == study).collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let _ = writeln!(md, "### {study}\n");
+            let _ = writeln!(
+                md,
+                "![scaling: {study}]({})\n",
+                rel_link(&opts.report, images, file)
+            );
+            let _ = writeln!(
+                md,
+                "| {study} | spp | build s | render s | samples/s | lookups/sample | grid + majorant MB | peak RSS MB |"
+            );
+            let _ = writeln!(
+                md,
+                "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+            );
+            for r in rows {
+                let j = &r.result;
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                    r.parameter,
+                    r.spp,
+                    sig(j.build_seconds),
+                    sig(j.render_seconds),
+                    sig(r.samples_per_second()),
+                    sig(j.lookups as f64 / j.samples.max(1) as f64),
+                    sig(j.data_bytes as f64 / 1e6),
+                    j.peak_rss_kib
+                        .map_or("–".into(), |k| sig(k as f64 * 1.024e-3))
+                );
+            }
+            md.push('\n');
+        }
+    }
+
+    if let Some(peers) = peers {
+        let _ = writeln!(md, "## Peers\n\n{peers}");
+    }
+    if let Some(c) = &run.comparison {
+        let _ = writeln!(md, "## Against the baseline\n\ncurrent ÷ baseline:\n\n{c}");
+    }
+    Ok(md)
+}
+
+fn join(v: &[u32]) -> String {
+    v.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
