@@ -170,8 +170,8 @@ fn series_table(md: &mut String, series: &[&Series]) {
             sig(p.samples_per_second()),
             sig(p.rmse),
             sig(p.rel_rmse),
-            sig(p.lookups_per_sample),
-            sig(p.tightness),
+            counted(p.lookups_per_sample),
+            counted(p.tightness),
             sig(p.efficiency()),
             sig(s.data_bytes as f64 / 1e6)
         );
@@ -456,6 +456,14 @@ pub fn markdown(
             let _ = writeln!(md, "#### {}\n", study.name());
             let link = rel_link(&opts.report, images, &plot_name(&s.name, study));
             let _ = writeln!(md, "![{}: {}]({link})\n", s.name, study.name());
+            if study == Study::Storage {
+                let _ = writeln!(
+                    md,
+                    "f16 and f32 runs use the same seeds, so the difference between their errors \
+                     is the quantisation bias (against the f32 reference) plus the rare path that \
+                     takes another turn; the memory column shows what f16 saves.\n"
+                );
+            }
             series_table(&mut md, &series);
         }
         if !s.threads.is_empty() {
@@ -482,7 +490,7 @@ pub fn markdown(
         let _ = writeln!(md, "## Scaling\n");
         let _ = writeln!(
             md,
-            "A procedural cloud (the scaling cloud: `bench/scaling.rs`) baked at doubling \
+            "A procedural cloud (`src/bench/scaling.rs`) baked at doubling \
              resolutions and rendered at 80×50; then the image size doubling at a fixed grid. \
              Build = parse, bake and majorant construction. Peak RSS is the peak resident set of \
              the process that ran the row ({}).\n",
@@ -541,6 +549,15 @@ pub fn markdown(
         let _ = writeln!(md, "## Against the baseline\n\ncurrent ÷ baseline:\n\n{c}");
     }
     Ok(md)
+}
+
+/// A work counter: "–" when nothing was counted (integrators that do not count lookups).
+fn counted(x: f64) -> String {
+    if x > 0.0 {
+        sig(x)
+    } else {
+        "–".into()
+    }
 }
 
 fn join(v: &[u32]) -> String {
