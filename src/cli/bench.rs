@@ -23,6 +23,7 @@ pub struct BenchArgs {
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
     /// Print current/baseline ratios (default benches/baseline.json); below 1 is a regression.
+    /// Write `--compare=FILE` (or put the flag after the scenes) so a scene is not taken for FILE.
     #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "benches/baseline.json")]
     pub compare: Option<PathBuf>,
     /// Write this run's numbers as a baseline.
