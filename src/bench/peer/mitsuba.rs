@@ -184,6 +184,12 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
         MediumDesc::HeightFog { .. } => {
             return Err(unsupported(file, "medium[0]", "height fog"));
         }
+        MediumDesc::RgbGrid { .. } => {
+            return Err(unsupported(file, "medium[0]", "RGB grids"));
+        }
+        MediumDesc::PbrtCloud { .. } => {
+            return Err(unsupported(file, "medium[0]", "pbrt's procedural cloud"));
+        }
     };
     let mut lights = Vec::new();
     for (i, l) in d.lights.iter().enumerate() {
@@ -206,6 +212,7 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
             LightDesc::Environment {
                 radiance,
                 map: None,
+                ..
             } => lights.push(json!({"type": "constant", "radiance": radiance.0})),
             _ => {
                 return Err(unsupported(
