@@ -103,7 +103,9 @@ fn illuminance_sets_the_irradiance_of_an_upward_patch() {
     )
     .unwrap();
     assert!(
-        l.warnings.iter().any(|w| w.contains("twice the requested value")),
+        l.warnings
+            .iter()
+            .any(|w| w.contains("twice the requested value")),
         "{:?}",
         l.warnings
     );

@@ -49,9 +49,17 @@ pub fn data_bytes(scene: &Scene) -> usize {
                         crate::medium::Channel::Constant(_) => 0,
                     };
                     let emission = g.emission.as_ref().map_or(0, |e| {
-                        e.grids.iter().map(|grid| grid.memory_bytes()).sum::<usize>()
+                        e.grids
+                            .iter()
+                            .map(|grid| grid.memory_bytes())
+                            .sum::<usize>()
                     });
-                    g.sigma_a.iter().chain(&g.sigma_s).map(channel).sum::<usize>() + emission
+                    g.sigma_a
+                        .iter()
+                        .chain(&g.sigma_s)
+                        .map(channel)
+                        .sum::<usize>()
+                        + emission
                 }
                 Medium::Homogeneous(_) | Medium::HeightFog(_) | Medium::Cloud(_) => 0,
             })
