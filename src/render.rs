@@ -143,12 +143,21 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
 
 /// One pass: one more sample in every pixel (or in the pixels `mask` selects). A pixel's next
 /// sample index is the number of samples it already has, so uniform passes use index = pass.
-fn run_pass(scene: &Scene, seed: u64, total: u32, film: &mut Film, mask: Option<&[bool]>) -> u64 {
+/// One sample for every pixel (or every pixel `mask` selects). With `cost`, each pixel's
+/// medium lookups are added to it (the adaptive allocation's cost per sample).
+fn run_pass(
+    scene: &Scene,
+    seed: u64,
+    total: u32,
+    film: &mut Film,
+    mask: Option<&[bool]>,
+    mut cost: Option<&mut [u64]>,
+) -> u64 {
     let (w, h) = (scene.width, scene.height);
     let tiles_x = w.div_ceil(TILE);
     let tiles_y = h.div_ceil(TILE);
     let current: &Film = film;
-    let results: Vec<(u32, Vec<SampleValue>)> = (0..tiles_x * tiles_y)
+    let results: Vec<(u32, Vec<(SampleValue, u64)>)> = (0..tiles_x * tiles_y)
         .into_par_iter()
         .map(|t| {
             let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
@@ -159,7 +168,9 @@ fn run_pass(scene: &Scene, seed: u64, total: u32, film: &mut Film, mask: Option<
                         continue;
                     }
                     let s = current.sum(x, y).n;
-                    v.push(pixel_sample(scene, seed, x, y, s, total));
+                    let before = crate::stats::thread_lookups();
+                    let value = pixel_sample(scene, seed, x, y, s, total);
+                    v.push((value, crate::stats::thread_lookups() - before));
                 }
             }
             crate::stats::flush();
@@ -175,7 +186,10 @@ fn run_pass(scene: &Scene, seed: u64, total: u32, film: &mut Film, mask: Option<
                 if mask.is_some_and(|m| !m[(y * w + x) as usize]) {
                     continue;
                 }
-                let mut v = it.next().unwrap_or_default();
+                let (mut v, lookups) = it.next().unwrap_or_default();
+                if let Some(c) = cost.as_deref_mut() {
+                    c[(y * w + x) as usize] += lookups;
+                }
                 if !(math::is_finite(v.rgb) && v.alpha.is_finite()) {
                     nonfinite += 1;
                     v = SampleValue::default();
@@ -185,6 +199,48 @@ fn run_pass(scene: &Scene, seed: u64, total: u32, film: &mut Film, mask: Option<
         }
     }
     nonfinite
+}
+
+/// The pixels that get a sample in the next adaptive pass.
+///
+/// Minimising the film's error measure Σᵢ vᵢ/nᵢ (vᵢ the per-sample relative variance of pixel i,
+/// estimated as nᵢ·se²ᵢ/(|L|²ᵢ + 10⁻⁴) from the batch standard error) at a fixed cost Σᵢ cᵢnᵢ
+/// gives Neyman's allocation nᵢ ∝ √(vᵢ/cᵢ). The cost of a sample cᵢ is modelled as
+/// [`ADAPTIVE_BASE_COST`] plus the pixel's mean medium lookups per sample, so pixels behind
+/// dense media (slow and often already well converged) are not over-sampled. Each pass adds one
+/// sample to every pixel still below its share ⌈budget·wᵢ/Σw⌉ (wᵢ = √(vᵢ/cᵢ)), at most `left` of
+/// them, in raster order. Pixels that show no variance (empty space, background) keep the floor.
+/// The cost of a camera sample that looks nothing up, in medium lookups (a rough measured
+/// ratio: a lookup costs about a quarter of the rest of a camera path).
+const ADAPTIVE_BASE_COST: f64 = 4.0;
+
+fn allocation(film: &Film, cost: &[u64], budget: u64, left: u64) -> Vec<bool> {
+    let errs = film.pixel_rel_errors();
+    let weights: Vec<f64> = errs
+        .iter()
+        .zip(film.pixels())
+        .zip(cost)
+        .map(|((&e, p), &c)| {
+            let n = p.n.max(1) as f64;
+            let per_sample = ADAPTIVE_BASE_COST + c as f64 / n;
+            (e * n / per_sample).max(0.0).sqrt()
+        })
+        .collect();
+    let total: f64 = weights.iter().sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return vec![false; weights.len()];
+    }
+    let mut chosen = 0u64;
+    weights
+        .iter()
+        .zip(film.pixels())
+        .map(|(&w, p)| {
+            let share = (budget as f64 * w / total).ceil();
+            let pick = w > 0.0 && (p.n as f64) < share && chosen < left;
+            chosen += u64::from(pick);
+            pick
+        })
+        .collect()
 }
 
 /// Render `scene` under `opts`.
@@ -228,9 +284,11 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     let mut nonfinite = 0;
     let mut done = first;
     // Adaptive sampling: a uniform floor of 2·BATCHES spp (so every pixel has an error
-    // estimate), then passes over the half of the pixels with the highest relative error, until
-    // the sample budget spp × pixels is spent.
+    // estimate), then passes over the pixels below their share of the budget (see
+    // [`allocation`]), until the sample budget spp × pixels is spent.
     let adaptive_floor = total.min(2 * crate::film::BATCHES as u32);
+    // Medium lookups per pixel, summed over its samples (adaptive sampling only).
+    let mut cost = vec![0u64; if opts.adaptive { pixels as usize } else { 0 }];
     let mut taken = first as u64 * pixels;
     let mut last_checkpoint = Instant::now();
     let mut checkpoint_error: Option<crate::Error> = None;
@@ -269,7 +327,14 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             if opts.adaptive && s >= adaptive_floor {
                 break;
             }
-            nonfinite += run_pass(scene, opts.seed, total, &mut film, None);
+            nonfinite += run_pass(
+                scene,
+                opts.seed,
+                total,
+                &mut film,
+                None,
+                opts.adaptive.then_some(&mut cost[..]),
+            );
             taken += pixels;
             done = s + 1;
             if opts.checkpoint.is_some()
@@ -321,25 +386,19 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 interrupted = true;
                 break;
             }
-            let errs = film.pixel_rel_errors();
-            let mut sorted = errs.clone();
-            let mid = sorted.len() / 2;
-            let (_, median, _) = sorted.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-            let threshold = *median;
-            let left = budget - taken;
-            let mut chosen = 0u64;
-            let mask: Vec<bool> = errs
-                .iter()
-                .map(|&e| {
-                    let pick = e > 0.0 && e >= threshold && chosen < left;
-                    chosen += u64::from(pick);
-                    pick
-                })
-                .collect();
+            let mask = allocation(&film, &cost, budget, budget - taken);
+            let chosen = mask.iter().filter(|&&m| m).count() as u64;
             if chosen == 0 {
                 break;
             }
-            nonfinite += run_pass(scene, opts.seed, total, &mut film, Some(&mask));
+            nonfinite += run_pass(
+                scene,
+                opts.seed,
+                total,
+                &mut film,
+                Some(&mask),
+                Some(&mut cost[..]),
+            );
             taken += chosen;
             adaptive_passes += 1;
             bar.set_position(taken / pixels.max(1));

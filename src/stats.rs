@@ -25,6 +25,12 @@ static TOTAL_VIOLATIONS: AtomicU64 = AtomicU64::new(0);
 /// Bits of the largest σt/σmaj seen at a violation (non-negative f64s order like their bits).
 static TOTAL_WORST_BITS: AtomicU64 = AtomicU64::new(0);
 
+/// This thread's lookups since its last [`flush`] (differences of it measure one sample's work).
+#[inline]
+pub fn thread_lookups() -> u64 {
+    LOOKUPS.with(|c| c.get())
+}
+
 /// Count one medium property lookup.
 #[inline]
 pub fn count_lookup() {

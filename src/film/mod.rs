@@ -153,6 +153,11 @@ impl Film {
         self.pixels[(y * self.width + x) as usize]
     }
 
+    /// The sums in row-major order.
+    pub fn pixels(&self) -> &[PixelSum] {
+        &self.pixels
+    }
+
     /// Mutable access to the sums in row-major order (used when merging tiles).
     pub fn pixels_mut(&mut self) -> &mut [PixelSum] {
         &mut self.pixels
