@@ -1,5 +1,5 @@
 //! `brume render SCENE.toml|SCENE.pbrt [--pbrt-lenient] [-o OUT.exr] [--spp N] [--seed N] [--threads N]
-//! [--time-limit SECONDS] [--preview OUT.png] [--quiet]`
+//! [--time-limit SECONDS] [--preview OUT.png] [--max-memory SIZE] [--sanitize] [--quiet]`
 
 use anyhow::{Context, Result};
 use brume::film::{write_exr, write_png, ExrImage, ExrMeta};
@@ -59,9 +59,22 @@ pub struct RenderArgs {
     /// mean samples per pixel. Slightly biased (see docs/scene-format.md).
     #[arg(long)]
     pub adaptive: bool,
+    /// Memory budget for all grids and the film, e.g. 512M, 2G or a number of bytes (binary
+    /// multiples). A grid or film whose estimated size does not fit is refused before it is
+    /// allocated. Default: the scene's `render.max_memory`, else the machine's RAM.
+    #[arg(long, value_name = "SIZE", value_parser = parse_max_memory)]
+    pub max_memory: Option<u64>,
+    /// Replace NaN, ±Inf and (for media) negative grid values by 0 instead of refusing the
+    /// grid; the counts replaced are printed.
+    #[arg(long)]
+    pub sanitize: bool,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+fn parse_max_memory(s: &str) -> std::result::Result<u64, String> {
+    brume::grid::budget::parse_size(s)
 }
 
 /// Install a Ctrl-C handler that sets `flag` (first press) and exits (second press).
@@ -89,7 +102,30 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
         loaded.scene
     } else {
-        Scene::load(&args.scene)?
+        let opts = brume::scene::LoadOptions {
+            max_memory: args.max_memory,
+            sanitize: args.sanitize,
+        };
+        let (scene, report) = brume::scene::load_with(&args.scene, &opts)?;
+        for g in &report.grids {
+            if g.sanitized.total() > 0 {
+                eprintln!(
+                    "note: grid `{}`: sanitised {} values to 0: {}",
+                    g.name,
+                    g.sanitized.total(),
+                    g.sanitized.describe()
+                );
+            }
+        }
+        if !args.aov.is_empty() {
+            // The film was budgeted without AOVs; add what they need.
+            let extra = brume::grid::budget::film_bytes(scene.width, scene.height, true)
+                - brume::grid::budget::film_bytes(scene.width, scene.height, false);
+            let mut b = brume::grid::budget::MemoryBudget::new(report.budget_limit);
+            b.commit(report.budget_used);
+            b.check("the film's AOVs", extra)?;
+        }
+        scene
     };
     if let Some(t) = args.time_limit {
         anyhow::ensure!(

@@ -221,3 +221,166 @@ impl GridBuilder {
         }
     }
 }
+
+/// What a dense source (x fastest: sample `x + nx·(y + ny·z)`) becomes: checked, budgeted and
+/// laid out straight into the grid's storage, without an intermediate array or builder.
+pub(crate) struct Dense<'a> {
+    pub name: &'a str,
+    pub dims: [usize; 3],
+    pub transform: Transform,
+    pub background: f32,
+    pub storage: Storage,
+    /// Bytes the caller holds while this runs (its file contents or samples).
+    pub held: u64,
+}
+
+impl Dense<'_> {
+    /// Fills `leaf` with brick `(bx, by, bz)`'s values; returns whether any differs from the
+    /// background. With `check`, every value is counted and replaced as the policy says;
+    /// without, only replaced (the second pass).
+    fn brick(
+        &self,
+        bc: [usize; 3],
+        leaf: &mut [f32; 512],
+        sample: &impl Fn(usize) -> f32,
+        check: &mut super::policy::ValueCheck,
+        count: bool,
+    ) -> bool {
+        let [nx, ny, nz] = self.dims;
+        leaf.fill(self.background);
+        let lo = bc.map(|b| b * 8);
+        let hi = [
+            (lo[0] + 8).min(nx),
+            (lo[1] + 8).min(ny),
+            (lo[2] + 8).min(nz),
+        ];
+        let mut any = false;
+        for z in lo[2]..hi[2] {
+            for y in lo[1]..hi[1] {
+                let row = nx * (y + ny * z);
+                for x in lo[0]..hi[0] {
+                    let v = sample(row + x);
+                    let v = if count {
+                        check.voxel(IVec3::new(x as i32, y as i32, z as i32), v)
+                    } else {
+                        check.replace(v)
+                    };
+                    leaf[((x & 7) << 6) | ((y & 7) << 3) | (z & 7)] = v;
+                    any |= v.to_bits() != self.background.to_bits();
+                }
+            }
+        }
+        any
+    }
+
+    /// Builds the grid. Pass 1 checks every value and counts the leaf and constant bricks; when
+    /// the check fails or `held` + the grid's estimated bytes exceed `budget`, it stops before
+    /// allocating anything. Pass 2 fills the storage. Returns the grid and the estimate.
+    pub fn build(
+        &self,
+        sample: impl Fn(usize) -> f32,
+        check: &mut super::policy::ValueCheck,
+        budget: &super::budget::MemoryBudget,
+    ) -> crate::Result<Option<(Grid, u64)>> {
+        if self.dims.iter().any(|&d| d == 0 || d > 1 << 30) {
+            return Err(crate::Error::Invalid(format!(
+                "grid `{}`: dims {:?} out of range",
+                self.name, self.dims
+            )));
+        }
+        let background = check.background(self.background);
+        let this = Dense {
+            background,
+            ..*self
+        };
+        let nb = self.dims.map(|d| d.div_ceil(8));
+        let mut leaf = [0.0f32; 512];
+        let (mut leaves, mut consts) = (0u64, 0u64);
+        for bx in 0..nb[0] {
+            for by in 0..nb[1] {
+                for bz in 0..nb[2] {
+                    if this.brick([bx, by, bz], &mut leaf, &sample, check, true) {
+                        if leaf.iter().all(|v| v.to_bits() == leaf[0].to_bits()) {
+                            consts += 1;
+                        } else {
+                            leaves += 1;
+                        }
+                    }
+                }
+            }
+        }
+        if check.failed() {
+            return Ok(None);
+        }
+        let estimate =
+            self.held
+                .saturating_add(super::budget::grid_bytes(leaves, consts, self.storage));
+        budget.check(&format!("grid `{}`", self.name), estimate)?;
+        let (leaves, consts) = (leaves as usize, consts as usize);
+        let mut f32s: Vec<f32> = Vec::new();
+        let mut f16s: Vec<f16> = Vec::new();
+        match self.storage {
+            Storage::F32 => f32s.reserve_exact(leaves * 512),
+            Storage::F16 => f16s.reserve_exact(leaves * 512),
+        }
+        let mut constants: Vec<f32> = Vec::with_capacity(consts);
+        let mut entries: Vec<(IVec3, u32)> = Vec::with_capacity(leaves + consts);
+        let mut range = (background, background);
+        let mut widen = |v: f32| {
+            range.0 = range.0.min(v);
+            range.1 = range.1.max(v);
+        };
+        let (mut lo, mut hi) = (IVec3::MAX, IVec3::MIN);
+        let mut leaf_index = 0u32;
+        for bx in 0..nb[0] {
+            for by in 0..nb[1] {
+                for bz in 0..nb[2] {
+                    if !this.brick([bx, by, bz], &mut leaf, &sample, check, false) {
+                        continue;
+                    }
+                    let c = IVec3::new(bx as i32, by as i32, bz as i32);
+                    lo = lo.min(c * 8);
+                    hi = hi.max(c * 8 + 7);
+                    if leaf.iter().all(|v| v.to_bits() == leaf[0].to_bits()) {
+                        entries.push((c, CONST_BIT | constants.len() as u32));
+                        constants.push(leaf[0]);
+                        widen(leaf[0]);
+                        continue;
+                    }
+                    entries.push((c, leaf_index));
+                    leaf_index += 1;
+                    match self.storage {
+                        Storage::F32 => {
+                            f32s.extend_from_slice(&leaf);
+                            leaf.iter().for_each(|&v| widen(v));
+                        }
+                        Storage::F16 => {
+                            for &v in leaf.iter() {
+                                let h = f16::from_f32(v);
+                                f16s.push(h);
+                                widen(h.to_f32());
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let grid = Grid {
+            name: self.name.to_string(),
+            background,
+            transform: self.transform,
+            storage: self.storage,
+            map: BrickMap::build(&entries),
+            values: match self.storage {
+                Storage::F32 => Values::F32(f32s),
+                Storage::F16 => Values::F16(f16s),
+            },
+            constants,
+            tiles: CoordMap::default(),
+            leaf_count: leaf_index as usize,
+            range,
+            bbox: lo.cmple(hi).all().then_some((lo, hi)),
+        };
+        Ok(Some((grid, estimate)))
+    }
+}

@@ -9,8 +9,15 @@
 //! `key:=value` pairs are ignored. Errors name the file, and the header line for field errors.
 //! Data length is checked against `sizes` before anything sized by the header is allocated
 //! (decompressed data grows only with the actual stream). Grid background 0.
+//!
+//! Loading ([`load_checked`]) checks the memory budget against the file's size before reading it
+//! and against the decoded size before decoding, then decodes straight into bricks, checking each
+//! value against a value policy on the way ([`super::policy`]).
 
-use super::raw::{decode, payload_size, Endian, ScalarKind};
+use super::budget::{MemoryBudget, GRID_FIXED_BYTES};
+use super::builder::Dense;
+use super::policy::{Loaded, ValueCheck, ValuePolicy};
+use super::raw::{dense_checked, finish, payload_size, Endian, ScalarKind};
 use super::{Grid, Storage, Transform};
 use crate::{Error, Result};
 use glam::{DAffine3, DMat3, DVec3};
@@ -243,8 +250,33 @@ pub fn load(path: &Path, name: &str) -> Result<Grid> {
     load_storage(path, name, Storage::F32)
 }
 
-/// [`load`] with a chosen storage precision.
+/// [`load`] with a chosen storage precision: every value accepted, no budget beyond the
+/// machine's RAM.
 pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
+    let mut budget = MemoryBudget::system_default();
+    Ok(load_checked(path, name, storage, ValuePolicy::ANY, "data", &mut budget)?.grid)
+}
+
+fn file_len(path: &Path) -> Result<u64> {
+    Ok(std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len())
+}
+
+/// Reads a `.nrrd`/`.nhdr` file, checking each value against `policy` as it is decoded
+/// (`purpose` names the use in messages) and memory against `budget`: the file's size before
+/// reading it, the decoded size the header claims before decoding, and the grid's exact size
+/// before allocating it. The grid's bytes are committed to `budget`.
+pub fn load_checked(
+    path: &Path,
+    name: &str,
+    storage: Storage,
+    policy: ValuePolicy,
+    purpose: &str,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
+    let what = format!("grid `{name}` ({})", path.display());
+    budget.check(&what, file_len(path)?.saturating_add(GRID_FIXED_BYTES))?;
     let file = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let h = parse_header(path, &file)?;
     let err = |m: String| Error::format(path, m);
@@ -266,11 +298,25 @@ pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
     dims[..dim].copy_from_slice(sizes);
     let (count, bytes) = payload_size(dims, kind).map_err(err)?;
     let transform = header_transform(path, &h, dim)?;
+    // What decoding will hold besides the file: the decompressed stream, or parsed ascii values.
+    let decoded = match h.encoding {
+        Encoding::Raw => 0,
+        Encoding::Gzip => (h.byte_skip.max(0) as u64).saturating_add(bytes),
+        Encoding::Ascii => (count as u64).saturating_mul(4),
+    };
+    let held = (file.len() as u64).saturating_add(decoded);
+    budget.check(&what, held.saturating_add(GRID_FIXED_BYTES))?;
 
     // The encoded data stream.
     let (data_path, stream): (PathBuf, Vec<u8>) = match &h.data_file {
         Some(f) => {
             let p = path.parent().unwrap_or(Path::new(".")).join(f);
+            budget.check(
+                &what,
+                file_len(&p)?
+                    .saturating_add(held)
+                    .saturating_add(GRID_FIXED_BYTES),
+            )?;
             let d = std::fs::read(&p).map_err(|e| Error::io(&p, e))?;
             (p, d)
         }
@@ -279,6 +325,7 @@ pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
             file.get(h.data_start..).unwrap_or(&[]).to_vec(),
         ),
     };
+    let held = held.saturating_add(stream.len() as u64);
     let derr = |m: String| Error::format(&data_path, m);
     let mut s: &[u8] = &stream;
     for _ in 0..h.line_skip {
@@ -288,7 +335,15 @@ pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
             .ok_or_else(|| derr("fewer lines than `line skip`".into()))?;
         s = &s[e + 1..];
     }
-    let values = match h.encoding {
+    let dense = Dense {
+        name,
+        dims,
+        transform,
+        background: 0.0,
+        storage,
+        held,
+    };
+    match h.encoding {
         Encoding::Ascii => {
             let text = std::str::from_utf8(s).map_err(|_| derr("ascii data is not text".into()))?;
             let v: Vec<f32> = text
@@ -304,7 +359,9 @@ pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
                     v.len()
                 )));
             }
-            v[..count].to_vec()
+            let mut check = ValueCheck::new(policy, storage);
+            let built = dense.build(|i| v.get(i).copied().unwrap_or(0.0), &mut check, budget)?;
+            finish(built, &check, &data_path, &dense, purpose, budget)
         }
         Encoding::Raw => {
             let avail = s.len() as u64;
@@ -318,7 +375,10 @@ pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
                     "data needs {bytes} bytes after skipping {skip}, {avail} available"
                 )));
             }
-            decode(&s[skip as usize..(skip + bytes) as usize], kind, h.endian)
+            let data = &s[skip as usize..(skip + bytes) as usize];
+            dense_checked(
+                &dense, data, kind, h.endian, policy, purpose, &data_path, budget,
+            )
         }
         Encoding::Gzip => {
             if h.byte_skip < 0 {
@@ -337,10 +397,12 @@ pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
                     out.len()
                 )));
             }
-            decode(&out[skip as usize..], kind, h.endian)
+            let data = out.get(skip as usize..).unwrap_or(&[]);
+            dense_checked(
+                &dense, data, kind, h.endian, policy, purpose, &data_path, budget,
+            )
         }
-    };
-    Grid::from_dense_storage(name, dims, &values, transform, 0.0, storage)
+    }
 }
 
 fn header_transform(path: &Path, h: &Header, dim: usize) -> Result<Transform> {

@@ -2,7 +2,8 @@
 //!
 //! Parameters (all lengths in world units):
 //! - [`Bake`]: `min`, `max` (`[f64; 3]`, the world box, `min < max`), `resolution`
-//!   (`[usize; 3]`, voxels per axis, each 2 ..= 4096, total ≤ 2²⁸), `storage` (default `f32`).
+//!   (`[usize; 3]`, voxels per axis, each 2 ..= 4096; the total is bounded by the memory budget,
+//!   checked before anything is allocated), `storage` (default `f32`).
 //!   Voxel `(i, j, k)` sits at `min + (i, j, k)·(max − min)/(resolution − 1)`: the box corners
 //!   are voxel centres.
 //! - [`Field::Gaussians`]: a sum of isotropic Gaussians `Σ wᵢ·exp(−|x−cᵢ|²/(2σᵢ²))`
@@ -21,6 +22,10 @@
 //!
 //! Fog fields have background 0.
 
+use super::budget::{brick_count, grid_bytes, MemoryBudget};
+use super::builder::Dense;
+use super::policy::{Loaded, ValueCheck, ValuePolicy};
+use super::raw::finish;
 use super::{Grid, Storage, Transform};
 use crate::sampler::mix64;
 use crate::{Error, Result};
@@ -273,25 +278,51 @@ impl Field {
     }
 }
 
-/// Bakes `field` over `bake`'s box into a grid called `name`.
+/// Bakes `field` over `bake`'s box into a grid called `name` (every value accepted, no budget
+/// beyond the machine's RAM).
 pub fn bake(name: &str, field: &Field, bake: &Bake) -> Result<Grid> {
+    let mut budget = MemoryBudget::system_default();
+    Ok(bake_checked(name, field, bake, ValuePolicy::ANY, "data", &mut budget)?.grid)
+}
+
+/// Bakes `field`, checking each value against `policy` (`purpose` names the use in messages) and
+/// the memory against `budget` before anything is allocated: the f32 samples of the whole
+/// resolution plus the grid if every brick were stored (the bound the resolution gives). The
+/// grid's bytes are committed to `budget`.
+pub fn bake_checked(
+    name: &str,
+    field: &Field,
+    bake: &Bake,
+    policy: ValuePolicy,
+    purpose: &str,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
     let err = |m: String| Error::Invalid(format!("procedural grid `{name}`: {m}"));
     field.validate().map_err(err)?;
     let r = bake.resolution;
     let lo = DVec3::from(bake.min);
     let hi = DVec3::from(bake.max);
-    if r.iter().any(|&n| !(2..=4096).contains(&n)) || r[0] * r[1] * r[2] > 1 << 28 {
-        return Err(err(format!("resolution {r:?} out of range")));
+    if r.iter().any(|&n| !(2..=4096).contains(&n)) {
+        return Err(err(format!(
+            "resolution {r:?} out of range (2..=4096 per axis)"
+        )));
     }
     if !(lo.is_finite() && hi.is_finite() && lo.cmplt(hi).all()) {
         return Err(err("bake box needs finite min < max".into()));
+    }
+    let n = (r[0] * r[1]) as u64 * r[2] as u64;
+    let samples = n.saturating_mul(4);
+    let bound = samples.saturating_add(grid_bytes(brick_count(r), 0, bake.storage));
+    budget.check(&format!("procedural grid `{name}` at {r:?}"), bound)?;
+    if n > 1 << 32 {
+        return Err(err(format!("resolution {r:?} holds more than 2³² voxels")));
     }
     let step = (hi - lo) / (DVec3::new(r[0] as f64, r[1] as f64, r[2] as f64) - 1.0);
     let transform = Transform::from_affine(DAffine3::from_mat3_translation(
         DMat3::from_diagonal(step),
         lo,
     ))?;
-    let mut data = vec![0.0f32; r[0] * r[1] * r[2]];
+    let mut data = vec![0.0f32; n as usize];
     data.par_chunks_mut(r[0] * r[1])
         .enumerate()
         .for_each(|(z, slab)| {
@@ -307,7 +338,18 @@ pub fn bake(name: &str, field: &Field, bake: &Bake) -> Result<Grid> {
         Field::SphereSdf { .. } => data.iter().fold(0.0f32, |a, &b| a.max(b)) + 1.0,
         _ => 0.0,
     };
-    Grid::from_dense_storage(name, r, &data, transform, background, bake.storage)
+    let dense = Dense {
+        name,
+        dims: r,
+        transform,
+        background,
+        storage: bake.storage,
+        held: samples,
+    };
+    let mut check = ValueCheck::new(policy, bake.storage);
+    let built = dense.build(|i| data.get(i).copied().unwrap_or(0.0), &mut check, budget)?;
+    let path = std::path::PathBuf::from(format!("procedural grid `{name}`"));
+    finish(built, &check, &path, &dense, purpose, budget)
 }
 
 #[cfg(test)]

@@ -6,8 +6,16 @@
 //! `origin: [f64; 3]` (world position of sample (0,0,0), default 0); `header_bytes: u64` (bytes
 //! skipped at the start, default 0). The file length must equal
 //! `header_bytes + dims product × sample size` exactly. Values are converted to `f32` unscaled
-//! (Hounsfield units stay Hounsfield units); the grid background is 0.
+//! (Hounsfield units stay Hounsfield units); the grid background is 0. f64 samples beyond the f32
+//! range become ±Inf and are then caught by the value policy ([`super::policy`]).
+//!
+//! Loading ([`RawDesc::load_checked`]) decodes the samples straight into bricks, checking each
+//! value against a [`ValuePolicy`] on the way; the memory budget is checked against the file's
+//! size before reading it and against the grid's exact size before allocating it.
 
+use super::budget::{MemoryBudget, GRID_FIXED_BYTES};
+use super::builder::Dense;
+use super::policy::{Loaded, ValueCheck, ValuePolicy};
 use super::{Grid, Storage, Transform};
 use crate::{Error, Result};
 use glam::{DAffine3, DMat3, DVec3};
@@ -122,7 +130,26 @@ impl RawDesc {
     }
 
     /// Reads the file into a grid with the chosen storage. Relative paths are used as given.
+    /// Every value is accepted and no budget applies beyond the machine's RAM.
     pub fn load_storage(&self, name: &str, storage: Storage) -> Result<Grid> {
+        let mut budget = MemoryBudget::system_default();
+        Ok(self
+            .load_checked(name, storage, ValuePolicy::ANY, "data", &mut budget)?
+            .grid)
+    }
+
+    /// Reads the file into a grid, checking each value against `policy` as it is decoded
+    /// (`purpose` names the use in messages, e.g. "medium density") and the memory against
+    /// `budget`: first the file's bytes (before reading it), then the grid's exact estimate
+    /// (before allocating its storage). The grid's bytes are committed to `budget`.
+    pub fn load_checked(
+        &self,
+        name: &str,
+        storage: Storage,
+        policy: ValuePolicy,
+        purpose: &str,
+        budget: &mut MemoryBudget,
+    ) -> Result<Loaded> {
         let path = &self.path;
         let ferr = |m: String| Error::format(path, m);
         let (_, bytes) = payload_size(self.dims, self.kind).map_err(ferr)?;
@@ -131,6 +158,8 @@ impl RawDesc {
             .header_bytes
             .checked_add(bytes)
             .ok_or_else(|| ferr("size overflow".into()))?;
+        let what = format!("grid `{name}` ({})", path.display());
+        budget.check(&what, expected.saturating_add(GRID_FIXED_BYTES))?;
         let actual = std::fs::metadata(path)
             .map_err(|e| Error::io(path, e))?
             .len();
@@ -150,9 +179,94 @@ impl RawDesc {
                     data.len()
                 ))
             })?;
-        let values = decode(payload, self.kind, self.endian);
-        Grid::from_dense_storage(name, self.dims, &values, transform, 0.0, storage)
+        let dense = Dense {
+            name,
+            dims: self.dims,
+            transform,
+            background: 0.0,
+            storage,
+            held: data.len() as u64,
+        };
+        dense_checked(
+            &dense,
+            payload,
+            self.kind,
+            self.endian,
+            policy,
+            purpose,
+            path,
+            budget,
+        )
     }
+}
+
+/// Builds a grid from packed samples (`bytes` holds exactly the dims' samples), checking and
+/// budgeting as [`RawDesc::load_checked`] describes.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn dense_checked(
+    dense: &Dense<'_>,
+    bytes: &[u8],
+    kind: ScalarKind,
+    endian: Endian,
+    policy: ValuePolicy,
+    purpose: &str,
+    path: &Path,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
+    let mut check = ValueCheck::new(policy, dense.storage);
+    macro_rules! conv {
+        ($t:ty, $n:expr) => {
+            dense.build(
+                |i| {
+                    let a: [u8; $n] = bytes
+                        .get(i * $n..i * $n + $n)
+                        .and_then(|c| c.try_into().ok())
+                        .unwrap_or([0; $n]);
+                    (match endian {
+                        Endian::Little => <$t>::from_le_bytes(a),
+                        Endian::Big => <$t>::from_be_bytes(a),
+                    }) as f32
+                },
+                &mut check,
+                budget,
+            )
+        };
+    }
+    let built = match kind {
+        ScalarKind::U8 => conv!(u8, 1),
+        ScalarKind::I8 => conv!(i8, 1),
+        ScalarKind::U16 => conv!(u16, 2),
+        ScalarKind::I16 => conv!(i16, 2),
+        ScalarKind::U32 => conv!(u32, 4),
+        ScalarKind::I32 => conv!(i32, 4),
+        ScalarKind::F32 => conv!(f32, 4),
+        ScalarKind::F64 => conv!(f64, 8),
+    }?;
+    finish(built, &check, path, dense, purpose, budget)
+}
+
+/// The verdict of a dense build: the check's error, or the grid committed to the budget.
+pub(crate) fn finish(
+    built: Option<(Grid, u64)>,
+    check: &ValueCheck,
+    path: &Path,
+    dense: &Dense<'_>,
+    purpose: &str,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
+    let sanitized = check.finish(path, dense.name, purpose, &dense.transform)?;
+    let Some((grid, estimate)) = built else {
+        return Err(Error::format(
+            path,
+            format!("grid `{}`: values refused", dense.name),
+        ));
+    };
+    budget.commit(grid.memory_bytes() as u64);
+    Ok(Loaded {
+        grid,
+        sanitized,
+        estimate,
+    })
 }
 
 /// Axis-aligned index→world map from spacing and origin, validated.

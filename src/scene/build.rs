@@ -4,6 +4,8 @@ use super::desc::*;
 use super::Scene;
 use crate::camera::{Camera, LookAt, Orthographic, Perspective};
 use crate::film::ToneSettings;
+use crate::grid::budget::{film_bytes, MemoryBudget};
+use crate::grid::policy::{BadValues, Loaded, Requirement, ValuePolicy};
 use crate::grid::Grid;
 use crate::integrator::{EmissionAbsorption, Integrator, PathTracer};
 use crate::light::environment::EnvMap;
@@ -17,6 +19,7 @@ use crate::shape::{Cuboid, Shape, Sphere};
 use crate::surface::{Geometry, Surface};
 use crate::tracking::TransmittanceOptions;
 use crate::{Error, Result};
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -65,12 +68,79 @@ pub fn load_env_map(path: &Path) -> Result<EnvMap> {
     EnvMap::new(img.width, img.height, texels).map_err(|e| Error::format(path, e.to_string()))
 }
 
-/// Load one grid source (paths resolved against the scene file).
+/// Load one grid source (paths resolved against the scene file): every value accepted, no
+/// budget beyond the machine's RAM.
 pub fn load_grid(name: &str, src: &GridSourceDesc, scene_file: &Path) -> Result<Grid> {
+    let mut budget = MemoryBudget::system_default();
+    Ok(load_grid_checked(
+        name,
+        src,
+        scene_file,
+        Requirement::Any,
+        false,
+        "data",
+        &mut budget,
+    )?
+    .grid)
+}
+
+/// How a scene is loaded: the memory budget and whether every grid is sanitised.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Bytes for all grids and the film (`--max-memory`); overrides `render.max_memory`;
+    /// default the machine's RAM.
+    pub max_memory: Option<u64>,
+    /// Sanitise every grid (`--sanitize`), as `sanitize = true` on each grid source.
+    pub sanitize: bool,
+}
+
+/// One loaded grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridReport {
+    pub name: String,
+    /// Heap bytes of the grid.
+    pub bytes: u64,
+    /// The estimate checked against the budget before it was built.
+    pub estimate: u64,
+    /// Values replaced by 0.
+    pub sanitized: BadValues,
+}
+
+/// What loading a scene did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadReport {
+    /// The grids loaded, in load order.
+    pub grids: Vec<GridReport>,
+    /// The budget's limit and the bytes committed to it (grids and the film).
+    pub budget_limit: u64,
+    pub budget_used: u64,
+}
+
+/// Load one grid source with a value requirement (`sanitize` replaces violations), the use it
+/// serves (for messages) and a memory budget.
+pub fn load_grid_checked(
+    name: &str,
+    src: &GridSourceDesc,
+    scene_file: &Path,
+    requirement: Requirement,
+    sanitize: bool,
+    purpose: &str,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
+    let policy = |own: bool| ValuePolicy::new(requirement, sanitize || own);
     match src {
-        GridSourceDesc::Procedural { field, bake } => {
-            crate::grid::procedural::bake(name, field, bake)
-        }
+        GridSourceDesc::Procedural {
+            field,
+            bake,
+            sanitize,
+        } => crate::grid::procedural::bake_checked(
+            name,
+            field,
+            bake,
+            policy(*sanitize),
+            purpose,
+            budget,
+        ),
         GridSourceDesc::Raw {
             file,
             dims,
@@ -80,6 +150,7 @@ pub fn load_grid(name: &str, src: &GridSourceDesc, scene_file: &Path) -> Result<
             origin,
             header_bytes,
             storage,
+            sanitize,
         } => crate::grid::raw::RawDesc {
             path: resolve(scene_file, file),
             dims: *dims,
@@ -89,20 +160,85 @@ pub fn load_grid(name: &str, src: &GridSourceDesc, scene_file: &Path) -> Result<
             origin: *origin,
             header_bytes: *header_bytes,
         }
-        .load_storage(name, *storage),
-        GridSourceDesc::Nrrd { file, storage } => {
-            crate::grid::nrrd::load_storage(&resolve(scene_file, file), name, *storage)
-        }
+        .load_checked(name, *storage, policy(*sanitize), purpose, budget),
+        GridSourceDesc::Nrrd {
+            file,
+            storage,
+            sanitize,
+        } => crate::grid::nrrd::load_checked(
+            &resolve(scene_file, file),
+            name,
+            *storage,
+            policy(*sanitize),
+            purpose,
+            budget,
+        ),
         GridSourceDesc::Vdb {
             file,
             grid,
             storage,
-        } => crate::vdb::load_grid(
+            sanitize,
+        } => crate::vdb::load_grid_checked(
             &resolve(scene_file, file),
             grid.as_deref().unwrap_or(name),
             *storage,
+            policy(*sanitize),
+            purpose,
+            budget,
         ),
     }
+}
+
+/// What each grid is used for: the strictest requirement over its uses and a description.
+fn grid_uses(d: &SceneDesc) -> HashMap<String, (Requirement, String)> {
+    let mut uses: HashMap<String, (Requirement, String)> = HashMap::new();
+    let rank = |r: Requirement| match r {
+        Requirement::Any => 0,
+        Requirement::Finite => 1,
+        Requirement::NonNegative => 2,
+    };
+    let mut add = |name: &str, req: Requirement, what: String| {
+        let e = uses
+            .entry(name.to_string())
+            .or_insert((Requirement::Any, String::new()));
+        if rank(req) > rank(e.0) {
+            e.0 = req;
+        }
+        e.1 = if e.1.is_empty() {
+            what
+        } else {
+            format!("{} and {what}", e.1)
+        };
+    };
+    for (i, m) in d.media.iter().enumerate() {
+        if let MediumDesc::Grid {
+            density, emission, ..
+        } = m
+        {
+            add(
+                density,
+                Requirement::NonNegative,
+                format!("medium[{i}] density"),
+            );
+            match emission {
+                Some(EmissionDesc::Grid { grid, .. }) => add(
+                    grid,
+                    Requirement::NonNegative,
+                    format!("medium[{i}] emission"),
+                ),
+                Some(EmissionDesc::Blackbody { temperature, .. }) => add(
+                    temperature,
+                    Requirement::NonNegative,
+                    format!("medium[{i}] temperature"),
+                ),
+                _ => {}
+            }
+        }
+    }
+    if let Some(v) = &d.volume {
+        add(&v.grid, Requirement::Finite, "[volume] data".to_string());
+    }
+    uses
 }
 
 /// Resolve `p` against the folder of the scene file.
@@ -114,7 +250,47 @@ pub fn resolve(scene_file: &Path, p: &Path) -> std::path::PathBuf {
     }
 }
 
+/// Builds with the default [`LoadOptions`].
 pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
+    Ok(build_with(d, file, &LoadOptions::default())?.0)
+}
+
+/// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
+pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    load_str_with(&text, path, opts)
+}
+
+/// [`load_with`] for TOML `text` as if it were the file `path`.
+pub fn load_str_with(text: &str, path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
+    let desc: SceneDesc = super::parse_toml(path, text)?;
+    super::validate::validate(&desc).map_err(|p| Error::Scene {
+        file: path.to_path_buf(),
+        line: super::line_of_key(text, &p.key),
+        key: p.key,
+        message: p.message,
+    })?;
+    build_with(desc, path, opts)
+}
+
+/// Builds the scene: grids are checked against the policy of their use and, with the film,
+/// against one memory budget.
+pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
+    let limit = match opts.max_memory {
+        Some(b) => Some(b),
+        None => match &d.render.max_memory {
+            Some(m) => Some(m.bytes().map_err(|e| Error::Scene {
+                file: file.to_path_buf(),
+                line: None,
+                key: "render.max_memory".into(),
+                message: e,
+            })?),
+            None => None,
+        },
+    };
+    let mut budget = limit.map_or_else(MemoryBudget::system_default, MemoryBudget::new);
+    let uses = grid_uses(&d);
+    let mut reports: Vec<GridReport> = Vec::new();
     let frame = |position: &[f64; 3], look_at: &[f64; 3], up: &[f64; 3]| {
         LookAt::new(v3(*position), v3(*look_at), v3(*up)).ok_or_else(|| Error::Scene {
             file: file.to_path_buf(),
@@ -187,7 +363,7 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
         message,
     };
     // Grids are loaded only when a medium names them, and once each.
-    let mut grids: std::collections::HashMap<String, Arc<Grid>> = Default::default();
+    let mut grids: HashMap<String, Arc<Grid>> = Default::default();
     let mut get_grid = |name: &str, key: String| -> Result<Arc<Grid>> {
         if let Some(g) = grids.get(name) {
             return Ok(g.clone());
@@ -196,10 +372,22 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
             .grids
             .get(name)
             .ok_or_else(|| scene_err(key.clone(), format!("no grid named `{name}`")))?;
-        let g = Arc::new(load_grid(name, src, file).map_err(|e| match e {
-            e @ (Error::Io { .. } | Error::Format { .. }) => e,
-            e => scene_err(format!("grids.{name}"), e.to_string()),
-        })?);
+        let (req, purpose) = uses
+            .get(name)
+            .cloned()
+            .unwrap_or((Requirement::Any, "data".to_string()));
+        let loaded = load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
+            .map_err(|e| match e {
+                e @ (Error::Io { .. } | Error::Format { .. }) => e,
+                e => scene_err(format!("grids.{name}"), e.to_string()),
+            })?;
+        reports.push(GridReport {
+            name: name.to_string(),
+            bytes: loaded.grid.memory_bytes() as u64,
+            estimate: loaded.estimate,
+            sanitized: loaded.sanitized,
+        });
+        let g = Arc::new(loaded.grid);
         grids.insert(name.to_string(), g.clone());
         Ok(g)
     };
@@ -286,6 +474,17 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
         });
     }
     let integrator = build_viz(&d, viz_desc, integrator, &media, file, &mut get_grid)?;
+    drop(get_grid);
+    let (width, height) = if meter {
+        (1, 1)
+    } else {
+        (d.film.resolution[0], d.film.resolution[1])
+    };
+    let film = film_bytes(width, height, false);
+    budget
+        .check(&format!("the {width}×{height} film"), film)
+        .map_err(|e| scene_err("film.resolution".into(), e.to_string()))?;
+    budget.commit(film);
     let mut lights = Vec::with_capacity(d.lights.len());
     for (i, l) in d.lights.iter().enumerate() {
         lights.push(match l {
@@ -370,11 +569,16 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scene".into())
     });
-    Ok(Scene {
+    let report = LoadReport {
+        grids: reports,
+        budget_limit: budget.limit(),
+        budget_used: budget.used(),
+    };
+    let scene = Scene {
         name,
         source: file.to_path_buf(),
-        width: if meter { 1 } else { d.film.resolution[0] },
-        height: if meter { 1 } else { d.film.resolution[1] },
+        width,
+        height,
         spp: d.render.spp,
         seed: d.render.seed,
         output: d.render.output.as_deref().map(|p| resolve(file, p)),
@@ -389,7 +593,8 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
             exposure: d.film.exposure,
             tonemap: d.film.tonemap,
         },
-    })
+    };
+    Ok((scene, report))
 }
 
 fn shading_of(s: &Option<ShadingDesc>) -> Option<crate::integrator::Shading> {

@@ -93,6 +93,28 @@ pub struct RenderDesc {
     pub output: Option<PathBuf>,
     /// Relative to the scene file; no PNG preview by default.
     pub preview: Option<PathBuf>,
+    /// Memory budget for all grids and the film: bytes, or a string like `"512M"`, `"2G"`
+    /// (`--max-memory` overrides). Default: the machine's RAM.
+    pub max_memory: Option<SizeDesc>,
+}
+
+/// A size in bytes: an integer, or a string with a binary suffix (`"512M"`, `"2G"`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum SizeDesc {
+    Bytes(u64),
+    Text(String),
+}
+
+impl SizeDesc {
+    /// The size in bytes, or what is wrong with it.
+    pub fn bytes(&self) -> Result<u64, String> {
+        match self {
+            SizeDesc::Bytes(0) => Err("the budget must be more than 0 bytes".into()),
+            SizeDesc::Bytes(b) => Ok(*b),
+            SizeDesc::Text(t) => crate::grid::budget::parse_size(t),
+        }
+    }
 }
 
 fn default_spp() -> u32 {
@@ -106,6 +128,7 @@ impl Default for RenderDesc {
             seed: 0,
             output: None,
             preview: None,
+            max_memory: None,
         }
     }
 }
@@ -417,7 +440,8 @@ fn one() -> f64 {
     1.0
 }
 
-/// A named grid source.
+/// A named grid source. Every variant takes `sanitize` (default false): see
+/// [`crate::grid::policy`].
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum GridSourceDesc {
@@ -425,6 +449,9 @@ pub enum GridSourceDesc {
     Procedural {
         field: crate::grid::procedural::Field,
         bake: crate::grid::procedural::Bake,
+        /// Replace NaN, ±Inf and (where the use forbids them) negative values by 0.
+        #[serde(default)]
+        sanitize: bool,
     },
     /// A raw scan: `file`, `dims`, `kind` (u8, u16, i16, f32), `endian`, `spacing`, `origin`.
     Raw {
@@ -441,12 +468,16 @@ pub enum GridSourceDesc {
         header_bytes: u64,
         #[serde(default)]
         storage: crate::grid::Storage,
+        #[serde(default)]
+        sanitize: bool,
     },
     /// An NRRD file (`.nrrd` or `.nhdr`).
     Nrrd {
         file: PathBuf,
         #[serde(default)]
         storage: crate::grid::Storage,
+        #[serde(default)]
+        sanitize: bool,
     },
     /// A grid of an OpenVDB file (`grid` defaults to the table's name).
     Vdb {
@@ -454,6 +485,8 @@ pub enum GridSourceDesc {
         grid: Option<String>,
         #[serde(default)]
         storage: crate::grid::Storage,
+        #[serde(default)]
+        sanitize: bool,
     },
 }
 

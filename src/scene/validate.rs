@@ -131,6 +131,9 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
     if d.render.spp == 0 {
         return Err(problem("render.spp", "must be ≥ 1"));
     }
+    if let Some(m) = &d.render.max_memory {
+        m.bytes().map_err(|e| problem("render.max_memory", e))?;
+    }
     let [w, h] = d.film.resolution;
     if w == 0 || h == 0 || w > 65536 || h > 65536 {
         return Err(problem(

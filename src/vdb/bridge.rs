@@ -1,11 +1,19 @@
 //! From a [`VdbGrid`] (OpenVDB's tree, values in their own type) to brume's brick [`Grid`]
 //! (f32 or f16 values): leaves become bricks (inactive values kept, as OpenVDB reports them),
 //! tiles stay tiles at every level, the background and the index→world map carry over.
+//!
+//! The checked entry points ([`to_grid_checked`], [`load_grid_checked`]) apply a value policy
+//! to every leaf value, tile and the background ([`crate::grid::policy`]) and check the memory
+//! estimate — decoded tree plus conversion, from the leaf and tile counts — against a budget
+//! before building ([`crate::grid::budget`]).
 
 use super::{LeafValues, Value, ValueType, VdbGrid};
+use crate::grid::budget::{grid_bytes, MemoryBudget, BRICK_OVERHEAD_BYTES, BUILDER_LEAF_BYTES};
+use crate::grid::policy::{Loaded, ValueCheck, ValuePolicy};
 use crate::grid::{Grid, GridBuilder, Storage, Transform};
 use crate::{Error, Result};
-use std::path::Path;
+use glam::IVec3;
+use std::path::{Path, PathBuf};
 
 /// Which number of a value becomes the brume grid's value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,15 +34,73 @@ fn scalar(v: &Value, c: Component) -> f32 {
     }
 }
 
-/// Convert `g` into a brume grid.
+/// Bytes per value of the decoded OpenVDB tree.
+fn elem_bytes(t: ValueType) -> u64 {
+    match t {
+        ValueType::Bool | ValueType::Mask => 1,
+        ValueType::Float | ValueType::Half | ValueType::Int32 => 4,
+        ValueType::Double | ValueType::Int64 => 8,
+        ValueType::Vec3s => 12,
+        ValueType::Vec3d => 24,
+    }
+}
+
+/// Convert `g` into a brume grid (every value accepted, no budget beyond the machine's RAM).
 pub fn to_grid(g: &VdbGrid, component: Component, storage: Storage) -> Result<Grid> {
+    let mut budget = MemoryBudget::system_default();
+    let path = PathBuf::from(format!("grid '{}'", g.name));
+    Ok(to_grid_checked(
+        g,
+        component,
+        storage,
+        &path,
+        ValuePolicy::ANY,
+        "data",
+        &mut budget,
+    )?
+    .grid)
+}
+
+/// Convert `g`, checking every value, tile and the background against `policy` (`purpose`
+/// names the use in messages) and, before building anything, the decoded tree plus the
+/// conversion's estimated bytes (from the leaf and tile counts) against `budget`; `path` names
+/// the file in messages. The grid's bytes are committed to `budget`.
+pub fn to_grid_checked(
+    g: &VdbGrid,
+    component: Component,
+    storage: Storage,
+    path: &Path,
+    policy: ValuePolicy,
+    purpose: &str,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
     let transform = Transform::from_affine(g.index_to_world)?;
-    let mut b = GridBuilder::new(&g.name, scalar(&g.background, component), transform);
-    let background = scalar(&g.background, component);
+    let mut check = ValueCheck::new(policy, storage);
+    let background = check.background(scalar(&g.background, component));
+    // The estimate, from the topology alone.
+    let leaves = g.leaf_count() as u64;
+    let elem = elem_bytes(g.value_type);
+    let (mut slots, mut tiles, mut consts) = (0u64, 0u64, 0u64);
+    for t in g.tiles() {
+        slots += 1;
+        if scalar(&t.value, component).to_bits() != background.to_bits() {
+            match t.edge {
+                8 => consts += 1,
+                e => tiles = tiles.saturating_add((e as u64 / 128).max(1).pow(3)),
+            }
+        }
+    }
+    let tree = leaves.saturating_mul(512 * elem) + slots.saturating_mul(elem);
+    let estimate = tree
+        .saturating_add(leaves.saturating_mul(BUILDER_LEAF_BYTES))
+        .saturating_add((tiles + consts).saturating_mul(2 * BRICK_OVERHEAD_BYTES))
+        .saturating_add(grid_bytes(leaves, consts + tiles, storage));
+    budget.check(&format!("grid '{}' ({})", g.name, path.display()), estimate)?;
+    let mut b = GridBuilder::new(&g.name, background, transform);
     for t in g.tiles() {
         // Tiles that hold the background change no value: keep the grid's bounds tight.
-        let v = scalar(&t.value, component);
-        if v.to_bits() != background.to_bits() {
+        let v = check.tile(t.origin, scalar(&t.value, component));
+        if v.to_bits() != background.to_bits() && !check.failed() {
             b.fill_tile(t.origin, t.edge as i32, v);
         }
     }
@@ -53,24 +119,44 @@ pub fn to_grid(g: &VdbGrid, component: Component, storage: Storage) -> Result<Gr
                 }
             }
         }
-        b.set_leaf(leaf.origin, &buf);
-    }
-    let grid = b.build(storage);
-    if storage == Storage::F16 {
-        let (lo, hi) = grid.value_range();
-        if !(lo.is_finite() && hi.is_finite()) {
-            return Err(Error::Invalid(format!(
-                "grid `{}`: values exceed the half-float range (±65504); use storage = \"f32\"",
-                g.name
-            )));
+        for (i, o) in buf.iter_mut().enumerate() {
+            let d = IVec3::new((i >> 6) as i32, (i >> 3 & 7) as i32, (i & 7) as i32);
+            *o = check.voxel(leaf.origin + d, *o);
+        }
+        // A refused grid is still counted to the end (for the message) but not built.
+        if !check.failed() {
+            b.set_leaf(leaf.origin, &buf);
         }
     }
-    Ok(grid)
+    let sanitized = check.finish(path, &g.name, purpose, &transform)?;
+    let grid = b.build(storage);
+    budget.commit(grid.memory_bytes() as u64);
+    Ok(Loaded {
+        grid,
+        sanitized,
+        estimate,
+    })
 }
 
 /// Load scalar grid `name` of the `.vdb` file `path` as a brume grid.
 pub fn load_grid(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
-    let file = super::VdbFile::open(path)?;
+    let mut budget = MemoryBudget::system_default();
+    Ok(load_grid_checked(path, name, storage, ValuePolicy::ANY, "data", &mut budget)?.grid)
+}
+
+/// [`load_grid`] with a value policy and a memory budget: the reader refuses a tree whose
+/// leaves (counted from the topology, before leaf buffers are read) exceed what is left of
+/// `budget`, then [`to_grid_checked`] checks the conversion.
+pub fn load_grid_checked(
+    path: &Path,
+    name: &str,
+    storage: Storage,
+    policy: ValuePolicy,
+    purpose: &str,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
+    let mut file = super::VdbFile::open(path)?;
+    file.set_memory_budget(budget.remaining());
     let g = file.read_grid(name)?;
     if matches!(g.value_type, ValueType::Vec3s | ValueType::Vec3d) {
         return Err(Error::format(
@@ -80,5 +166,13 @@ pub fn load_grid(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
             ),
         ));
     }
-    to_grid(&g, Component::Scalar, storage)
+    to_grid_checked(
+        &g,
+        Component::Scalar,
+        storage,
+        path,
+        policy,
+        purpose,
+        budget,
+    )
 }

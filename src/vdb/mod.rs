@@ -20,7 +20,7 @@ mod topology;
 mod transform;
 mod values;
 
-pub use bridge::{load_grid, to_grid, Component};
+pub use bridge::{load_grid, load_grid_checked, to_grid, to_grid_checked, Component};
 pub use descriptor::GridDescriptor;
 pub use grid::{Leaf, Tile, VdbGrid};
 pub use header::Header;

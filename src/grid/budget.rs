@@ -1,0 +1,245 @@
+//! A memory budget shared by every grid of a scene (and the film): each source estimates the
+//! bytes it will hold from its header or topology *before* allocating, and loading fails with an
+//! error naming the grid, the estimate and the budget when it does not fit — instead of an
+//! out-of-memory kill.
+//!
+//! Parameters: `limit` (bytes). [`MemoryBudget::system_default`] is the machine's RAM
+//! (`MemTotal` of `/proc/meminfo`; unlimited where that is not available), a sanity bound that
+//! refuses obviously impossible sizes. [`parse_size`] reads `512M`, `2G`, `1.5GiB`, `4096`
+//! (binary multiples: K = 1024).
+
+use crate::{Error, Result};
+
+/// Fixed bytes a grid holds whatever its size (brick map minimum, hash tables, name).
+pub const GRID_FIXED_BYTES: u64 = 256 << 10;
+/// Bytes per stored brick besides its values: brick map slot (dense map up to 4 slots per
+/// brick, or a hash entry), the sorted entry list while building, a constant's value.
+pub const BRICK_OVERHEAD_BYTES: u64 = 64;
+/// Bytes per leaf held by `GridBuilder` while building (a boxed 512-value f32 leaf and its hash
+/// entry), on top of the finished grid.
+pub const BUILDER_LEAF_BYTES: u64 = 2048 + 64;
+
+/// Where a budget's limit came from (for messages).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BudgetSource {
+    /// `--max-memory` or `render.max_memory`.
+    Explicit,
+    /// The machine's RAM.
+    SystemRam,
+    /// No limit.
+    Unlimited,
+}
+
+/// The budget and what is committed against it (see the module docs).
+#[derive(Clone, Debug)]
+pub struct MemoryBudget {
+    limit: u64,
+    used: u64,
+    source: BudgetSource,
+}
+
+impl MemoryBudget {
+    /// An explicit limit in bytes.
+    pub fn new(limit: u64) -> Self {
+        MemoryBudget {
+            limit,
+            used: 0,
+            source: BudgetSource::Explicit,
+        }
+    }
+
+    /// No limit at all.
+    pub fn unlimited() -> Self {
+        MemoryBudget {
+            limit: u64::MAX,
+            used: 0,
+            source: BudgetSource::Unlimited,
+        }
+    }
+
+    /// The machine's RAM, or unlimited when it cannot be read.
+    pub fn system_default() -> Self {
+        match system_memory() {
+            Some(b) => MemoryBudget {
+                limit: b,
+                used: 0,
+                source: BudgetSource::SystemRam,
+            },
+            None => Self::unlimited(),
+        }
+    }
+
+    pub fn limit(&self) -> u64 {
+        self.limit
+    }
+
+    /// Bytes committed so far.
+    pub fn used(&self) -> u64 {
+        self.used
+    }
+
+    pub fn source(&self) -> BudgetSource {
+        self.source
+    }
+
+    /// Bytes still available.
+    pub fn remaining(&self) -> u64 {
+        self.limit.saturating_sub(self.used)
+    }
+
+    /// Ok when `bytes` more fit; otherwise an error naming `what`, the estimate and the budget.
+    pub fn check(&self, what: &str, bytes: u64) -> Result<()> {
+        if bytes <= self.remaining() {
+            return Ok(());
+        }
+        let (name, hint) = match self.source {
+            BudgetSource::Explicit => ("the memory budget", "raise --max-memory"),
+            BudgetSource::SystemRam => ("the machine's memory", "this cannot fit in RAM"),
+            BudgetSource::Unlimited => ("the address space", "this cannot be allocated"),
+        };
+        let others = if self.used > 0 {
+            format!(" ({} already used by other grids)", format_bytes(self.used))
+        } else {
+            String::new()
+        };
+        Err(Error::Invalid(format!(
+            "{what} needs an estimated {}, more than {name} of {}{others}; {hint} \
+             (or use storage = \"f16\", a smaller resolution or a smaller film)",
+            format_bytes(bytes),
+            format_bytes(self.limit)
+        )))
+    }
+
+    /// Records `bytes` as held from now on.
+    pub fn commit(&mut self, bytes: u64) {
+        self.used = self.used.saturating_add(bytes);
+    }
+}
+
+/// `MemTotal` from `/proc/meminfo`, in bytes.
+pub fn system_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line
+        .trim_start_matches("MemTotal:")
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    kib.checked_mul(1024)
+}
+
+/// `1.50 GiB (1610612736 bytes)`.
+pub fn format_bytes(b: u64) -> String {
+    const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = b as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{b} bytes")
+    } else {
+        format!("{v:.2} {} ({b} bytes)", UNITS[u])
+    }
+}
+
+/// Parses a size: a number of bytes with an optional binary suffix `K`, `M`, `G`, `T` (also
+/// `KB`/`KiB`, …; case-insensitive). Fractions are allowed with a suffix (`1.5G`).
+pub fn parse_size(s: &str) -> std::result::Result<u64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let mult: u64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1,
+        "k" | "kb" | "kib" => 1 << 10,
+        "m" | "mb" | "mib" => 1 << 20,
+        "g" | "gb" | "gib" => 1 << 30,
+        "t" | "tb" | "tib" => 1 << 40,
+        u => {
+            return Err(format!(
+                "`{s}`: unknown unit `{u}` (expected a number of bytes with K, M, G or T)"
+            ))
+        }
+    };
+    let bad = || format!("`{s}` is not a size (e.g. 512M, 2G, 1048576)");
+    if num.is_empty() {
+        return Err(bad());
+    }
+    let bytes = if num.contains('.') {
+        let v: f64 = num.parse().map_err(|_| bad())?;
+        let b = v * mult as f64;
+        if !(b.is_finite() && b < u64::MAX as f64) {
+            return Err(bad());
+        }
+        b as u64
+    } else {
+        num.parse::<u64>()
+            .ok()
+            .and_then(|v| v.checked_mul(mult))
+            .ok_or_else(bad)?
+    };
+    if bytes == 0 {
+        return Err(format!("`{s}`: the budget must be more than 0 bytes"));
+    }
+    Ok(bytes)
+}
+
+/// Estimated bytes of a finished grid with `leaves` leaf bricks and `consts` other stored bricks
+/// (or tiles) of `storage`.
+pub fn grid_bytes(leaves: u64, consts: u64, storage: super::Storage) -> u64 {
+    let per = match storage {
+        super::Storage::F32 => 4,
+        super::Storage::F16 => 2,
+    };
+    leaves
+        .saturating_mul(512 * per)
+        .saturating_add(
+            leaves
+                .saturating_add(consts)
+                .saturating_mul(BRICK_OVERHEAD_BYTES),
+        )
+        .saturating_add(GRID_FIXED_BYTES)
+}
+
+/// Number of 8³ bricks covering a dense box of `dims` voxels.
+pub fn brick_count(dims: [usize; 3]) -> u64 {
+    dims.iter()
+        .fold(1u64, |a, &d| a.saturating_mul(d.div_ceil(8) as u64))
+}
+
+/// Estimated bytes of the film and the output buffers of a `width × height` render (with AOVs:
+/// their sums and layers too).
+pub fn film_bytes(width: u32, height: u32, aovs: bool) -> u64 {
+    let n = width as u64 * height as u64;
+    let sums = std::mem::size_of::<crate::film::PixelSum>() as u64 + 8 * 12;
+    // Output: RGBA f32, three error planes and the EXR encoder's copy of them.
+    let out = 2 * (16 + 12);
+    let aov = if aovs {
+        std::mem::size_of::<crate::film::AovSum>() as u64 + 2 * 28 + 56
+    } else {
+        0
+    };
+    n.saturating_mul(sums + out + aov)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse() {
+        assert_eq!(parse_size("512M"), Ok(512 << 20));
+        assert_eq!(parse_size("2G"), Ok(2 << 30));
+        assert_eq!(parse_size("1.5GiB"), Ok(3 << 29));
+        assert_eq!(parse_size("4096"), Ok(4096));
+        assert_eq!(parse_size("64 kb"), Ok(64 << 10));
+        for bad in ["", "G", "12Q", "-1", "0", "1e3", "99999999999999999999"] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+    }
+}
