@@ -290,7 +290,7 @@ impl ValueCheck {
             path,
             format!(
                 "grid `{grid}`: {} values are not {rule} as {purpose} needs: {}; {first}; set \
-                 `sanitize = true` in [grids.{grid}] or pass --sanitize to replace them with 0",
+                 `sanitize = true` on the grid source or pass --sanitize to replace them with 0",
                 self.bad.total(),
                 self.bad.describe()
             ),

@@ -76,14 +76,15 @@ pub fn to_grid_checked(
 ) -> Result<Loaded> {
     let transform = Transform::from_affine(g.index_to_world)?;
     let mut check = ValueCheck::new(policy, storage);
-    let background = check.background(scalar(&g.background, component));
+    let raw_background = scalar(&g.background, component);
+    let background = check.background(raw_background);
     // The estimate, from the topology alone.
     let leaves = g.leaf_count() as u64;
     let elem = elem_bytes(g.value_type);
     let (mut slots, mut tiles, mut consts) = (0u64, 0u64, 0u64);
     for t in g.tiles() {
         slots += 1;
-        if scalar(&t.value, component).to_bits() != background.to_bits() {
+        if scalar(&t.value, component).to_bits() != raw_background.to_bits() {
             match t.edge {
                 8 => consts += 1,
                 e => tiles = tiles.saturating_add((e as u64 / 128).max(1).pow(3)),
@@ -98,8 +99,13 @@ pub fn to_grid_checked(
     budget.check(&format!("grid '{}' ({})", g.name, path.display()), estimate)?;
     let mut b = GridBuilder::new(&g.name, background, transform);
     for t in g.tiles() {
-        // Tiles that hold the background change no value: keep the grid's bounds tight.
-        let v = check.tile(t.origin, scalar(&t.value, component));
+        // Tiles that hold the background change no value: keep the grid's bounds tight (and
+        // do not count them again).
+        let v = scalar(&t.value, component);
+        if v.to_bits() == raw_background.to_bits() {
+            continue;
+        }
+        let v = check.tile(t.origin, v);
         if v.to_bits() != background.to_bits() && !check.failed() {
             b.fill_tile(t.origin, t.edge as i32, v);
         }
