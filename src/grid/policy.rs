@@ -17,7 +17,7 @@
 
 use super::{Grid, Storage, Transform};
 use crate::{Error, Result};
-use glam::{DVec3, IVec3};
+use glam::IVec3;
 use std::path::Path;
 
 /// What the values of a grid must satisfy (see the module docs).
@@ -153,7 +153,7 @@ impl ValueCheck {
         match req {
             Requirement::Any => None,
             Requirement::Finite if v.is_finite() => None,
-            Requirement::NonNegative if v >= 0.0 && v <= f32::MAX => None,
+            Requirement::NonNegative if (0.0..=f32::MAX).contains(&v) => None,
             _ if v.is_nan() => Some(Bad::Nan),
             _ if v == f32::INFINITY => Some(Bad::PosInf),
             _ if v == f32::NEG_INFINITY => Some(Bad::NegInf),
@@ -253,7 +253,6 @@ impl ValueCheck {
     ) -> Result<BadValues> {
         let at = |ijk: IVec3| {
             let w = transform.index_to_world_point(ijk.as_dvec3());
-            let w = DVec3::new(w.x, w.y, w.z);
             format!(
                 "[{}, {}, {}] (world [{:.4}, {:.4}, {:.4}])",
                 ijk.x, ijk.y, ijk.z, w.x, w.y, w.z

@@ -474,7 +474,6 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
         });
     }
     let integrator = build_viz(&d, viz_desc, integrator, &media, file, &mut get_grid)?;
-    drop(get_grid);
     let (width, height) = if meter {
         (1, 1)
     } else {
