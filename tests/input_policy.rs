@@ -298,3 +298,115 @@ bake = { min = [0, 0, 0], max = [4, 4, 4], resolution = [8, 8, 8] }"#;
     let (_, report) = load(&dir, &medium_scene(src), true).unwrap();
     assert_eq!(report.grids[0].sanitized.negative, 512);
 }
+
+/// Seeded mutations of a raw file and its description (bytes flipped, file cut or extended,
+/// dims, kind, byte order, header and policy varied): every load returns a grid or an error
+/// naming the file, and a grid loaded under a policy holds only values the policy allows.
+#[test]
+fn seeded_raw_and_nrrd_mutations_never_panic_and_keep_the_policy() {
+    use brume::grid::budget::MemoryBudget;
+    use brume::grid::policy::{Requirement, ValuePolicy};
+    use brume::grid::raw::{Endian, RawDesc, ScalarKind};
+    use brume::grid::Storage;
+    let dir = temp_dir("mutation");
+    let kinds = [
+        ScalarKind::U8,
+        ScalarKind::I8,
+        ScalarKind::U16,
+        ScalarKind::I16,
+        ScalarKind::U32,
+        ScalarKind::I32,
+        ScalarKind::F32,
+        ScalarKind::F64,
+    ];
+    let mut s = 0x5eed_u64;
+    let mut next = || {
+        s = brume::sampler::mix64(s.wrapping_add(0x9e37_79b9_7f4a_7c15));
+        s
+    };
+    let (mut ok, mut refused) = (0, 0);
+    for i in 0..300 {
+        let kind = kinds[(next() % 8) as usize];
+        let dims = [1 + next() as usize % 9, 1 + next() as usize % 9, 1 + next() as usize % 9];
+        let header = next() % 4;
+        let mut bytes: Vec<u8> =
+            (0..header + (dims.iter().product::<usize>() * kind.size()) as u64)
+                .map(|_| next() as u8)
+                .collect();
+        match next() % 4 {
+            0 => bytes.truncate(next() as usize % (bytes.len() + 1)),
+            1 => bytes.push(next() as u8),
+            _ => {}
+        }
+        let requirement = [Requirement::Any, Requirement::Finite, Requirement::NonNegative]
+            [(next() % 3) as usize];
+        let policy = ValuePolicy::new(requirement, next() % 2 == 0);
+        let storage = if next() % 3 == 0 { Storage::F16 } else { Storage::F32 };
+        let (path, result) = if i % 3 == 2 {
+            // The same samples behind an NRRD header.
+            let t = match kind {
+                ScalarKind::U8 => "uchar",
+                ScalarKind::I8 => "signed char",
+                ScalarKind::U16 => "ushort",
+                ScalarKind::I16 => "short",
+                ScalarKind::U32 => "uint",
+                ScalarKind::I32 => "int",
+                ScalarKind::F32 => "float",
+                ScalarKind::F64 => "double",
+            };
+            let mut f = format!(
+                "NRRD0004\ntype: {t}\ndimension: 3\nsizes: {} {} {}\nendian: big\n\n",
+                dims[0], dims[1], dims[2]
+            )
+            .into_bytes();
+            f.extend(&bytes[header as usize..]);
+            let p = dir.join("m.nrrd");
+            std::fs::write(&p, f).unwrap();
+            let r = brume::grid::nrrd::load_checked(
+                &p,
+                "m",
+                storage,
+                policy,
+                "data",
+                &mut MemoryBudget::new(1 << 24),
+            );
+            (p, r)
+        } else {
+            let p = dir.join("m.raw");
+            std::fs::write(&p, &bytes).unwrap();
+            let d = RawDesc {
+                path: p.clone(),
+                dims,
+                kind,
+                endian: if next() % 2 == 0 { Endian::Little } else { Endian::Big },
+                spacing: [1.0; 3],
+                origin: [0.0; 3],
+                header_bytes: header,
+            };
+            let r = d.load_checked("m", storage, policy, "data", &mut MemoryBudget::new(1 << 24));
+            (p, r)
+        };
+        match result {
+            Ok(l) => {
+                ok += 1;
+                let (lo, hi) = l.grid.value_range();
+                if requirement != Requirement::Any {
+                    assert!(lo.is_finite() && hi.is_finite(), "{i}: {lo} {hi}");
+                }
+                if requirement == Requirement::NonNegative {
+                    assert!(lo >= 0.0, "{i}: {lo}");
+                }
+                if !policy.sanitize {
+                    assert_eq!(l.sanitized.total(), 0);
+                }
+            }
+            Err(e) => {
+                refused += 1;
+                let e = e.to_string();
+                assert!(e.contains(&path.display().to_string()), "{i}: {e}");
+            }
+        }
+    }
+    // Both outcomes occur often enough for the assertions above to mean something.
+    assert!(ok > 50 && refused > 50, "{ok} loaded, {refused} refused");
+}
