@@ -327,21 +327,32 @@ fn seeded_raw_and_nrrd_mutations_never_panic_and_keep_the_policy() {
     let (mut ok, mut refused) = (0, 0);
     for i in 0..300 {
         let kind = kinds[(next() % 8) as usize];
-        let dims = [1 + next() as usize % 9, 1 + next() as usize % 9, 1 + next() as usize % 9];
+        let dims = [
+            1 + next() as usize % 9,
+            1 + next() as usize % 9,
+            1 + next() as usize % 9,
+        ];
         let header = next() % 4;
-        let mut bytes: Vec<u8> =
-            (0..header + (dims.iter().product::<usize>() * kind.size()) as u64)
-                .map(|_| next() as u8)
-                .collect();
+        let mut bytes: Vec<u8> = (0..header
+            + (dims.iter().product::<usize>() * kind.size()) as u64)
+            .map(|_| next() as u8)
+            .collect();
         match next() % 4 {
             0 => bytes.truncate(next() as usize % (bytes.len() + 1)),
             1 => bytes.push(next() as u8),
             _ => {}
         }
-        let requirement = [Requirement::Any, Requirement::Finite, Requirement::NonNegative]
-            [(next() % 3) as usize];
+        let requirement = [
+            Requirement::Any,
+            Requirement::Finite,
+            Requirement::NonNegative,
+        ][(next() % 3) as usize];
         let policy = ValuePolicy::new(requirement, next() % 2 == 0);
-        let storage = if next() % 3 == 0 { Storage::F16 } else { Storage::F32 };
+        let storage = if next() % 3 == 0 {
+            Storage::F16
+        } else {
+            Storage::F32
+        };
         let (path, result) = if i % 3 == 2 {
             // The same samples behind an NRRD header.
             let t = match kind {
@@ -378,12 +389,22 @@ fn seeded_raw_and_nrrd_mutations_never_panic_and_keep_the_policy() {
                 path: p.clone(),
                 dims,
                 kind,
-                endian: if next() % 2 == 0 { Endian::Little } else { Endian::Big },
+                endian: if next() % 2 == 0 {
+                    Endian::Little
+                } else {
+                    Endian::Big
+                },
                 spacing: [1.0; 3],
                 origin: [0.0; 3],
                 header_bytes: header,
             };
-            let r = d.load_checked("m", storage, policy, "data", &mut MemoryBudget::new(1 << 24));
+            let r = d.load_checked(
+                "m",
+                storage,
+                policy,
+                "data",
+                &mut MemoryBudget::new(1 << 24),
+            );
             (p, r)
         };
         match result {
