@@ -431,3 +431,34 @@ fn seeded_raw_and_nrrd_mutations_never_panic_and_keep_the_policy() {
     // Both outcomes occur often enough for the assertions above to mean something.
     assert!(ok > 50 && refused > 50, "{ok} loaded, {refused} refused");
 }
+
+#[test]
+fn cli_refuses_bad_values_and_sanitize_prints_the_counts() {
+    let dir = temp_dir("cli");
+    write_bad_raw(&dir);
+    let scene = dir.join("bad.toml");
+    std::fs::write(&scene, medium_scene(RAW)).unwrap();
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_brume"))
+            .args(["render", "--spp", "1", "-o"])
+            .arg(dir.join("bad.exr"))
+            .args(extra)
+            .arg(&scene)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("density.raw") && err.contains("5 values"),
+        "{err}"
+    );
+    let out = run(&["--sanitize"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("grid `density`: sanitised 5 values to 0: 1 NaN, 1 +Inf, 1 -Inf, 2 negative"),
+        "{err}"
+    );
+}

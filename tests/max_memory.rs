@@ -246,3 +246,39 @@ bake = { min = [-1, -1, -1], max = [1, 1, 1], resolution = [64, 64, 64] }"#;
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn scene_max_memory_key_is_used_and_validated() {
+    let dir = temp_dir("scene-key");
+    let src = r#"type = "procedural"
+field = { type = "sdf_fog", shapes = [{ type = "sphere", centre = [0, 0, 0], radius = 1 }], edge = 0.1 }
+bake = { min = [-1, -1, -1], max = [1, 1, 1], resolution = [64, 64, 64] }"#;
+    let opts = LoadOptions::default();
+    let path = dir.join("scene.toml");
+    for (value, want) in [
+        ("\"512K\"", "memory budget of 512.00 KiB"),
+        ("524288", "memory budget of 512.00 KiB"),
+        ("\"lots\"", "key `render.max_memory`: `lots`: unknown unit"),
+        (
+            "0",
+            "key `render.max_memory`: the budget must be more than 0 bytes",
+        ),
+    ] {
+        let text = format!(
+            "[render]\nmax_memory = {value}\n{}",
+            scene_with(src, [4, 4])
+        );
+        let e = load_str_with(&text, &path, &opts).unwrap_err().to_string();
+        assert!(e.contains(want), "{value}: {e}");
+    }
+    // --max-memory overrides the scene's key.
+    let text = format!(
+        "[render]\nmax_memory = \"512K\"\n{}",
+        scene_with(src, [4, 4])
+    );
+    let opts = LoadOptions {
+        max_memory: Some(64 << 20),
+        sanitize: false,
+    };
+    load_str_with(&text, &path, &opts).unwrap();
+}
