@@ -202,6 +202,10 @@ pub struct ImageError {
     pub rmse: f64,
     /// √(mse / mean over pixels and channels of ref²).
     pub rel_rmse: f64,
+    /// The film's own error measure made exact: √(mean over pixels of
+    /// (|x − ref|² − the reference's variance) / (|ref|² + 10⁻⁴)) — the per-pixel relative RMSE
+    /// that `--target-error` and `--adaptive` work on.
+    pub pixel_rel_rmse: f64,
 }
 
 /// Compare a film with a reference of the same size.
@@ -213,16 +217,22 @@ pub fn compare(film: &Film, r: &Reference) -> Result<ImageError> {
         )));
     }
     let (mut d2, mut r2, mut rv) = (0.0, 0.0, 0.0);
+    let (mut rel, mut rel_raw) = (0.0, 0.0);
     for y in 0..film.height {
         for x in 0..film.width {
             let i = (y * film.width + x) as usize;
             let (m, _) = film.mean(x, y);
             let q = r.mean[i];
+            let (mut pd2, mut pr2) = (0.0, 0.0);
             for (a, b) in [m.x, m.y, m.z].into_iter().zip(q) {
-                d2 += (a - b) * (a - b);
-                r2 += b * b;
+                pd2 += (a - b) * (a - b);
+                pr2 += b * b;
             }
+            d2 += pd2;
+            r2 += pr2;
             rv += r.variance[i];
+            rel += (pd2 - 3.0 * r.variance[i]) / (pr2 + 1e-4);
+            rel_raw += pd2 / (pr2 + 1e-4);
         }
     }
     let n = (film.width as usize * film.height as usize).max(1) as f64;
@@ -238,5 +248,6 @@ pub fn compare(film: &Film, r: &Reference) -> Result<ImageError> {
         } else {
             f64::NAN
         },
+        pixel_rel_rmse: (rel.max(0.01 * rel_raw) / n).sqrt(),
     })
 }

@@ -199,29 +199,38 @@ fn series_table(md: &mut String, series: &[&Series]) {
     md.push('\n');
 }
 
-/// Adaptive against uniform at equal time: (spp, uniform seconds, uniform RMSE, adaptive
-/// seconds, adaptive RMSE, adaptive/uniform RMSE at the adaptive run's time, uniform seconds to
-/// the adaptive run's RMSE / adaptive seconds), at the top of the ladder.
-pub fn adaptive_summary(s: &SceneResult) -> Option<[f64; 7]> {
+/// Adaptive against uniform at equal time, at the top of the ladder: (spp, uniform seconds,
+/// uniform RMSE, adaptive seconds, adaptive RMSE, adaptive/uniform RMSE at the adaptive run's
+/// time, uniform seconds to the adaptive run's RMSE / adaptive seconds, then the same two ratios
+/// for the per-pixel relative RMSE).
+pub fn adaptive_summary(s: &SceneResult) -> Option<[f64; 9]> {
     let uniform = s.study(Study::Adaptive).find(|x| x.label == "default")?;
     let adaptive = s.study(Study::Adaptive).find(|x| x.label == "adaptive")?;
-    let pts: Vec<(f64, f64)> = uniform.points.iter().map(|p| (p.seconds, p.rmse)).collect();
-    let (a, b) = fit_loglog(&pts)?;
     let (u, ad) = (uniform.last(), adaptive.last());
-    let e_u_at = (a + b * ad.seconds.ln()).exp();
-    let t_u_for = if b < 0.0 {
-        ((ad.rmse.ln() - a) / b).exp()
-    } else {
-        f64::NAN
+    // Ratios at equal time for one error measure, from a power law through the uniform ladder.
+    let ratios = |err: fn(&super::sweep::RunPoint) -> f64| -> Option<(f64, f64)> {
+        let pts: Vec<(f64, f64)> = uniform.points.iter().map(|p| (p.seconds, err(p))).collect();
+        let (a, b) = fit_loglog(&pts)?;
+        let e_u_at = (a + b * ad.seconds.ln()).exp();
+        let t_u_for = if b < 0.0 {
+            ((err(&ad).ln() - a) / b).exp()
+        } else {
+            f64::NAN
+        };
+        Some((err(&ad) / e_u_at, t_u_for / ad.seconds))
     };
+    let (e_abs, t_abs) = ratios(|p| p.rmse)?;
+    let (e_rel, t_rel) = ratios(|p| p.pixel_rel_rmse)?;
     Some([
         ad.spp as f64,
         u.seconds,
         u.rmse,
         ad.seconds,
         ad.rmse,
-        ad.rmse / e_u_at,
-        t_u_for / ad.seconds,
+        e_abs,
+        t_abs,
+        e_rel,
+        t_rel,
     ])
 }
 
@@ -345,7 +354,7 @@ pub fn markdown(
     }
 
     // Adaptive sampling.
-    let adaptive: Vec<(&SceneResult, [f64; 7])> = run
+    let adaptive: Vec<(&SceneResult, [f64; 9])> = run
         .scenes
         .iter()
         .filter_map(|s| adaptive_summary(s).map(|a| (s, a)))
@@ -354,40 +363,36 @@ pub fn markdown(
         let _ = writeln!(md, "## Adaptive sampling against uniform at equal time\n");
         let _ = writeln!(
             md,
-            "Top of the adaptive ladder (same mean spp for both). The uniform runs' RMSE against \
-             seconds is fitted by a power law through its ladder; *RMSE ratio* is adaptive ÷ \
-             uniform at the adaptive run's seconds (below 1: adaptive wins), *time ratio* is the \
-             uniform seconds needed to reach the adaptive run's RMSE ÷ the adaptive seconds \
-             (above 1: adaptive wins). Adaptive sampling decides per pixel from the pixel's own \
-             samples, which biases it slightly; the RMSE here includes that bias.\n"
+            "Top of the adaptive ladder (same mean spp for both). Each uniform run's error against \
+             seconds is fitted by a power law through its ladder; an *error ratio* is adaptive ÷ \
+             uniform at the adaptive run's seconds (below 1: adaptive wins), a *time ratio* is the \
+             uniform seconds needed to reach the adaptive run's error ÷ the adaptive seconds \
+             (above 1: adaptive wins). Two error measures: the image RMSE (all pixels weigh by \
+             their absolute error) and the per-pixel relative RMSE, √(mean |x − ref|²/(|ref|² + \
+             10⁻⁴)), which is the measure `--adaptive` allocates samples to minimise (Neyman \
+             allocation with a lookup-based cost per sample) and the one `--target-error` \
+             estimates. Adaptive sampling decides per pixel from the pixel's own samples, which \
+             biases it slightly; the errors here include that bias.\n"
         );
         let _ = writeln!(
             md,
-            "| scene | spp | uniform s | uniform RMSE | adaptive s | adaptive RMSE | RMSE ratio at equal time | time ratio at equal RMSE |"
+            "| scene | spp | uniform s | uniform RMSE | adaptive s | adaptive RMSE | RMSE ratio at equal time | time ratio at equal RMSE | rel. RMSE ratio at equal time | time ratio at equal rel. RMSE |"
         );
         let _ = writeln!(
             md,
-            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
         );
         for (s, a) in &adaptive {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                s.name,
-                a[0],
-                sig(a[1]),
-                sig(a[2]),
-                sig(a[3]),
-                sig(a[4]),
-                sig(a[5]),
-                sig(a[6])
-            );
+            let cells: Vec<String> = a[1..].iter().map(|&v| sig(v)).collect();
+            let _ = writeln!(md, "| {} | {} | {} |", s.name, a[0], cells.join(" | "));
         }
         let wins = adaptive.iter().filter(|(_, a)| a[5] < 1.0).count();
+        let wins_rel = adaptive.iter().filter(|(_, a)| a[7] < 1.0).count();
         let _ = writeln!(
             md,
-            "\nAdaptive sampling reached a lower RMSE at equal time on {wins} of {} scenes.\n",
-            adaptive.len()
+            "\nAt equal time adaptive sampling reached a lower image RMSE on {wins} of {n} scenes \
+             and a lower per-pixel relative RMSE on {wins_rel} of {n}.\n",
+            n = adaptive.len()
         );
     }
 
@@ -543,7 +548,7 @@ pub fn markdown(
     }
 
     if let Some(peers) = peers {
-        let _ = writeln!(md, "## Peers\n\n{peers}");
+        let _ = writeln!(md, "{peers}");
     }
     if let Some(c) = &run.comparison {
         let _ = writeln!(md, "## Against the baseline\n\ncurrent ÷ baseline:\n\n{c}");

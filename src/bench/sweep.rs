@@ -24,6 +24,8 @@ pub struct RunPoint {
     pub mse: f64,
     pub rmse: f64,
     pub rel_rmse: f64,
+    /// Per-pixel relative RMSE ([`super::reference::ImageError::pixel_rel_rmse`]).
+    pub pixel_rel_rmse: f64,
     /// Medium property lookups per camera sample.
     pub lookups_per_sample: f64,
     /// Mean σt/σmaj over tentative collisions (0 when there were none).
@@ -108,6 +110,7 @@ pub fn run_series(
             mse: err.mse,
             rmse: err.rmse,
             rel_rmse: err.rel_rmse,
+            pixel_rel_rmse: err.pixel_rel_rmse,
             lookups_per_sample: out.stats.lookups as f64 / samples as f64,
             tightness: out.stats.mean_tightness,
         };
