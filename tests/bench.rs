@@ -84,7 +84,7 @@ fn report_errors_cache_and_baseline() {
     for section in [
         "## Majorant tightness",
         "## Adaptive sampling",
-        "## Peers",
+        "## Peer renderers",
         "#### storage",
     ] {
         assert!(md.contains(section), "report lacks {section}");

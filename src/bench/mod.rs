@@ -342,7 +342,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchRun> {
         });
         Some(match section {
             Ok(s) => s.markdown,
-            Err(e) => format!("The peer comparison failed: {e}\n"),
+            Err(e) => format!("## Peer renderers\n\nThe peer comparison failed: {e}\n"),
         })
     };
     let baseline = baseline::from_results(opts.profile.name, &scenes);
