@@ -336,6 +336,15 @@ fn homogeneous_and_grid_media() {
         e.contains("scene.pbrt:3:") && e.contains("expected nx·ny·nz = 2"),
         "{e}"
     );
+    // Negative or non-finite density is an error on the parameter's line, as for grid files.
+    let e = fails(
+        "WorldBegin\nMakeNamedMedium \"g\" \"string type\" \"uniformgrid\" \"integer nx\" 2\n\
+         \"float density\" [0.5 -1]",
+    );
+    assert!(
+        e.contains("scene.pbrt:3:") && e.contains("not finite and >= 0") && e.contains("voxel 1"),
+        "{e}"
+    );
     let s = world(
         "MakeNamedMedium \"r\" \"string type\" \"rgbgrid\" \"integer nx\" 2 \"rgb sigma_s\" [1 2 3 4 5 6]\n\
          MakeNamedMedium \"c\" \"string type\" \"cloud\" \"float wispiness\" 2\n\

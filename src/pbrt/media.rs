@@ -87,6 +87,23 @@ fn count_error(ps: &ParamSet, what: &str, found: usize, want: usize) -> crate::E
     ))
 }
 
+/// Grid values must be finite and ≥ 0 (as brume's value policy for media demands of grid files);
+/// the error names the parameter's file and line and the first bad voxel.
+fn check_values(ps: &ParamSet, what: &str, v: &[f64]) -> Result<()> {
+    let bad = v.iter().filter(|x| !(x.is_finite() && **x >= 0.0)).count();
+    let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) else {
+        return Ok(());
+    };
+    let loc = ps
+        .lookup(what)
+        .map(|p| p.loc.clone())
+        .unwrap_or_else(|| ps.loc.clone());
+    Err(loc.error(format!(
+        "{}: `{what}` has {bad} value(s) that are not finite and >= 0; the first is voxel {i}: {}",
+        ps.owner, v[i]
+    )))
+}
+
 fn to_f32(v: &[f64]) -> Vec<f32> {
     v.iter().map(|&x| x as f32).collect()
 }
@@ -182,6 +199,8 @@ impl Parser {
                         "MakeNamedMedium \"{name}\": both \"Le\" and \"temperature\" given"
                     )));
                 }
+                check_values(&ps, "density", &density)?;
+                check_values(&ps, "temperature", &temperature)?;
                 let le = le_normalised(&ps)?.unwrap_or(Rgb::ZERO);
                 let ls = ps.floats("Lescale")?;
                 let le_scale = match ls.len() {
