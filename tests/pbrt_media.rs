@@ -827,3 +827,22 @@ fn bundled_cloud_example_builds() {
     assert!(l.scene.media.iter().any(|m| matches!(m, Medium::Cloud(_))));
     assert!(l.scene.width * l.scene.height <= 128 * 128);
 }
+
+#[test]
+fn blackbody_uniformgrid_is_weighted_by_the_lescale_tent() {
+    // 2×2×2 samples at 3000 K fill [0, 1]³ (cell-centred at ¼ and ¾), so T = 3000 K at
+    // z ∈ [¼, ¾]; an absent Lescale is pbrt's 1×1×1 grid of 1: 1 at the centre, ¾ at z = ¼.
+    let media = load_media(
+        "WorldBegin\nMakeNamedMedium \"g\" \"string type\" \"uniformgrid\" \"integer nx\" 2 \"integer ny\" 2 \"integer nz\" 2\n\
+         \"float density\" [1 1 1 1 1 1 1 1] \"rgb sigma_a\" [1 1 1] \"rgb sigma_s\" [0 0 0]\n\
+         \"float temperature\" [3000 3000 3000 3000 3000 3000 3000 3000]\n\
+         AttributeBegin\nMediumInterface \"g\" \"\"\nShape \"sphere\" \"float radius\" 10\nAttributeEnd",
+    );
+    let centre = media[0].properties(Vec3::new(0.5, 0.5, 0.5)).source;
+    let low = media[0].properties(Vec3::new(0.5, 0.5, 0.25)).source;
+    let b = brume::medium::BlackbodyTable::shared(true).get(3000.0);
+    for c in 0..3 {
+        assert!((centre[c] / b[c] - 1.0).abs() < 1e-5, "{centre} vs {b}");
+        assert!((low[c] / centre[c] - 0.75).abs() < 1e-5, "{low} vs {centre}");
+    }
+}

@@ -108,6 +108,9 @@ pub enum GridEmission {
         temperature_scale: f64,
         cutoff: f64,
         table: Arc<BlackbodyTable>,
+        /// An optional per-point weight (pbrt-v4's `Lescale` grid): Le = scale · weight(p) · B(T),
+        /// zero where the weight is ≤ 0.
+        weight: Option<Arc<Grid>>,
     },
 }
 
@@ -169,12 +172,14 @@ impl GridMedium {
                 temperature_scale,
                 cutoff,
                 table,
+                weight,
             } => {
+                let w = weight.as_ref().map_or(1.0, |g| g.sample_world(p) as f64);
                 let t = (grid.sample_world(p) as f64 - offset) * temperature_scale;
-                if t <= *cutoff {
+                if t <= *cutoff || w <= 0.0 {
                     Rgb::ZERO
                 } else {
-                    table.get(t) * *scale
+                    table.get(t) * (*scale * w)
                 }
             }
         }

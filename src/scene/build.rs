@@ -430,6 +430,7 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
                         temperature_scale: *temperature_scale,
                         cutoff: *cutoff,
                         table: BlackbodyTable::shared(*normalized),
+                        weight: None,
                     },
                 };
                 Medium::Grid(GridMedium::new(

@@ -21,8 +21,8 @@
 //!   `Lescale` as a 1×1×1 grid — a tent, 1 at the box centre and ½ per axis on its faces — and
 //!   brume reproduces it exactly with a 1×1×1 emission grid; per-voxel `Lescale` maps to an
 //!   emission grid likewise. A temperature grid maps to brume's normalised blackbody with
-//!   pbrt's 100 K cutoff, but with a *constant* scale (the tent or per-voxel `Lescale` factor
-//!   is dropped, with a warning);
+//!   pbrt's 100 K cutoff, weighted by the same `Lescale` grid (tent or per voxel), as pbrt-v4
+//!   does;
 //! - `rgbgrid`: a brume [`RgbGridMedium`] of up to nine scalar grids (σa, σs, Le per channel)
 //!   placed like `uniformgrid` (sample `(i, j, k)` at `p0 + (p1 − p0)·((i, j, k) + ½)/n`, zero
 //!   outside the samples, trilinear in between: pbrt's `SampledGrid::Lookup`), and clipped
@@ -314,37 +314,32 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
             let n = [dims.nx, dims.ny, dims.nz];
             let t = grid_transform(dims, n, &m.medium_to_world, loc)?;
             let grid = dense(name, n, density, t, loc)?;
-            let emission = if let Some(temp) = temperature {
-                let c = match le_scale {
-                    LeScale::Constant(c) => *c,
-                    LeScale::Grid(_) => {
-                        issues.unsupported(
-                            loc,
-                            format!("medium \"{name}\": a per-voxel \"Lescale\" with a temperature grid is not supported"),
-                        )?;
-                        1.0
+            // pbrt-v4 weighs grid emission (Le or blackbody) by its `Lescale` grid; a constant
+            // `Lescale` is a 1×1×1 grid: a tent, 1 at the box centre, ½ per axis on its faces.
+            let le_scale_grid = || -> Result<Arc<Grid>> {
+                match le_scale {
+                    LeScale::Constant(c) => {
+                        let t1 = grid_transform(dims, [1, 1, 1], &m.medium_to_world, loc)?;
+                        dense(&format!("{name}.Lescale"), [1, 1, 1], &[*c as f32], t1, loc)
                     }
-                };
-                issues.warn(format!(
-                    "{loc}: medium \"{name}\": pbrt-v4 weights blackbody emission by its Lescale grid (a tent from 1 at the centre to 1/8 at the corners for a constant Lescale); brume uses the constant {c}"
-                ));
+                    LeScale::Grid(v) => dense(&format!("{name}.Lescale"), n, v, t, loc),
+                }
+            };
+            let emission = if let Some(temp) = temperature {
                 GridEmission::Blackbody {
                     grid: dense(&format!("{name}.temperature"), n, temp, t, loc)?,
-                    scale: c,
+                    scale: 1.0,
                     offset: *temperature_offset,
                     temperature_scale: *temperature_scale,
                     cutoff: BLACKBODY_CUTOFF,
                     table: BlackbodyTable::shared(true),
+                    weight: Some(le_scale_grid()?),
                 }
             } else if *le != Rgb::ZERO {
-                let grid = match le_scale {
-                    LeScale::Constant(c) => {
-                        let t1 = grid_transform(dims, [1, 1, 1], &m.medium_to_world, loc)?;
-                        dense(&format!("{name}.Lescale"), [1, 1, 1], &[*c as f32], t1, loc)?
-                    }
-                    LeScale::Grid(v) => dense(&format!("{name}.Lescale"), n, v, t, loc)?,
-                };
-                GridEmission::Grid { grid, scale: *le }
+                GridEmission::Grid {
+                    grid: le_scale_grid()?,
+                    scale: *le,
+                }
             } else {
                 GridEmission::None
             };
