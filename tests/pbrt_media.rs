@@ -843,6 +843,9 @@ fn blackbody_uniformgrid_is_weighted_by_the_lescale_tent() {
     let b = brume::medium::BlackbodyTable::shared(true).get(3000.0);
     for c in 0..3 {
         assert!((centre[c] / b[c] - 1.0).abs() < 1e-5, "{centre} vs {b}");
-        assert!((low[c] / centre[c] - 0.75).abs() < 1e-5, "{low} vs {centre}");
+        assert!(
+            (low[c] / centre[c] - 0.75).abs() < 1e-5,
+            "{low} vs {centre}"
+        );
     }
 }
