@@ -204,7 +204,8 @@ fn run_pass(
 /// The pixels that get a sample in the next adaptive pass.
 ///
 /// Minimising the film's error measure Σᵢ vᵢ/nᵢ (vᵢ the per-sample relative variance of pixel i,
-/// estimated as nᵢ·se²ᵢ/(|L|²ᵢ + 10⁻⁴) from the batch standard error) at a fixed cost Σᵢ cᵢnᵢ
+/// |Var L|ᵢ/(|L|²ᵢ + 10⁻⁴), estimated from all nᵢ samples: the 8 batch means the error estimate
+/// uses are too few to steer by) at a fixed cost Σᵢ cᵢnᵢ
 /// gives Neyman's allocation nᵢ ∝ √(vᵢ/cᵢ). The cost of a sample cᵢ is modelled as
 /// [`ADAPTIVE_BASE_COST`] plus the pixel's mean medium lookups per sample, so pixels behind
 /// dense media (slow and often already well converged) are not over-sampled. Each pass adds one
@@ -215,15 +216,23 @@ fn run_pass(
 const ADAPTIVE_BASE_COST: f64 = 4.0;
 
 fn allocation(film: &Film, cost: &[u64], budget: u64, left: u64) -> Vec<bool> {
-    let errs = film.pixel_rel_errors();
-    let weights: Vec<f64> = errs
+    let weights: Vec<f64> = film
+        .pixels()
         .iter()
-        .zip(film.pixels())
         .zip(cost)
-        .map(|((&e, p), &c)| {
+        .map(|(p, &c)| {
             let n = p.n.max(1) as f64;
+            let mean = p.rgb / n;
+            // The per-sample variance from all n samples (n − 1 degrees of freedom, far steadier
+            // than the 8 batch means for deciding where samples go).
+            let var = ((p.rgb2 / n - mean * mean) * (n / (n - 1.0).max(1.0))).max(math::Rgb::ZERO);
+            let v = (var.x + var.y + var.z) / (mean.length_squared() + 1e-4);
             let per_sample = ADAPTIVE_BASE_COST + c as f64 / n;
-            (e * n / per_sample).max(0.0).sqrt()
+            if v.is_finite() {
+                (v / per_sample).sqrt()
+            } else {
+                0.0
+            }
         })
         .collect();
     let total: f64 = weights.iter().sum();
