@@ -222,11 +222,12 @@ fn allocation(film: &Film, cost: &[u64], budget: u64, left: u64) -> Vec<bool> {
         .zip(cost)
         .map(|(p, &c)| {
             let n = p.n.max(1) as f64;
-            let mean = p.rgb / n;
             // The per-sample variance from all n samples (n − 1 degrees of freedom, far steadier
             // than the 8 batch means for deciding where samples go).
-            let var = ((p.rgb2 / n - mean * mean) * (n / (n - 1.0).max(1.0))).max(math::Rgb::ZERO);
-            let v = (var.x + var.y + var.z) / (mean.length_squared() + 1e-4);
+            let Some(var) = p.sample_variance() else {
+                return 0.0;
+            };
+            let v = (var.x + var.y + var.z) / ((p.rgb / n).length_squared() + 1e-4);
             let per_sample = ADAPTIVE_BASE_COST + c as f64 / n;
             if v.is_finite() {
                 (v / per_sample).sqrt()

@@ -4,6 +4,7 @@
 //! meter alike.
 
 mod common;
+use common::files::{temp_dir, write_rgb_exr as write_map};
 
 use brume::light::environment::{dir_to_uv, EnvMap, Mapping};
 use brume::light::equal_area::{sphere_to_square, square_to_sphere, JACOBIAN};
@@ -13,28 +14,7 @@ use common::chi2::chi2_counts;
 use common::scenes::{assert_close, meter};
 use glam::DMat3;
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brume-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write_map(path: &Path, w: usize, h: usize, texels: &[Rgb]) {
-    let ch = |c: usize| texels.iter().map(|t| t[c] as f32).collect::<Vec<f32>>();
-    let img = brume::film::ExrImage {
-        width: w,
-        height: h,
-        channels: vec![
-            ("R".into(), ch(0)),
-            ("G".into(), ch(1)),
-            ("B".into(), ch(2)),
-        ],
-        attributes: vec![],
-    };
-    brume::film::write_exr(&img, path).unwrap();
-}
+use std::path::Path;
 
 /// Directions: a Fibonacci lattice plus axes, octant and edge diagonals, near-pole points.
 fn directions() -> Vec<Vec3> {

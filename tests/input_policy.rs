@@ -4,6 +4,7 @@
 //! reported and the rendered image is finite; `[volume]` data may be negative but not NaN.
 
 mod common;
+use common::files::temp_dir;
 
 use brume::grid::policy::BadValues;
 use brume::scene::{load_str_with, LoadOptions, LoadReport, Scene};
@@ -13,12 +14,6 @@ fn policy_data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data/policy")
         .join(name)
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("brume-policy-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// A small path-traced scene whose medium takes its density from `[grids.density]` = `source`.

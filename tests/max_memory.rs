@@ -3,6 +3,9 @@
 //! estimate succeeds and one byte less fails; grids of a scene share one budget; the CLI's
 //! `--max-memory` exits non-zero with the message.
 
+mod common;
+use common::files::temp_dir;
+
 use brume::grid::budget::{parse_size, MemoryBudget};
 use brume::grid::policy::ValuePolicy;
 use brume::grid::raw::{RawDesc, ScalarKind};
@@ -10,12 +13,6 @@ use brume::grid::Storage;
 use brume::scene::{load_str_with, LoadOptions};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("brume-budget-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn policy_data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -3,6 +3,7 @@
 //! EXR writer into a temporary folder next to the scene file that names them.
 
 mod common;
+use common::files::temp_dir;
 
 use brume::camera::Camera;
 use brume::light::equal_area::square_to_sphere;
@@ -11,28 +12,11 @@ use brume::math::{Rgb, Vec3};
 use brume::scene::pbrt::{load, PbrtLoaded};
 use common::scenes::{assert_close, film};
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brume-pbrt-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use std::path::Path;
 
 fn write_map(path: &Path, w: usize, h: usize, texel: impl Fn(usize, usize) -> Rgb) {
     let px: Vec<Rgb> = (0..w * h).map(|i| texel(i % w, i / w)).collect();
-    let ch = |c: usize| px.iter().map(|t| t[c] as f32).collect::<Vec<f32>>();
-    let img = brume::film::ExrImage {
-        width: w,
-        height: h,
-        channels: vec![
-            ("R".into(), ch(0)),
-            ("G".into(), ch(1)),
-            ("B".into(), ch(2)),
-        ],
-        attributes: vec![],
-    };
-    brume::film::write_exr(&img, path).unwrap();
+    common::files::write_rgb_exr(path, w, h, &px);
 }
 
 /// A pbrt scene in `dir` whose light section is `light` (the `LightSource` is on line 4).

@@ -24,6 +24,18 @@ pub struct PixelSum {
     pub n: u32,
 }
 
+impl PixelSum {
+    /// The unbiased per-sample variance of each channel (`None` below two samples).
+    pub fn sample_variance(&self) -> Option<Rgb> {
+        if self.n < 2 {
+            return None;
+        }
+        let n = self.n as f64;
+        let mean = self.rgb / n;
+        Some(((self.rgb2 / n - mean * mean) * (n / (n - 1.0))).max(Rgb::ZERO))
+    }
+}
+
 /// The value of one camera sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SampleValue {
@@ -177,14 +189,13 @@ impl Film {
     /// Standard error of the mean radiance of pixel `(x, y)` from the sample variance.
     pub fn std_error(&self, x: u32, y: u32) -> Rgb {
         let p = self.sum(x, y);
-        if p.n < 2 {
-            return Rgb::splat(f64::INFINITY);
+        match p.sample_variance() {
+            Some(var) => {
+                let v = var / p.n as f64;
+                Rgb::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt())
+            }
+            None => Rgb::splat(f64::INFINITY),
         }
-        let n = p.n as f64;
-        let mean = p.rgb / n;
-        let var = ((p.rgb2 / n - mean * mean) * (n / (n - 1.0))).max(Rgb::ZERO);
-        let v = var / n;
-        Rgb::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt())
     }
 
     /// Standard error of the mean radiance of pixel `(x, y)` from the spread of its
