@@ -61,6 +61,16 @@ fn validate_shape(key: &str, s: &ShapeDesc) -> Result<(), Problem> {
     Ok(())
 }
 
+/// Majorant build parameters: `tight` and `merge` finite and ≥ 0.
+fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), Problem> {
+    for (name, v) in [("tight", m.tight), ("merge", m.merge)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(problem(format!("{key}.{name}"), "must be finite and ≥ 0"));
+        }
+    }
+    Ok(())
+}
+
 fn validate_phase(key: &str, p: &PhaseDesc) -> Result<(), Problem> {
     let inside = |k: &str, g: f64| {
         if g.is_finite() && g > -1.0 && g < 1.0 {
@@ -243,18 +253,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                     ));
                 }
                 validate_phase(&format!("{k}.phase"), phase)?;
-                if !(majorant.tight.is_finite() && majorant.tight >= 0.0) {
-                    return Err(problem(
-                        format!("{k}.majorant.tight"),
-                        "must be finite and ≥ 0",
-                    ));
-                }
-                if !(majorant.merge.is_finite() && majorant.merge >= 0.0) {
-                    return Err(problem(
-                        format!("{k}.majorant.merge"),
-                        "must be finite and ≥ 0",
-                    ));
-                }
+                validate_majorant(&format!("{k}.majorant"), majorant)?;
                 match emission {
                     None => {}
                     Some(EmissionDesc::Constant { radiance }) => {
@@ -347,16 +346,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                     non_negative_rgb(&format!("{k}.emission.scale"), &e.scale)?;
                 }
                 validate_phase(&format!("{k}.phase"), phase)?;
-                if !(majorant.tight.is_finite()
-                    && majorant.tight >= 0.0
-                    && majorant.merge.is_finite()
-                    && majorant.merge >= 0.0)
-                {
-                    return Err(problem(
-                        format!("{k}.majorant"),
-                        "tight and merge must be finite and ≥ 0",
-                    ));
-                }
+                validate_majorant(&format!("{k}.majorant"), majorant)?;
             }
             MediumDesc::PbrtCloud {
                 p0,
