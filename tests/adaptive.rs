@@ -2,8 +2,9 @@
 //! highest estimated error lowers the true RMSE of a scene with large empty regions; every pixel
 //! keeps the floor of 16 samples, and the budget is spent exactly.
 //!
-//! Equal *samples* is the comparison a test can make without timing; the time ratio on the
-//! bundled scenes is reported in the notes and the benchmark report.
+//! Equal *samples* and equal modelled *work* (camera samples and medium lookups, the cost the
+//! allocation uses) are the comparisons a test can make without a clock; the measured time
+//! ratios on the bundled scenes are in the benchmark report.
 
 mod common;
 use brume::render::{render, RenderOptions};
@@ -76,4 +77,22 @@ fn adaptive_beats_uniform_at_equal_samples_and_keeps_the_floor_and_budget() {
         ma / mu
     );
     assert!(ma < mu, "adaptive MSE {ma} vs uniform {mu}");
+    // At equal work, too. Time cannot be asserted, but for an unbiased estimator MSE × work is
+    // constant along a ladder, and work is measured without a clock as the render loop models it
+    // (4 per camera sample plus one per medium lookup; adaptive pixels behind the medium cost more).
+    let work = |o: &brume::render::RenderOutput| 4.0 * o.samples as f64 + o.stats.lookups as f64;
+    let (wu, wa) = (work(&uniform), work(&adaptive));
+    eprintln!(
+        "work: uniform {wu:.3e}, adaptive {wa:.3e}; MSE × work ratio {:.2}",
+        ma * wa / (mu * wu)
+    );
+    assert!(
+        wa > wu,
+        "adaptive samples should land on the (costlier) medium"
+    );
+    assert!(
+        ma * wa < 0.5 * mu * wu,
+        "at equal work adaptive MSE would be {:.3e} vs uniform {mu:.3e}",
+        ma * wa / wu
+    );
 }

@@ -69,6 +69,8 @@ pub struct Profile {
     pub ladder: Vec<u32>,
     /// The adaptive study's ladder (adaptive sampling starts after a 16 spp floor).
     pub adaptive_ladder: Vec<u32>,
+    /// Extra renders of both adaptive-study settings at the top of its ladder, other seeds.
+    pub adaptive_repeats: u32,
     pub reference_spp: u32,
     /// Ray-marched (emission–absorption) scenes: ladder and reference spp.
     pub march_ladder: Vec<u32>,
@@ -86,6 +88,7 @@ impl Profile {
             divisor: 4,
             ladder: vec![1, 2, 4, 8, 16, 32, 64],
             adaptive_ladder: vec![32, 64, 128],
+            adaptive_repeats: 3,
             reference_spp: 1024,
             march_ladder: vec![1, 2, 4, 8],
             march_reference_spp: 64,
@@ -100,6 +103,7 @@ impl Profile {
             divisor: 8,
             ladder: vec![1, 2, 4, 8],
             adaptive_ladder: vec![32, 64],
+            adaptive_repeats: 1,
             reference_spp: 256,
             march_ladder: vec![1, 2, 4],
             march_reference_spp: 32,
@@ -284,6 +288,11 @@ pub fn run_scene(path: &Path, opts: &BenchOptions) -> Result<SceneResult> {
                 size,
                 spps,
                 threads: opts.threads,
+                repeats: if study == Study::Adaptive {
+                    p.adaptive_repeats
+                } else {
+                    0
+                },
             };
             let prefix = format!("{name} {}", study.name());
             let slog = |m: &str| log(&format!("{prefix}: {m}"));

@@ -199,39 +199,88 @@ fn series_table(md: &mut String, series: &[&Series]) {
     md.push('\n');
 }
 
-/// Adaptive against uniform at equal time, at the top of the ladder: (spp, uniform seconds,
-/// uniform RMSE, adaptive seconds, adaptive RMSE, adaptive/uniform RMSE at the adaptive run's
-/// time, uniform seconds to the adaptive run's RMSE / adaptive seconds, then the same two ratios
-/// for the per-pixel relative RMSE).
-pub fn adaptive_summary(s: &SceneResult) -> Option<[f64; 9]> {
+/// Adaptive against uniform at equal time, at the top of the adaptive ladder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptiveSummary {
+    pub spp: u32,
+    /// Renders of each setting at the top of the ladder (the ladder's own and the repeats).
+    pub runs: usize,
+    /// Means over those runs.
+    pub uniform_seconds: f64,
+    pub uniform_rmse: f64,
+    pub adaptive_seconds: f64,
+    pub adaptive_rmse: f64,
+    /// Image RMSE: adaptive ÷ uniform at the adaptive run's seconds (geometric mean over the
+    /// adaptive runs), and the standard error of that mean as a factor (1.02 = ±2 %).
+    pub rmse_ratio: f64,
+    pub rmse_ratio_se: f64,
+    /// Uniform seconds to the adaptive run's image RMSE ÷ the adaptive seconds (geometric mean).
+    pub time_ratio: f64,
+    /// The same two for the per-pixel relative RMSE.
+    pub rel_ratio: f64,
+    pub rel_ratio_se: f64,
+    pub rel_time_ratio: f64,
+}
+
+/// The adaptive study of one scene: a power law through every uniform run (the ladder and its
+/// repeats) gives uniform's error at any time; each adaptive run at the top of the ladder is
+/// compared with it at its own seconds.
+pub fn adaptive_summary(s: &SceneResult) -> Option<AdaptiveSummary> {
+    use super::sweep::RunPoint;
     let uniform = s.study(Study::Adaptive).find(|x| x.label == "default")?;
     let adaptive = s.study(Study::Adaptive).find(|x| x.label == "adaptive")?;
-    let (u, ad) = (uniform.last(), adaptive.last());
-    // Ratios at equal time for one error measure, from a power law through the uniform ladder.
-    let ratios = |err: fn(&super::sweep::RunPoint) -> f64| -> Option<(f64, f64)> {
-        let pts: Vec<(f64, f64)> = uniform.points.iter().map(|p| (p.seconds, err(p))).collect();
+    let top = |x: &super::sweep::Series| -> Vec<RunPoint> {
+        x.points
+            .last()
+            .into_iter()
+            .chain(&x.repeats)
+            .copied()
+            .collect()
+    };
+    let (u_top, a_top) = (top(uniform), top(adaptive));
+    let mean = |v: &[RunPoint], f: fn(&RunPoint) -> f64| {
+        v.iter().map(f).sum::<f64>() / v.len().max(1) as f64
+    };
+    // (geometric mean error ratio, its standard error as a factor, geometric mean time ratio)
+    let ratios = |err: fn(&RunPoint) -> f64| -> Option<(f64, f64, f64)> {
+        let pts: Vec<(f64, f64)> = uniform
+            .points
+            .iter()
+            .chain(&uniform.repeats)
+            .map(|p| (p.seconds, err(p)))
+            .collect();
         let (a, b) = fit_loglog(&pts)?;
-        let e_u_at = (a + b * ad.seconds.ln()).exp();
-        let t_u_for = if b < 0.0 {
-            ((err(&ad).ln() - a) / b).exp()
+        let logs: Vec<f64> = a_top
+            .iter()
+            .map(|p| (err(p) / (a + b * p.seconds.ln()).exp()).ln())
+            .collect();
+        let m = logs.len() as f64;
+        let mu = logs.iter().sum::<f64>() / m;
+        let se = if logs.len() > 1 {
+            (logs.iter().map(|l| (l - mu).powi(2)).sum::<f64>() / (m - 1.0) / m).sqrt()
         } else {
             f64::NAN
         };
-        Some((err(&ad) / e_u_at, t_u_for / ad.seconds))
+        // err = exp(a + b ln t) ⇒ uniform reaches the ratio r·err(t) at t·r^(1/b).
+        let time = if b < 0.0 { (mu / b).exp() } else { f64::NAN };
+        Some((mu.exp(), se.exp(), time))
     };
-    let (e_abs, t_abs) = ratios(|p| p.rmse)?;
-    let (e_rel, t_rel) = ratios(|p| p.pixel_rel_rmse)?;
-    Some([
-        ad.spp as f64,
-        u.seconds,
-        u.rmse,
-        ad.seconds,
-        ad.rmse,
-        e_abs,
-        t_abs,
-        e_rel,
-        t_rel,
-    ])
+    let (rmse_ratio, rmse_ratio_se, time_ratio) = ratios(|p| p.rmse)?;
+    let (rel_ratio, rel_ratio_se, rel_time_ratio) = ratios(|p| p.pixel_rel_rmse)?;
+    Some(AdaptiveSummary {
+        spp: adaptive.last().spp,
+        runs: a_top.len(),
+        uniform_seconds: mean(&u_top, |p| p.seconds),
+        uniform_rmse: mean(&u_top, |p| p.rmse),
+        adaptive_seconds: mean(&a_top, |p| p.seconds),
+        adaptive_rmse: mean(&a_top, |p| p.rmse),
+        rmse_ratio,
+        rmse_ratio_se,
+        time_ratio,
+        rel_ratio,
+        rel_ratio_se,
+        rel_time_ratio,
+    })
 }
 
 /// The Markdown report.
@@ -354,25 +403,31 @@ pub fn markdown(
     }
 
     // Adaptive sampling.
-    let adaptive: Vec<(&SceneResult, [f64; 9])> = run
+    let adaptive: Vec<(&SceneResult, AdaptiveSummary)> = run
         .scenes
         .iter()
         .filter_map(|s| adaptive_summary(s).map(|a| (s, a)))
         .collect();
     if !adaptive.is_empty() {
-        let _ = writeln!(md, "## Adaptive sampling against uniform at equal time\n");
         let _ = writeln!(
             md,
-            "Top of the adaptive ladder (same mean spp for both). Each uniform run's error against \
-             seconds is fitted by a power law through its ladder; an *error ratio* is adaptive ÷ \
-             uniform at the adaptive run's seconds (below 1: adaptive wins), a *time ratio* is the \
-             uniform seconds needed to reach the adaptive run's error ÷ the adaptive seconds \
-             (above 1: adaptive wins). Two error measures: the image RMSE (all pixels weigh by \
-             their absolute error) and the per-pixel relative RMSE, √(mean |x − ref|²/(|ref|² + \
-             10⁻⁴)), which is the measure `--adaptive` allocates samples to minimise (Neyman \
-             allocation with a lookup-based cost per sample) and the one `--target-error` \
-             estimates. Adaptive sampling decides per pixel from the pixel's own samples, which \
-             biases it slightly; the errors here include that bias.\n"
+            "## Adaptive sampling against uniform at equal time
+"
+        );
+        let _ = writeln!(
+            md,
+            "Top of the adaptive ladder (same mean spp for both), rendered {} times per setting \
+             with different seeds. A power law through all of uniform's runs gives its error at \
+             any time; an *error ratio* is adaptive ÷ uniform at the adaptive run's seconds \
+             (below 1: adaptive wins; geometric mean over the runs ± its standard error), a *time \
+             ratio* is the uniform seconds needed to reach the adaptive run's error ÷ the \
+             adaptive seconds (above 1: adaptive wins). Two error measures: the image RMSE (all \
+             pixels weigh by their absolute error) and the per-pixel relative RMSE, √(mean |x − \
+             ref|²/(|ref|² + 10⁻⁴)), which is the measure `--adaptive` allocates samples to \
+             minimise (Neyman allocation with a lookup-based cost per sample) and the one \
+             `--target-error` estimates. Adaptive sampling decides per pixel from the pixel's own \
+             samples, which biases it slightly; the errors here include that bias.\n",
+            adaptive[0].1.runs
         );
         let _ = writeln!(
             md,
@@ -382,12 +437,31 @@ pub fn markdown(
             md,
             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
         );
+        let pm = |r: f64, se: f64| {
+            if se.is_finite() {
+                format!("{} ± {:.1} %", sig(r), 100.0 * (se - 1.0))
+            } else {
+                sig(r)
+            }
+        };
         for (s, a) in &adaptive {
-            let cells: Vec<String> = a[1..].iter().map(|&v| sig(v)).collect();
-            let _ = writeln!(md, "| {} | {} | {} |", s.name, a[0], cells.join(" | "));
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                s.name,
+                a.spp,
+                sig(a.uniform_seconds),
+                sig(a.uniform_rmse),
+                sig(a.adaptive_seconds),
+                sig(a.adaptive_rmse),
+                pm(a.rmse_ratio, a.rmse_ratio_se),
+                sig(a.time_ratio),
+                pm(a.rel_ratio, a.rel_ratio_se),
+                sig(a.rel_time_ratio)
+            );
         }
-        let wins = adaptive.iter().filter(|(_, a)| a[5] < 1.0).count();
-        let wins_rel = adaptive.iter().filter(|(_, a)| a[7] < 1.0).count();
+        let wins = adaptive.iter().filter(|(_, a)| a.rmse_ratio < 1.0).count();
+        let wins_rel = adaptive.iter().filter(|(_, a)| a.rel_ratio < 1.0).count();
         let _ = writeln!(
             md,
             "\nAt equal time adaptive sampling reached a lower image RMSE on {wins} of {n} scenes \

@@ -54,6 +54,9 @@ pub struct Series {
     pub build_seconds: f64,
     /// [`super::memory::data_bytes`] of the built scene.
     pub data_bytes: usize,
+    /// Further runs at the top of the ladder with other seeds (the adaptive study: a ratio of
+    /// two single renders moves by a few per cent from seed to seed).
+    pub repeats: Vec<RunPoint>,
 }
 
 impl Series {
@@ -69,6 +72,8 @@ pub struct Ladder<'a> {
     pub size: (u32, u32),
     pub spps: &'a [u32],
     pub threads: Option<usize>,
+    /// Extra renders at the top sample count ([`Series::repeats`]).
+    pub repeats: u32,
 }
 
 /// Render `text` under `setting` at every sample count of the ladder and measure each image
@@ -90,7 +95,14 @@ pub fn run_series(
     let data_bytes = super::memory::data_bytes(&scene);
     let label = setting.label();
     let mut points = Vec::with_capacity(ladder.spps.len());
-    for (i, &spp) in ladder.spps.iter().enumerate() {
+    let mut repeats = Vec::new();
+    let top = ladder.spps.last().copied().unwrap_or(1);
+    let runs = ladder
+        .spps
+        .iter()
+        .map(|&spp| (spp, false))
+        .chain((0..ladder.repeats).map(|_| (top, true)));
+    for (i, (spp, repeat)) in runs.enumerate() {
         let out = render(
             &scene,
             &RenderOptions {
@@ -118,7 +130,11 @@ pub fn run_series(
             "{label:>22} {spp:>5} spp {:>8.3} s  rel. RMSE {:.4}  {:.1} lookups/sample",
             p.seconds, p.rel_rmse, p.lookups_per_sample
         ));
-        points.push(p);
+        if repeat {
+            repeats.push(p);
+        } else {
+            points.push(p);
+        }
     }
     Ok(Series {
         study,
@@ -127,6 +143,7 @@ pub fn run_series(
         points,
         build_seconds,
         data_bytes,
+        repeats,
     })
 }
 

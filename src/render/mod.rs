@@ -5,6 +5,8 @@
 //! pixel's samples are summed in sample order, so the image is bit-identical whatever the thread
 //! count or the tile schedule.
 
+mod adaptive;
+
 use crate::film::{Film, SampleValue};
 use crate::math;
 use crate::sampler::{mix64, Sampler};
@@ -15,7 +17,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// Edge length of a square tile, pixels.
-pub const TILE: u32 = 16;
+pub const TILE: u32 = 8;
 
 /// How to render.
 #[derive(Clone, Debug, Default)]
@@ -141,16 +143,15 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
     scene.integrator.radiance(scene, &ray, &mut sampler)
 }
 
-/// One pass: one more sample in every pixel (or in the pixels `mask` selects). A pixel's next
-/// sample index is the number of samples it already has, so uniform passes use index = pass.
-/// One sample for every pixel (or every pixel `mask` selects). With `cost`, each pixel's
-/// medium lookups are added to it (the adaptive allocation's cost per sample).
+/// One uniform pass: one more sample in every pixel, tiles in parallel. A pixel's next sample
+/// index is the number of samples it already has, so uniform passes use index = pass. With
+/// `cost`, each pixel's medium lookups are added to it (the adaptive allocation's cost per
+/// sample).
 fn run_pass(
     scene: &Scene,
     seed: u64,
     total: u32,
     film: &mut Film,
-    mask: Option<&[bool]>,
     mut cost: Option<&mut [u64]>,
 ) -> u64 {
     let (w, h) = (scene.width, scene.height);
@@ -164,9 +165,6 @@ fn run_pass(
             let mut v = Vec::with_capacity((TILE * TILE) as usize);
             for y in y0..(y0 + TILE).min(h) {
                 for x in x0..(x0 + TILE).min(w) {
-                    if mask.is_some_and(|m| !m[(y * w + x) as usize]) {
-                        continue;
-                    }
                     let s = current.sum(x, y).n;
                     let before = crate::stats::thread_lookups();
                     let value = pixel_sample(scene, seed, x, y, s, total);
@@ -183,9 +181,6 @@ fn run_pass(
         let mut it = values.into_iter();
         for y in y0..(y0 + TILE).min(h) {
             for x in x0..(x0 + TILE).min(w) {
-                if mask.is_some_and(|m| !m[(y * w + x) as usize]) {
-                    continue;
-                }
                 let (mut v, lookups) = it.next().unwrap_or_default();
                 if let Some(c) = cost.as_deref_mut() {
                     c[(y * w + x) as usize] += lookups;
@@ -199,58 +194,6 @@ fn run_pass(
         }
     }
     nonfinite
-}
-
-/// The pixels that get a sample in the next adaptive pass.
-///
-/// Minimising the film's error measure Σᵢ vᵢ/nᵢ (vᵢ the per-sample relative variance of pixel i,
-/// |Var L|ᵢ/(|L|²ᵢ + 10⁻⁴), estimated from all nᵢ samples: the 8 batch means the error estimate
-/// uses are too few to steer by) at a fixed cost Σᵢ cᵢnᵢ
-/// gives Neyman's allocation nᵢ ∝ √(vᵢ/cᵢ). The cost of a sample cᵢ is modelled as
-/// [`ADAPTIVE_BASE_COST`] plus the pixel's mean medium lookups per sample, so pixels behind
-/// dense media (slow and often already well converged) are not over-sampled. Each pass adds one
-/// sample to every pixel still below its share ⌈budget·wᵢ/Σw⌉ (wᵢ = √(vᵢ/cᵢ)), at most `left` of
-/// them, in raster order. Pixels that show no variance (empty space, background) keep the floor.
-/// The cost of a camera sample that looks nothing up, in medium lookups (a rough measured
-/// ratio: a lookup costs about a quarter of the rest of a camera path).
-const ADAPTIVE_BASE_COST: f64 = 4.0;
-
-fn allocation(film: &Film, cost: &[u64], budget: u64, left: u64) -> Vec<bool> {
-    let weights: Vec<f64> = film
-        .pixels()
-        .iter()
-        .zip(cost)
-        .map(|(p, &c)| {
-            let n = p.n.max(1) as f64;
-            // The per-sample variance from all n samples (n − 1 degrees of freedom, far steadier
-            // than the 8 batch means for deciding where samples go).
-            let Some(var) = p.sample_variance() else {
-                return 0.0;
-            };
-            let v = (var.x + var.y + var.z) / ((p.rgb / n).length_squared() + 1e-4);
-            let per_sample = ADAPTIVE_BASE_COST + c as f64 / n;
-            if v.is_finite() {
-                (v / per_sample).sqrt()
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let total: f64 = weights.iter().sum();
-    if !(total > 0.0 && total.is_finite()) {
-        return vec![false; weights.len()];
-    }
-    let mut chosen = 0u64;
-    weights
-        .iter()
-        .zip(film.pixels())
-        .map(|(&w, p)| {
-            let share = (budget as f64 * w / total).ceil();
-            let pick = w > 0.0 && (p.n as f64) < share && chosen < left;
-            chosen += u64::from(pick);
-            pick
-        })
-        .collect()
 }
 
 /// Render `scene` under `opts`.
@@ -295,7 +238,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     let mut done = first;
     // Adaptive sampling: a uniform floor of 2·BATCHES spp (so every pixel has an error
     // estimate), then passes over the pixels below their share of the budget (see
-    // [`allocation`]), until the sample budget spp × pixels is spent.
+    // [`adaptive::allocation`]), until the sample budget spp × pixels is spent.
     let adaptive_floor = total.min(2 * crate::film::BATCHES as u32);
     // Medium lookups per pixel, summed over its samples (adaptive sampling only).
     let mut cost = vec![0u64; if opts.adaptive { pixels as usize } else { 0 }];
@@ -342,7 +285,6 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 opts.seed,
                 total,
                 &mut film,
-                None,
                 opts.adaptive.then_some(&mut cost[..]),
             );
             taken += pixels;
@@ -379,44 +321,51 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             bar.set_message(msg);
         }
         let budget = total as u64 * pixels;
-        let mut adaptive_passes = 0u32;
         while opts.adaptive
             && !interrupted
             && !reached_target
             && taken < budget
             && done >= adaptive_floor
         {
+            let counts = adaptive::allocation(&film, &cost, budget, budget - taken);
+            let chosen: u64 = counts.iter().map(|&k| k as u64).sum();
+            if chosen == 0 {
+                break;
+            }
+            // The pass's time, predicted from the seconds per unit of modelled cost so far.
             let elapsed = start.elapsed().as_secs_f64();
-            let per_pass = elapsed / ((done - first) + adaptive_passes).max(1) as f64;
+            let predicted = elapsed
+                * adaptive::predicted_fraction(
+                    &film,
+                    &counts,
+                    &cost,
+                    taken - first as u64 * pixels,
+                );
             let stopped = opts
                 .stop
                 .as_ref()
                 .is_some_and(|f| f.load(Ordering::Relaxed));
-            if opts.time_limit.is_some_and(|l| elapsed + per_pass > l) || stopped {
+            if opts.time_limit.is_some_and(|l| elapsed + predicted > l) || stopped {
                 interrupted = true;
                 break;
             }
-            let mask = allocation(&film, &cost, budget, budget - taken);
-            let chosen = mask.iter().filter(|&&m| m).count() as u64;
-            if chosen == 0 {
-                break;
-            }
-            nonfinite += run_pass(
-                scene,
-                opts.seed,
-                total,
-                &mut film,
-                Some(&mask),
-                Some(&mut cost[..]),
-            );
+            nonfinite += adaptive::run_pass(scene, opts.seed, total, &mut film, &counts, &mut cost);
             taken += chosen;
-            adaptive_passes += 1;
             bar.set_position(taken / pixels.max(1));
+            let secs = start.elapsed().as_secs_f64().max(1e-9);
+            let since = (taken - first as u64 * pixels) as f64;
+            let mut msg = format!("{:.2} Msamples/s (adaptive)", since / secs / 1e6);
             if let Some(target) = opts.target_error {
-                if film.error_summary().rel_rmse <= target {
+                let est = film.error_summary().rel_rmse;
+                // As in the uniform passes: the error is taken to fall as 1/√samples.
+                let need = taken as f64 * (est / target).powi(2);
+                let eta = (need - taken as f64).max(0.0) * secs / since.max(1.0);
+                msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
+                if est <= target {
                     reached_target = true;
                 }
             }
+            bar.set_message(msg);
         }
         if opts.adaptive {
             done = (taken / pixels.max(1)) as u32;
