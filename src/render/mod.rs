@@ -117,11 +117,15 @@ pub fn subpixel(
     let nx = (total as f64).sqrt().ceil() as u32;
     let ny = total.div_ceil(nx);
     let key = seed ^ ((y as u64) << 32 | x as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    let cell = if s < nx * ny {
-        permute(s, nx * ny, key)
-    } else {
-        s % (nx * ny)
-    };
+    // Samples past the grid (adaptive sampling) start a new cycle with its own permutation, so
+    // a partial cycle is spread over the pixel rather than filling its first rows.
+    let cells = nx * ny;
+    let cycle = (s / cells) as u64;
+    let cell = permute(
+        s % cells,
+        cells,
+        key ^ cycle.wrapping_mul(0xd6e8_feb8_6659_fd93),
+    );
     let (cx, cy) = (cell % nx, cell / nx);
     let (u, v) = sampler.next_2d();
     ((cx as f64 + u) / nx as f64, (cy as f64 + v) / ny as f64)
@@ -418,5 +422,27 @@ mod tests {
             hit[(u * 4.0) as usize + 4 * (v * 4.0) as usize] += 1;
         }
         assert!(hit.iter().all(|&h| h == 1), "{hit:?}");
+    }
+
+    #[test]
+    fn samples_past_the_grid_start_new_permuted_cycles() {
+        // 16 strata; samples 16..32 cover them again, in another order; a partial third cycle
+        // (samples 32..36) is not confined to the first row of strata.
+        let cell = |s: u32| {
+            let mut smp = Sampler::for_pixel(3, 5, 7, s);
+            let (u, v) = subpixel(3, 5, 7, s, 16, &mut smp);
+            (u * 4.0) as usize + 4 * (v * 4.0) as usize
+        };
+        let first: Vec<usize> = (0..16).map(cell).collect();
+        let second: Vec<usize> = (16..32).map(cell).collect();
+        let mut sorted = second.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..16).collect::<Vec<_>>());
+        assert_ne!(first, second);
+        let rows_of_partial: Vec<usize> = (32..36).map(|s| cell(s) / 4).collect();
+        assert!(
+            rows_of_partial.iter().any(|&r| r > 0),
+            "{rows_of_partial:?}"
+        );
     }
 }
