@@ -84,6 +84,7 @@ fn report_errors_cache_and_baseline() {
     for section in [
         "## Majorant tightness",
         "## Adaptive sampling",
+        "## The error estimate against the truth",
         "## Peer renderers",
         "#### storage",
     ] {

@@ -74,3 +74,56 @@ fn target_error_stops_once_the_estimate_is_met() {
     assert!(out.spp < 100_000 && out.spp >= 16, "{}", out.spp);
     assert!(out.film.error_summary().rel_rmse <= 0.05);
 }
+
+/// Heavy tails: every pixel's samples are 0 except, with probability 1/64, a bright value of
+/// 64 μ (so the true mean is μ and the per-sample relative variance 63). The image's estimated
+/// relative RMSE must match the truth, √(mean over pixels of |mean − μ|²/(|μ|² + 10⁻⁴)), within
+/// ±25 % at 64 and 256 samples. Dividing each pixel's error by its *own* mean instead (the
+/// estimator before) reads 0.68× the truth at 64 spp: the pixels that caught bright samples have a
+/// large error and a large mean, and those that caught none show no error at all.
+#[test]
+fn relative_error_estimate_holds_under_heavy_tails() {
+    use brume::film::{Film, SampleValue};
+    use brume::math::Rgb;
+    use rand::{Rng, SeedableRng};
+    let mu = 0.05;
+    for (spp, seed) in [(64u32, 3u64), (256, 4)] {
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(seed);
+        let mut f = Film::new(48, 48);
+        let mut truth = 0.0;
+        let mut own = 0.0;
+        for y in 0..48 {
+            for x in 0..48 {
+                for _ in 0..spp {
+                    let v = if rng.random::<f64>() < 1.0 / 64.0 {
+                        64.0 * mu
+                    } else {
+                        0.0
+                    };
+                    let value = SampleValue {
+                        rgb: Rgb::splat(v),
+                        ..Default::default()
+                    };
+                    f.add(x, y, value);
+                }
+                let m = f.mean(x, y).0;
+                let ref2 = 3.0 * mu * mu;
+                truth += (m - Rgb::splat(mu)).length_squared() / (ref2 + 1e-4);
+                own += f.batch_std_error(x, y).length_squared() / (m.length_squared() + 1e-4);
+            }
+        }
+        let n = 48.0 * 48.0;
+        let (truth, own) = ((truth / n).sqrt(), (own / n).sqrt());
+        let est = f.error_summary().rel_rmse;
+        eprintln!(
+            "{spp} spp: true relative RMSE {truth:.4}, estimate {est:.4} ({:.2}×), own-mean \
+             denominator {own:.4} ({:.2}×)",
+            est / truth,
+            own / truth
+        );
+        assert!(
+            (est / truth - 1.0).abs() < 0.25,
+            "{spp} spp: estimate {est} vs true {truth}"
+        );
+    }
+}

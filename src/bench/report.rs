@@ -283,6 +283,34 @@ pub fn adaptive_summary(s: &SceneResult) -> Option<AdaptiveSummary> {
     })
 }
 
+/// Estimated ÷ true per-pixel relative RMSE in the adaptive study, per rung of its ladder:
+/// uniform and adaptive cells alternating, each the mean over the runs at that rung.
+pub fn estimate_check(s: &SceneResult) -> Option<Vec<String>> {
+    let uniform = s.study(Study::Adaptive).find(|x| x.label == "default")?;
+    let adaptive = s.study(Study::Adaptive).find(|x| x.label == "adaptive")?;
+    let mut cells = Vec::new();
+    for i in 0..uniform.points.len() {
+        for series in [uniform, adaptive] {
+            // The ladder's run at rung i, and the repeats at the top rung.
+            let top = i + 1 == series.points.len();
+            let ratios: Vec<f64> = series
+                .points
+                .get(i)
+                .into_iter()
+                .chain(series.repeats.iter().filter(|_| top))
+                .filter(|q| q.pixel_rel_rmse > 0.0)
+                .map(|q| q.estimated_rel_rmse / q.pixel_rel_rmse)
+                .collect();
+            cells.push(if ratios.is_empty() {
+                "–".into()
+            } else {
+                sig(ratios.iter().sum::<f64>() / ratios.len() as f64)
+            });
+        }
+    }
+    Some(cells)
+}
+
 /// The Markdown report.
 pub fn markdown(
     run: &BenchRun,
@@ -468,6 +496,39 @@ pub fn markdown(
              and a lower per-pixel relative RMSE on {wins_rel} of {n}.\n",
             n = adaptive.len()
         );
+    }
+
+    // The error estimate against the truth.
+    let checks: Vec<(&SceneResult, Vec<String>)> = run
+        .scenes
+        .iter()
+        .filter_map(|s| estimate_check(s).map(|c| (s, c)))
+        .collect();
+    if !checks.is_empty() {
+        let _ = writeln!(
+            md,
+            "## The error estimate against the truth
+"
+        );
+        let _ = writeln!(
+            md,
+            "Every image carries an estimate of its own error (the EXR's `brume/rel_rmse`, the \
+             summary line, what `--target-error` stops on): the per-pixel relative RMSE from \
+             batch standard errors over a neighbourhood brightness. Here it is divided by the \
+             true per-pixel relative RMSE against the reference (1: exact; mean over the runs at \
+             each sample count of the adaptive study).\n"
+        );
+        let spps = &opts.profile.adaptive_ladder;
+        let head: Vec<String> = spps
+            .iter()
+            .map(|n| format!("uniform {n} spp | adaptive {n} spp"))
+            .collect();
+        let _ = writeln!(md, "| scene | {} |", head.join(" | "));
+        let _ = writeln!(md, "| --- |{}", " ---: |".repeat(2 * spps.len()));
+        for (s, cells) in &checks {
+            let _ = writeln!(md, "| {} | {} |", s.name, cells.join(" | "));
+        }
+        md.push('\n');
     }
 
     // Estimators.

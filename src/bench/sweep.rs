@@ -26,6 +26,9 @@ pub struct RunPoint {
     pub rel_rmse: f64,
     /// Per-pixel relative RMSE ([`super::reference::ImageError::pixel_rel_rmse`]).
     pub pixel_rel_rmse: f64,
+    /// The film's own estimate of it ([`crate::film::Film::error_summary`]), which
+    /// `--target-error` stops on and the EXR header records.
+    pub estimated_rel_rmse: f64,
     /// Medium property lookups per camera sample.
     pub lookups_per_sample: f64,
     /// Mean σt/σmaj over tentative collisions (0 when there were none).
@@ -123,6 +126,7 @@ pub fn run_series(
             rmse: err.rmse,
             rel_rmse: err.rel_rmse,
             pixel_rel_rmse: err.pixel_rel_rmse,
+            estimated_rel_rmse: out.film.error_summary().rel_rmse,
             lookups_per_sample: out.stats.lookups as f64 / samples as f64,
             tightness: out.stats.mean_tightness,
         };

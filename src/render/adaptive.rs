@@ -58,6 +58,9 @@ pub fn allocation(film: &Film, lookups: &[u64], budget: u64, left: u64) -> Vec<u
                 return 0.0;
             };
             let n = p.n as f64;
+            // The pixel's own mean, not the film's neighbourhood brightness the error estimate
+            // divides by: steering by the latter measured worse (cloud 0.86 against 0.82 RMSE
+            // at equal time).
             let v = (var.x + var.y + var.z) / ((p.rgb / n).length_squared() + 1e-4);
             let w2 = v / (BASE_COST + l as f64 / n);
             if w2.is_finite() {
