@@ -78,7 +78,11 @@ fn a_killed_render_resumes_to_the_uninterrupted_image() {
     std::thread::sleep(Duration::from_millis(50));
     child.kill().unwrap(); // SIGKILL: no chance to clean up
     let _ = child.wait();
-    let (_, meta) = read_checkpoint(&ckpt).expect("a checkpoint survives the kill");
+    let (_, meta, lookups) = read_checkpoint(&ckpt).expect("a checkpoint survives the kill");
+    assert!(
+        lookups.is_none(),
+        "a uniform render's checkpoint holds no lookup counts"
+    );
     assert!(
         meta.done >= 1 && meta.done < 3000,
         "killed after {} passes",
@@ -161,4 +165,73 @@ fn resume_refuses_a_checkpoint_of_another_render() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+/// Adaptive renders checkpoint their per-pixel lookup counts too, so one stopped anywhere —
+/// in its uniform floor or in its adaptive passes — resumes to the uninterrupted image bit for
+/// bit. Where it stops depends on the clock; what is asserted does not.
+#[test]
+fn an_adaptive_render_resumes_bit_identically_wherever_it_stopped() {
+    use brume::render::{render, RenderOptions};
+    let mut scene =
+        brume::scene::Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/smoke.toml"))
+            .unwrap();
+    (scene.width, scene.height) = (19, 23);
+    let base = RenderOptions {
+        spp: 48,
+        seed: 3,
+        adaptive: true,
+        ..Default::default()
+    };
+    let full = render(&scene, &base).unwrap();
+    let bits = |f: &brume::film::Film| -> Vec<u32> {
+        f.rgba_f32().iter().flatten().map(|v| v.to_bits()).collect()
+    };
+    let dir = tmpdir("adaptive");
+    let mut stopped_adaptive = 0;
+    for (k, fraction) in [0.2, 0.5, 0.8, 0.95].into_iter().enumerate() {
+        let ckpt = dir.join(format!("a{k}.exr.checkpoint"));
+        let part = render(
+            &scene,
+            &RenderOptions {
+                time_limit: Some(fraction * full.seconds),
+                checkpoint: Some(ckpt.clone()),
+                checkpoint_interval: f64::INFINITY,
+                ..base.clone()
+            },
+        )
+        .unwrap();
+        if !part.interrupted {
+            assert_eq!(bits(&part.film), bits(&full.film));
+            continue;
+        }
+        let (film, meta, lookups) = read_checkpoint(&ckpt).unwrap();
+        assert!(
+            lookups.is_some(),
+            "an adaptive checkpoint holds lookup counts"
+        );
+        stopped_adaptive += usize::from(meta.done >= 16);
+        // Resuming without --adaptive is refused.
+        let wrong = RenderOptions {
+            resume: Some((film.clone(), meta.done, None)),
+            ..base.clone()
+        };
+        assert!(render(&scene, &wrong).is_err());
+        let resumed = render(
+            &scene,
+            &RenderOptions {
+                resume: Some((film, meta.done, lookups)),
+                ..base.clone()
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            bits(&resumed.film),
+            bits(&full.film),
+            "stopped at {fraction} of the time ({} passes)",
+            meta.done
+        );
+    }
+    eprintln!("{stopped_adaptive} of 4 runs stopped in the adaptive passes");
+    std::fs::remove_dir_all(&dir).ok();
 }

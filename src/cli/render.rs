@@ -167,10 +167,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "--aov cannot be combined with --resume (checkpoints hold no AOVs)"
         );
     }
-    anyhow::ensure!(
-        !(args.adaptive && (args.checkpoint.is_some() || args.resume)),
-        "--adaptive cannot be combined with --checkpoint or --resume yet"
-    );
+
     if let Some(c) = args.checkpoint {
         anyhow::ensure!(
             c.is_finite() && c >= 0.0,
@@ -187,7 +184,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let spp = args.spp.unwrap_or(scene.spp);
     let seed = args.seed.unwrap_or(scene.seed);
     let resume = if args.resume {
-        let (film, meta) = brume::film::read_checkpoint(&ckpt_path)
+        let (film, meta, lookups) = brume::film::read_checkpoint(&ckpt_path)
             .with_context(|| format!("--resume: reading {}", ckpt_path.display()))?;
         anyhow::ensure!(
             meta.scene_hash == scene_hash,
@@ -201,7 +198,18 @@ pub fn run(args: RenderArgs) -> Result<()> {
             meta.total_spp,
             meta.seed
         );
-        Some((film, meta.done))
+        anyhow::ensure!(
+            lookups.is_some() == args.adaptive,
+            "{}: the checkpoint is from {} render; resume it {} --adaptive",
+            ckpt_path.display(),
+            if lookups.is_some() {
+                "an adaptive"
+            } else {
+                "a uniform"
+            },
+            if lookups.is_some() { "with" } else { "without" }
+        );
+        Some((film, meta.done, lookups))
     } else {
         None
     };

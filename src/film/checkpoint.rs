@@ -4,7 +4,9 @@
 //!
 //! Format (little-endian): `b"BRUMECK1"`, u32 width, u32 height, u32 total_spp, u32 done,
 //! u64 seed, u64 scene_hash, then per pixel 7 × f64 (rgb, rgb², alpha) and u32 n, then per pixel
-//! BATCHES × 3 × f32. The size must match exactly; anything else is an error naming the file.
+//! BATCHES × 3 × f32. An adaptive render appends `b"BRADAPT1"` and per pixel u64 medium lookups
+//! (the cost its allocation steers by). The size must match one of the two exactly; anything
+//! else is an error naming the file.
 
 use super::{Film, PixelSum, BATCHES};
 use crate::math::Rgb;
@@ -12,6 +14,7 @@ use crate::{Error, Result};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"BRUMECK1";
+const ADAPTIVE_MAGIC: &[u8; 8] = b"BRADAPT1";
 
 /// What a checkpoint records besides the film.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -24,8 +27,14 @@ pub struct CheckpointMeta {
 
 const PIXEL_BYTES: usize = 7 * 8 + 4 + BATCHES * 3 * 4;
 
-/// Write `film` and `meta` to `path` atomically.
-pub fn write_checkpoint(path: &Path, film: &Film, meta: &CheckpointMeta) -> Result<()> {
+/// Write `film`, `meta` and (adaptive renders) the per-pixel lookup counts to `path`
+/// atomically.
+pub fn write_checkpoint(
+    path: &Path,
+    film: &Film,
+    meta: &CheckpointMeta,
+    lookups: Option<&[u64]>,
+) -> Result<()> {
     let mut out = Vec::with_capacity(40 + film.pixels.len() * PIXEL_BYTES);
     out.extend_from_slice(MAGIC);
     for v in [film.width, film.height, meta.total_spp, meta.done] {
@@ -46,13 +55,19 @@ pub fn write_checkpoint(path: &Path, film: &Film, meta: &CheckpointMeta) -> Resu
             out.extend_from_slice(&c.to_le_bytes());
         }
     }
+    if let Some(l) = lookups {
+        out.extend_from_slice(ADAPTIVE_MAGIC);
+        for v in l {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
     super::write_atomically(path, |tmp| {
         std::fs::write(tmp, &out).map_err(|e| Error::io(tmp, e))
     })
 }
 
 /// Read a checkpoint written by [`write_checkpoint`].
-pub fn read_checkpoint(path: &Path) -> Result<(Film, CheckpointMeta)> {
+pub fn read_checkpoint(path: &Path) -> Result<(Film, CheckpointMeta, Option<Vec<u64>>)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let bad = |m: String| Error::format(path, m);
     if bytes.len() < 40 || &bytes[..8] != MAGIC {
@@ -69,12 +84,22 @@ pub fn read_checkpoint(path: &Path) -> Result<(Film, CheckpointMeta)> {
     };
     let n = (width as u64) * (height as u64);
     let expected = (n as u128) * (PIXEL_BYTES as u128) + 40;
-    if expected != bytes.len() as u128 {
+    let with_lookups = expected + 8 + 8 * n as u128;
+    let adaptive = if bytes.len() as u128 == expected {
+        false
+    } else if bytes.len() as u128 == with_lookups {
+        let o = expected as usize;
+        if &bytes[o..o + 8] != ADAPTIVE_MAGIC {
+            return Err(bad("bad adaptive-sampling section (magic)".into()));
+        }
+        true
+    } else {
         return Err(bad(format!(
-            "size {} bytes does not match a {width}×{height} film ({expected} bytes expected)",
+            "size {} bytes does not match a {width}×{height} film ({expected} bytes expected, \
+             {with_lookups} for an adaptive render)",
             bytes.len()
         )));
-    }
+    };
     if meta.done > meta.total_spp {
         return Err(bad(format!(
             "{} passes done of {} (corrupt header)",
@@ -101,5 +126,6 @@ pub fn read_checkpoint(path: &Path) -> Result<(Film, CheckpointMeta)> {
             o += 4;
         }
     }
-    Ok((film, meta))
+    let lookups = adaptive.then(|| (0..n).map(|i| u64_at(o + 8 + 8 * i)).collect());
+    Ok((film, meta, lookups))
 }

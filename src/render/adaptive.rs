@@ -108,8 +108,9 @@ pub fn allocation(film: &Film, lookups: &[u64], budget: u64, left: u64) -> Vec<u
 }
 
 /// The predicted share of the time spent so far that a pass of `counts` takes: its modelled
-/// cost over the cost of the `samples` taken so far (`lookups` per pixel).
-pub fn predicted_fraction(film: &Film, counts: &[u32], lookups: &[u64], samples: u64) -> f64 {
+/// cost over `spent`, the modelled cost of the samples taken so far ([`cost_units`]);
+/// `lookups` per pixel.
+pub fn predicted_fraction(film: &Film, counts: &[u32], lookups: &[u64], spent: f64) -> f64 {
     let next: f64 = counts
         .iter()
         .zip(film.pixels())
@@ -117,7 +118,7 @@ pub fn predicted_fraction(film: &Film, counts: &[u32], lookups: &[u64], samples:
         .filter(|((&k, _), _)| k > 0)
         .map(|((&k, p), &l)| k as f64 * (BASE_COST + l as f64 / p.n.max(1) as f64))
         .sum();
-    next / cost_units(samples, lookups.iter().sum()).max(1.0)
+    next / spent.max(1.0)
 }
 
 /// One pass: `counts[i]` more samples in pixel i (row-major), their medium lookups added to

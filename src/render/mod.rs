@@ -42,8 +42,9 @@ pub struct RenderOptions {
     pub checkpoint_interval: f64,
     /// Hash of the scene, recorded in checkpoints and checked on resume.
     pub scene_hash: u64,
-    /// Continue from a checkpoint's film after `done` passes (same scene, seed and spp).
-    pub resume: Option<(Film, u32)>,
+    /// Continue from a checkpoint: its film, the passes done, and (adaptive renders) its
+    /// per-pixel medium lookups (same scene, seed and spp).
+    pub resume: Option<(Film, u32, Option<Vec<u64>>)>,
     /// Accumulate compositing AOVs (depth, albedo, transmittance).
     pub aovs: bool,
     /// Spend passes after a uniform floor on the pixels with the highest estimated relative
@@ -226,7 +227,26 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     crate::stats::reset();
     let start = Instant::now();
     let (mut film, first) = match &opts.resume {
-        Some((f, d)) => {
+        Some((f, d, lookups)) => {
+            if lookups.is_some() != opts.adaptive {
+                return Err(crate::Error::Invalid(format!(
+                    "the checkpoint is from {} render; resume it {} --adaptive",
+                    if lookups.is_some() {
+                        "an adaptive"
+                    } else {
+                        "a uniform"
+                    },
+                    if lookups.is_some() { "with" } else { "without" }
+                )));
+            }
+            if lookups
+                .as_ref()
+                .is_some_and(|l| l.len() != f.pixels().len())
+            {
+                return Err(crate::Error::Invalid(
+                    "the checkpoint's lookup counts do not match its film".into(),
+                ));
+            }
             if f.width != scene.width || f.height != scene.height {
                 return Err(crate::Error::Invalid(format!(
                     "the checkpoint is {}×{} but the scene is {}×{}",
@@ -245,11 +265,16 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     // [`adaptive::allocation`]), until the sample budget spp × pixels is spent.
     let adaptive_floor = total.min(2 * crate::film::BATCHES as u32);
     // Medium lookups per pixel, summed over its samples (adaptive sampling only).
-    let mut cost = vec![0u64; if opts.adaptive { pixels as usize } else { 0 }];
-    let mut taken = first as u64 * pixels;
+    let mut cost = match &opts.resume {
+        Some((_, _, Some(l))) => l.clone(),
+        _ => vec![0u64; if opts.adaptive { pixels as usize } else { 0 }],
+    };
+    // Samples in the film (a resumed adaptive render has a different count per pixel).
+    let mut taken: u64 = film.pixels().iter().map(|p| p.n as u64).sum();
+    let (taken0, cost0): (u64, u64) = (taken, cost.iter().sum());
     let mut last_checkpoint = Instant::now();
     let mut checkpoint_error: Option<crate::Error> = None;
-    let save = |film: &Film, done: u32| -> crate::Result<()> {
+    let save = |film: &Film, done: u32, cost: &[u64]| -> crate::Result<()> {
         match &opts.checkpoint {
             Some(path) => crate::film::write_checkpoint(
                 path,
@@ -260,6 +285,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                     seed: opts.seed,
                     scene_hash: opts.scene_hash,
                 },
+                opts.adaptive.then_some(cost),
             ),
             None => Ok(()),
         }
@@ -296,7 +322,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             if opts.checkpoint.is_some()
                 && last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_interval
             {
-                if let Err(e) = save(&film, done) {
+                if let Err(e) = save(&film, done, &cost) {
                     checkpoint_error = Some(e);
                     break;
                 }
@@ -338,13 +364,8 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             }
             // The pass's time, predicted from the seconds per unit of modelled cost so far.
             let elapsed = start.elapsed().as_secs_f64();
-            let predicted = elapsed
-                * adaptive::predicted_fraction(
-                    &film,
-                    &counts,
-                    &cost,
-                    taken - first as u64 * pixels,
-                );
+            let spent = adaptive::cost_units(taken - taken0, cost.iter().sum::<u64>() - cost0);
+            let predicted = elapsed * adaptive::predicted_fraction(&film, &counts, &cost, spent);
             let stopped = opts
                 .stop
                 .as_ref()
@@ -357,7 +378,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             taken += chosen;
             bar.set_position(taken / pixels.max(1));
             let secs = start.elapsed().as_secs_f64().max(1e-9);
-            let since = (taken - first as u64 * pixels) as f64;
+            let since = (taken - taken0) as f64;
             let mut msg = format!("{:.2} Msamples/s (adaptive)", since / secs / 1e6);
             if let Some(target) = opts.target_error {
                 let est = film.error_summary().rel_rmse;
@@ -370,6 +391,16 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 }
             }
             bar.set_message(msg);
+            if opts.checkpoint.is_some()
+                && last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_interval
+            {
+                let mean_spp = (taken / pixels.max(1)) as u32;
+                if let Err(e) = save(&film, mean_spp.max(done), &cost) {
+                    checkpoint_error = Some(e);
+                    break;
+                }
+                last_checkpoint = Instant::now();
+            }
         }
         if opts.adaptive {
             done = (taken / pixels.max(1)) as u32;
@@ -380,13 +411,13 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         return Err(e);
     }
     if interrupted || reached_target {
-        save(&film, done)?;
+        save(&film, done, &cost)?;
     }
     Ok(RenderOutput {
         film,
         spp: done,
         seconds: start.elapsed().as_secs_f64(),
-        samples: taken - first as u64 * pixels,
+        samples: taken - taken0,
         nonfinite,
         interrupted,
         stats: crate::stats::totals(),
