@@ -279,3 +279,58 @@ bake = { min = [-1, -1, -1], max = [1, 1, 1], resolution = [64, 64, 64] }"#;
     };
     load_str_with(&text, &path, &opts).unwrap();
 }
+
+#[test]
+fn pbrt_scenes_are_held_to_the_budget_too() {
+    // A pbrt-v4 file holds its grids inline: 32³ density samples (64 KiB of text, a grid of
+    // 128 KiB and more) under a 100 KiB budget are refused after parsing, before rendering;
+    // under 16 KiB, before parsing; the same file fits in 64M.
+    let dir = temp_dir("pbrt");
+    let n = 32usize;
+    // Alternating values, so no brick is constant (constant bricks are stored as one value);
+    // two bytes of text per sample against four of grid storage.
+    let values: Vec<&str> = (0..n * n * n).map(|i| ["1", "2"][i % 2]).collect();
+    let values = values.join(" ");
+    let text = format!(
+        "Film \"rgb\" \"integer xresolution\" 8 \"integer yresolution\" 8\n\
+         Camera \"perspective\" \"float fov\" 40\nWorldBegin\n\
+         MakeNamedMedium \"g\" \"string type\" \"uniformgrid\" \"integer nx\" {n} \"integer ny\" {n} \
+         \"integer nz\" {n} \"float density\" [{values}]\n\
+         AttributeBegin\nMediumInterface \"g\" \"\"\nShape \"sphere\" \"float radius\" 10\nAttributeEnd\n"
+    );
+    let scene = dir.join("s.pbrt");
+    std::fs::write(&scene, text).unwrap();
+    let run = |budget: &str| {
+        Command::new(env!("CARGO_BIN_EXE_brume"))
+            .args([
+                "render",
+                "--quiet",
+                "--spp",
+                "1",
+                "--max-memory",
+                budget,
+                "-o",
+            ])
+            .arg(dir.join("o.exr"))
+            .arg(&scene)
+            .output()
+            .unwrap()
+    };
+    let out = run("100K");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("s.pbrt: the media's grids") && err.contains("memory budget of 100.00 KiB"),
+        "{err}"
+    );
+    // Smaller than the text itself: refused before parsing.
+    let out = run("16K");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("s.pbrt: the scene text"), "{err}");
+    let out = run("64M");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

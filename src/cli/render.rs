@@ -96,11 +96,30 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"));
     let scene = if is_pbrt {
+        // A pbrt-v4 file holds its grids inline, so its text bounds what parsing allocates:
+        // check the text first, then the built grids and the film, against one budget.
+        let mut budget = args.max_memory.map_or_else(
+            brume::grid::budget::MemoryBudget::system_default,
+            brume::grid::budget::MemoryBudget::new,
+        );
+        let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
+        budget.check(&format!("{}: the scene text", args.scene.display()), text)?;
         let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
         for w in &loaded.warnings {
             eprintln!("warning: {w}");
         }
-        loaded.scene
+        let scene = loaded.scene;
+        let grids = brume::bench::memory::data_bytes(&scene) as u64;
+        budget.check(
+            &format!("{}: the media's grids", args.scene.display()),
+            grids,
+        )?;
+        budget.commit(grids);
+        budget.check(
+            &format!("{}: the film", args.scene.display()),
+            brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty()),
+        )?;
+        scene
     } else {
         let opts = brume::scene::LoadOptions {
             max_memory: args.max_memory,
