@@ -7,11 +7,22 @@ use brume::scene::Scene;
 
 /// (true MSE against the reference minus the reference's own noise, estimated MSE).
 fn mse(scene: &Scene, reference: &brume::film::Film, spp: u32, seed: u64) -> (f64, f64) {
+    mse_with(scene, reference, spp, seed, false)
+}
+
+fn mse_with(
+    scene: &Scene,
+    reference: &brume::film::Film,
+    spp: u32,
+    seed: u64,
+    adaptive: bool,
+) -> (f64, f64) {
     let f = render(
         scene,
         &RenderOptions {
             spp,
             seed,
+            adaptive,
             ..Default::default()
         },
     )
@@ -58,6 +69,17 @@ fn estimated_error_matches_the_true_error_and_falls_as_one_over_root_spp() {
     // 4× the samples halves the RMSE.
     let fall = (e64 / e256).sqrt();
     assert!((1.6..=2.5).contains(&fall), "RMSE(64)/RMSE(256) = {fall}");
+    // Adaptive renders carry the same estimate, with per-pixel sample counts; it holds there
+    // too (selection makes it read a little low: pixels that look converged are sampled less).
+    for (spp, seed) in [(64, 5), (256, 6)] {
+        let (t, e) = mse_with(&s, &reference, spp, seed, true);
+        let ratio = (e / t).sqrt();
+        eprintln!("adaptive {spp} spp: estimated RMSE / true RMSE = {ratio:.3}");
+        assert!(
+            (0.75..=1.25).contains(&ratio),
+            "adaptive {spp} spp: estimated RMSE / true RMSE = {ratio}"
+        );
+    }
 }
 
 #[test]
