@@ -95,6 +95,31 @@ fn target_error_stops_once_the_estimate_is_met() {
     assert!(out.reached_target);
     assert!(out.spp < 100_000 && out.spp >= 16, "{}", out.spp);
     assert!(out.film.error_summary().rel_rmse <= 0.05);
+    // Adaptive sampling stops on the same estimate, after fewer samples than uniform passes
+    // needed (they go where the error is), without overshooting far past the target.
+    let ad = render(
+        &s,
+        &RenderOptions {
+            adaptive: true,
+            ..opts
+        },
+    )
+    .unwrap();
+    let est = ad.film.error_summary().rel_rmse;
+    eprintln!(
+        "target 0.05: uniform {} samples (estimate {:.4}), adaptive {} samples (estimate {est:.4})",
+        out.samples,
+        out.film.error_summary().rel_rmse,
+        ad.samples
+    );
+    assert!(ad.reached_target && est <= 0.05, "{est}");
+    assert!(
+        ad.samples < out.samples,
+        "{} vs {}",
+        ad.samples,
+        out.samples
+    );
+    assert!(est > 0.04, "overshot the target: {est}");
 }
 
 /// Heavy tails: every pixel's samples are 0 except, with probability 1/64, a bright value of

@@ -357,7 +357,18 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             && taken < budget
             && done >= adaptive_floor
         {
-            let counts = adaptive::allocation(&film, &cost, budget, budget - taken);
+            // With a target, a pass takes at most the samples the 1/√samples law predicts are
+            // still needed (at least an eighth of a pass), so the target is not overshot by a
+            // whole growth step.
+            let mut left = budget - taken;
+            if let Some(target) = opts.target_error {
+                let est = film.error_summary().rel_rmse;
+                if est.is_finite() {
+                    let need = (taken as f64 * (est / target).powi(2) - taken as f64).ceil();
+                    left = left.min((need.max(0.0) as u64).max(pixels.div_ceil(8)));
+                }
+            }
+            let counts = adaptive::allocation(&film, &cost, budget, left);
             let chosen: u64 = counts.iter().map(|&k| k as u64).sum();
             if chosen == 0 {
                 break;
