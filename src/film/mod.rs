@@ -36,6 +36,14 @@ impl PixelSum {
     }
 }
 
+/// The row-major indices of pixel `i`'s 3×3 neighbourhood (itself included, clipped at the
+/// edges) in a `w × h` image, row by row.
+pub fn neighbourhood(w: usize, h: usize, i: usize) -> impl Iterator<Item = usize> {
+    let (x, y) = (i % w, i / w);
+    (y.saturating_sub(1)..(y + 2).min(h))
+        .flat_map(move |yy| (x.saturating_sub(1)..(x + 2).min(w)).map(move |xx| yy * w + xx))
+}
+
 /// The value of one camera sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SampleValue {
@@ -293,26 +301,21 @@ impl Film {
         let l2: Vec<f64> = (0..w * h)
             .map(|i| (self.pixels[i].rgb / self.pixels[i].n.max(1) as f64).length_squared())
             .collect();
-        let mut out = Vec::with_capacity(w * h);
-        for y in 0..h {
-            for x in 0..w {
+        (0..w * h)
+            .map(|i| {
                 let (mut sum, mut largest, mut count) = (0.0, 0.0f64, 0usize);
-                for yy in y.saturating_sub(1)..(y + 2).min(h) {
-                    for xx in x.saturating_sub(1)..(x + 2).min(w) {
-                        let v = l2[yy * w + xx];
-                        sum += v;
-                        largest = largest.max(v);
-                        count += 1;
-                    }
+                for j in neighbourhood(w, h, i) {
+                    sum += l2[j];
+                    largest = largest.max(l2[j]);
+                    count += 1;
                 }
-                out.push(if count > 1 {
+                if count > 1 {
                     (sum - largest) / (count - 1) as f64
                 } else {
                     sum
-                });
-            }
-        }
-        out
+                }
+            })
+            .collect()
     }
 
     /// Per-channel batch standard errors as f32 planes (R, G, B), row-major.

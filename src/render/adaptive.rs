@@ -25,7 +25,6 @@
 
 use super::pixel_sample;
 use crate::film::{Film, SampleValue};
-use crate::math;
 use crate::scene::Scene;
 use rayon::prelude::*;
 
@@ -73,13 +72,10 @@ pub fn allocation(film: &Film, lookups: &[u64], budget: u64, left: u64) -> Vec<u
     let (w, h) = (film.width as usize, film.height as usize);
     let weights: Vec<f64> = (0..w * h)
         .map(|i| {
-            let (x, y) = (i % w, i / w);
             let (mut sum, mut count) = (0.0, 0.0);
-            for yy in y.saturating_sub(1)..(y + 2).min(h) {
-                for xx in x.saturating_sub(1)..(x + 2).min(w) {
-                    sum += own[yy * w + xx];
-                    count += 1.0;
-                }
+            for j in crate::film::neighbourhood(w, h, i) {
+                sum += own[j];
+                count += 1.0;
             }
             let n = pixels[i].n as f64;
             ((n * own[i] + PRIOR_SAMPLES * sum / count) / (n + PRIOR_SAMPLES)).sqrt()
@@ -156,12 +152,8 @@ pub fn run_pass(
     let mut nonfinite = 0;
     for (&(i, _, _), (values, l)) in work.iter().zip(results) {
         lookups[i as usize] += l;
-        for mut v in values {
-            if !(math::is_finite(v.rgb) && v.alpha.is_finite()) {
-                nonfinite += 1;
-                v = SampleValue::default();
-            }
-            film.add(i % w, i / w, v);
+        for v in values {
+            nonfinite += super::add_sample(film, i % w, i / w, v);
         }
     }
     nonfinite

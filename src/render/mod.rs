@@ -186,19 +186,33 @@ fn run_pass(
         let mut it = values.into_iter();
         for y in y0..(y0 + TILE).min(h) {
             for x in x0..(x0 + TILE).min(w) {
-                let (mut v, lookups) = it.next().unwrap_or_default();
+                let (v, lookups) = it.next().unwrap_or_default();
                 if let Some(c) = cost.as_deref_mut() {
                     c[(y * w + x) as usize] += lookups;
                 }
-                if !(math::is_finite(v.rgb) && v.alpha.is_finite()) {
-                    nonfinite += 1;
-                    v = SampleValue::default();
-                }
-                film.add(x, y, v);
+                nonfinite += add_sample(film, x, y, v);
             }
         }
     }
     nonfinite
+}
+
+/// Add one sample to pixel `(x, y)`; a non-finite one is added as zero. Returns 1 for a
+/// non-finite sample, else 0 (the count [`RenderOutput::nonfinite`] reports).
+fn add_sample(film: &mut Film, x: u32, y: u32, v: SampleValue) -> u64 {
+    if math::is_finite(v.rgb) && v.alpha.is_finite() {
+        film.add(x, y, v);
+        0
+    } else {
+        film.add(x, y, SampleValue::default());
+        1
+    }
+}
+
+/// Towards `--target-error`: with the estimate `est` after `count` samples (or passes), the
+/// error taken to fall as 1/√count, the further samples (passes) needed to reach `target`.
+fn still_needed(est: f64, target: f64, count: f64) -> f64 {
+    (count * (est / target).powi(2) - count).max(0.0)
 }
 
 /// Render `scene` under `opts`.
@@ -290,6 +304,21 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             None => Ok(()),
         }
     };
+    // Write a checkpoint when the interval has passed since the last one.
+    let mut periodic = |film: &Film, done: u32, cost: &[u64]| -> crate::Result<()> {
+        if opts.checkpoint.is_some()
+            && last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_interval
+        {
+            save(film, done, cost)?;
+            last_checkpoint = Instant::now();
+        }
+        Ok(())
+    };
+    let stop_requested = || {
+        opts.stop
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    };
     let mut interrupted = false;
     let mut reached_target = false;
     pool.install(|| {
@@ -298,11 +327,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 let elapsed = start.elapsed().as_secs_f64();
                 let per_pass = elapsed / (s - first) as f64;
                 let over_time = opts.time_limit.is_some_and(|l| elapsed + per_pass > l);
-                let stopped = opts
-                    .stop
-                    .as_ref()
-                    .is_some_and(|f| f.load(Ordering::Relaxed));
-                if over_time || stopped {
+                if over_time || stop_requested() {
                     interrupted = true;
                     break;
                 }
@@ -319,14 +344,9 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             );
             taken += pixels;
             done = s + 1;
-            if opts.checkpoint.is_some()
-                && last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_interval
-            {
-                if let Err(e) = save(&film, done, &cost) {
-                    checkpoint_error = Some(e);
-                    break;
-                }
-                last_checkpoint = Instant::now();
+            if let Err(e) = periodic(&film, done, &cost) {
+                checkpoint_error = Some(e);
+                break;
             }
             let secs = start.elapsed().as_secs_f64().max(1e-9);
             bar.set_position(done as u64);
@@ -337,9 +357,8 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             if let Some(target) = opts.target_error {
                 if done as usize >= 2 * crate::film::BATCHES {
                     let est = film.error_summary().rel_rmse;
-                    // Error falls as 1/√spp: predict the spp, and so the time, to reach the target.
-                    let need = done as f64 * (est / target).powi(2);
-                    let eta = (need - done as f64).max(0.0) * secs / done as f64;
+                    // Predict the passes, and so the time, still needed to reach the target.
+                    let eta = still_needed(est, target, done as f64) * secs / done as f64;
                     msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
                     if est <= target {
                         reached_target = true;
@@ -351,6 +370,11 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             bar.set_message(msg);
         }
         let budget = total as u64 * pixels;
+        // The estimate after the last pass (adaptive passes with a target).
+        let mut est = match opts.target_error {
+            Some(_) if opts.adaptive => film.error_summary().rel_rmse,
+            _ => f64::NAN,
+        };
         while opts.adaptive
             && !interrupted
             && !reached_target
@@ -361,12 +385,9 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             // still needed (at least an eighth of a pass), so the target is not overshot by a
             // whole growth step.
             let mut left = budget - taken;
-            if let Some(target) = opts.target_error {
-                let est = film.error_summary().rel_rmse;
-                if est.is_finite() {
-                    let need = (taken as f64 * (est / target).powi(2) - taken as f64).ceil();
-                    left = left.min((need.max(0.0) as u64).max(pixels.div_ceil(8)));
-                }
+            if let Some(target) = opts.target_error.filter(|_| est.is_finite()) {
+                let need = still_needed(est, target, taken as f64).ceil() as u64;
+                left = left.min(need.max(pixels.div_ceil(8)));
             }
             let counts = adaptive::allocation(&film, &cost, budget, left);
             let chosen: u64 = counts.iter().map(|&k| k as u64).sum();
@@ -377,11 +398,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             let elapsed = start.elapsed().as_secs_f64();
             let spent = adaptive::cost_units(taken - taken0, cost.iter().sum::<u64>() - cost0);
             let predicted = elapsed * adaptive::predicted_fraction(&film, &counts, &cost, spent);
-            let stopped = opts
-                .stop
-                .as_ref()
-                .is_some_and(|f| f.load(Ordering::Relaxed));
-            if opts.time_limit.is_some_and(|l| elapsed + predicted > l) || stopped {
+            if opts.time_limit.is_some_and(|l| elapsed + predicted > l) || stop_requested() {
                 interrupted = true;
                 break;
             }
@@ -392,25 +409,18 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             let since = (taken - taken0) as f64;
             let mut msg = format!("{:.2} Msamples/s (adaptive)", since / secs / 1e6);
             if let Some(target) = opts.target_error {
-                let est = film.error_summary().rel_rmse;
-                // As in the uniform passes: the error is taken to fall as 1/√samples.
-                let need = taken as f64 * (est / target).powi(2);
-                let eta = (need - taken as f64).max(0.0) * secs / since.max(1.0);
+                est = film.error_summary().rel_rmse;
+                let eta = still_needed(est, target, taken as f64) * secs / since.max(1.0);
                 msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
                 if est <= target {
                     reached_target = true;
                 }
             }
             bar.set_message(msg);
-            if opts.checkpoint.is_some()
-                && last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_interval
-            {
-                let mean_spp = (taken / pixels.max(1)) as u32;
-                if let Err(e) = save(&film, mean_spp.max(done), &cost) {
-                    checkpoint_error = Some(e);
-                    break;
-                }
-                last_checkpoint = Instant::now();
+            let mean_spp = (taken / pixels.max(1)) as u32;
+            if let Err(e) = periodic(&film, mean_spp.max(done), &cost) {
+                checkpoint_error = Some(e);
+                break;
             }
         }
         if opts.adaptive {
