@@ -217,17 +217,6 @@ pub fn run(args: RenderArgs) -> Result<()> {
             meta.total_spp,
             meta.seed
         );
-        anyhow::ensure!(
-            lookups.is_some() == args.adaptive,
-            "{}: the checkpoint is from {} render; resume it {} --adaptive",
-            ckpt_path.display(),
-            if lookups.is_some() {
-                "an adaptive"
-            } else {
-                "a uniform"
-            },
-            if lookups.is_some() { "with" } else { "without" }
-        );
         Some((film, meta.done, lookups))
     } else {
         None
@@ -249,7 +238,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
         aovs: !args.aov.is_empty(),
         adaptive: args.adaptive,
     };
-    let out = render(&scene, &opts)?;
+    // A checkpoint that does not fit the render (size, adaptive or not) is refused by `render`.
+    let out = match render(&scene, &opts) {
+        Err(e) if args.resume => {
+            return Err(
+                anyhow::Error::new(e).context(format!("--resume from {}", ckpt_path.display()))
+            )
+        }
+        r => r?,
+    };
     let (w, h) = (scene.width as usize, scene.height as usize);
     let rgba = out.film.rgba_f32();
     let channel = |i: usize| rgba.iter().map(|p| p[i]).collect::<Vec<f32>>();
