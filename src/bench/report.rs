@@ -230,10 +230,7 @@ pub fn adaptive_summary(s: &SceneResult) -> Option<AdaptiveSummary> {
     let uniform = s.study(Study::Adaptive).find(|x| x.label == "default")?;
     let adaptive = s.study(Study::Adaptive).find(|x| x.label == "adaptive")?;
     let top = |x: &super::sweep::Series| -> Vec<RunPoint> {
-        x.points
-            .last()
-            .into_iter()
-            .chain(&x.repeats)
+        x.runs_at(x.points.len().saturating_sub(1))
             .copied()
             .collect()
     };
@@ -291,13 +288,8 @@ pub fn estimate_check(s: &SceneResult) -> Option<Vec<String>> {
     let mut cells = Vec::new();
     for i in 0..uniform.points.len() {
         for series in [uniform, adaptive] {
-            // The ladder's run at rung i, and the repeats at the top rung.
-            let top = i + 1 == series.points.len();
             let ratios: Vec<f64> = series
-                .points
-                .get(i)
-                .into_iter()
-                .chain(series.repeats.iter().filter(|_| top))
+                .runs_at(i)
                 .filter(|q| q.pixel_rel_rmse > 0.0)
                 .map(|q| q.estimated_rel_rmse / q.pixel_rel_rmse)
                 .collect();

@@ -63,6 +63,15 @@ pub struct Series {
 }
 
 impl Series {
+    /// The runs at rung `i` of the ladder: its own run, and the repeats at the top rung.
+    pub fn runs_at(&self, i: usize) -> impl Iterator<Item = &RunPoint> {
+        let top = i + 1 == self.points.len();
+        self.points
+            .get(i)
+            .into_iter()
+            .chain(self.repeats.iter().filter(move |_| top))
+    }
+
     /// The run with the most samples (the most reliable error estimate).
     pub fn last(&self) -> RunPoint {
         self.points.last().copied().unwrap_or_default()
