@@ -78,35 +78,6 @@ pub struct RawDesc {
     pub header_bytes: u64,
 }
 
-/// Converts packed samples to `f32`. `bytes.len()` must be a multiple of the sample size
-/// (trailing bytes are ignored).
-pub fn decode(bytes: &[u8], kind: ScalarKind, endian: Endian) -> Vec<f32> {
-    macro_rules! conv {
-        ($t:ty, $n:expr) => {
-            bytes
-                .chunks_exact($n)
-                .map(|c| {
-                    let a: [u8; $n] = c.try_into().unwrap_or([0; $n]);
-                    (match endian {
-                        Endian::Little => <$t>::from_le_bytes(a),
-                        Endian::Big => <$t>::from_be_bytes(a),
-                    }) as f32
-                })
-                .collect()
-        };
-    }
-    match kind {
-        ScalarKind::U8 => bytes.iter().map(|&b| b as f32).collect(),
-        ScalarKind::I8 => bytes.iter().map(|&b| b as i8 as f32).collect(),
-        ScalarKind::U16 => conv!(u16, 2),
-        ScalarKind::I16 => conv!(i16, 2),
-        ScalarKind::U32 => conv!(u32, 4),
-        ScalarKind::I32 => conv!(i32, 4),
-        ScalarKind::F32 => conv!(f32, 4),
-        ScalarKind::F64 => conv!(f64, 8),
-    }
-}
-
 /// Number of samples and bytes for `dims` of `kind`, or a message when out of range.
 pub(crate) fn payload_size(
     dims: [usize; 3],
