@@ -96,18 +96,12 @@ fn estimate(
     seed: u64,
 ) -> ([f64; 3], [f64; 3]) {
     let mut segs = Vec::new();
-    let (mut s1, mut s2) = (Rgb::ZERO, Rgb::ZERO);
-    for i in 0..n {
+    common::scenes::mean_and_se((0..n).map(|i| {
         let mut smp = Sampler::from_seed(seed * 7_919 + i as u64);
         let t = transmittance(media, &axis_ray(), 3.0, opts, &mut smp, &mut segs);
         assert!(brume::math::is_finite(t), "non-finite transmittance {t}");
-        s1 += t;
-        s2 += t * t;
-    }
-    let nf = n as f64;
-    let m = s1 / nf;
-    let v = (s2 / nf - m * m).max(Rgb::ZERO) / (nf - 1.0);
-    (m.to_array(), [v.x.sqrt(), v.y.sqrt(), v.z.sqrt()])
+        t
+    }))
 }
 
 #[test]

@@ -82,17 +82,10 @@ fn estimate(media: &dyn Media, est: Estimator, n: u32, seed: u64) -> ([f64; 3], 
         d: Vec3::X,
     };
     let mut segs = Vec::new();
-    let (mut s1, mut s2) = (Rgb::ZERO, Rgb::ZERO);
-    for i in 0..n {
+    common::scenes::mean_and_se((0..n).map(|i| {
         let mut smp = Sampler::from_seed(seed.wrapping_mul(1_000_003) + i as u64);
-        let t = transmittance(media, &ray, 3.0, &opts, &mut smp, &mut segs);
-        s1 += t;
-        s2 += t * t;
-    }
-    let nf = n as f64;
-    let mean = s1 / nf;
-    let var = (s2 / nf - mean * mean).max(Rgb::ZERO) / (nf - 1.0);
-    (mean.to_array(), [var.x.sqrt(), var.y.sqrt(), var.z.sqrt()])
+        transmittance(media, &ray, 3.0, &opts, &mut smp, &mut segs)
+    }))
 }
 
 #[test]

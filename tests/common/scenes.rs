@@ -83,3 +83,18 @@ pub fn lit_sphere(env: Option<&str>) -> Scene {
         "#
     ))
 }
+
+/// Mean and standard error of the mean of RGB samples, per channel (n − 1 in the variance).
+pub fn mean_and_se(samples: impl IntoIterator<Item = brume::math::Rgb>) -> ([f64; 3], [f64; 3]) {
+    use brume::math::Rgb;
+    let (mut s1, mut s2, mut n) = (Rgb::ZERO, Rgb::ZERO, 0usize);
+    for t in samples {
+        s1 += t;
+        s2 += t * t;
+        n += 1;
+    }
+    let nf = n as f64;
+    let m = s1 / nf;
+    let v = (s2 / nf - m * m).max(Rgb::ZERO) / (nf - 1.0);
+    (m.to_array(), [v.x.sqrt(), v.y.sqrt(), v.z.sqrt()])
+}
