@@ -9,7 +9,7 @@ use brume::math::{Ray, Rgb, Vec3};
 use brume::medium::{GridEmission, GridMedium, HeightFog, Medium};
 use brume::phase::Phase;
 use brume::sampler::Sampler;
-use brume::tracking::{transmittance, Estimator, TransmittanceOptions};
+use brume::tracking::{transmittance, Estimator, Media, TransmittanceOptions};
 use common::scenes::assert_close;
 use std::sync::Arc;
 
@@ -91,6 +91,13 @@ fn tracking_estimators_give_exp_minus_tau_through_a_heterogeneous_grid() {
             // At τ ≥ 20 (T ≤ 2e-9) 20 000 runs cannot resolve T; there the estimate must only be
             // finite and within 1e-6 of it.
             let floor = if tau >= 20.0 { 1e-6 } else { 1e-12 };
+            // At tiny τ a run meets a tentative collision with probability ≈ τ_maj, so the sample
+            // standard error can be 0 by chance; each estimator's per-run variance is at most
+            // about τ_maj there, which bounds the true standard error from above.
+            let mut segs = Vec::new();
+            media[..].majorants(&ray, 0.0, 10.0, &mut segs);
+            let tau_maj: f64 = segs.iter().map(|s| s.sigma_maj.y * (s.t1 - s.t0)).sum();
+            let se = se.max((tau_maj.min(1.0) / 20000.0).sqrt());
             assert!(m.is_finite() && se.is_finite());
             assert!(
                 (m - expect).abs() <= 5.0 * se + floor,

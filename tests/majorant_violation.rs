@@ -71,7 +71,12 @@ fn slab(sigma_t: Rgb) -> Medium {
 }
 
 /// Mean and standard error of `n` transmittance estimates along x through the slab.
-fn estimate(media: &dyn Media, est: Estimator, n: u32, seed: u64) -> ([f64; 3], [f64; 3]) {
+fn estimate<M: Media + ?Sized>(
+    media: &M,
+    est: Estimator,
+    n: u32,
+    seed: u64,
+) -> ([f64; 3], [f64; 3]) {
     let opts = TransmittanceOptions {
         estimator: est,
         closed_form: false,

@@ -145,14 +145,7 @@ impl Grid {
     /// The value of voxel `ijk` (background outside stored data).
     #[inline]
     pub fn value(&self, ijk: IVec3) -> f32 {
-        let slot = self.map.get(brick_of(ijk));
-        if slot == EMPTY {
-            self.base_value(ijk)
-        } else if slot & CONST_BIT != 0 {
-            self.constants[(slot & !CONST_BIT) as usize]
-        } else {
-            self.values.get(slot as usize * 512 + brick_offset(ijk))
-        }
+        self.slot_value(self.map.get(brick_of(ijk)), ijk)
     }
 
     /// The eight corner values of the cell with low corner `cell`, ordered
@@ -171,10 +164,31 @@ impl Grid {
                     .corners(slot as usize * 512 + brick_offset(cell))
             }
         } else {
+            // The cell straddles bricks: look each brick up once (at most 8, mostly 2 or 4).
+            let b0 = brick_of(cell);
+            let mut slots = [u32::MAX - 1; 8];
             std::array::from_fn(|i| {
                 let o = IVec3::new((i >> 2 & 1) as i32, (i >> 1 & 1) as i32, (i & 1) as i32);
-                self.value(cell + o)
+                let v = cell + o;
+                let bo = brick_of(v) - b0;
+                let k = ((bo.x << 2) | (bo.y << 1) | bo.z) as usize;
+                if slots[k] == u32::MAX - 1 {
+                    slots[k] = self.map.get(b0 + bo);
+                }
+                self.slot_value(slots[k], v)
             })
+        }
+    }
+
+    /// The value of voxel `ijk` in a brick whose map slot is `slot`.
+    #[inline(always)]
+    fn slot_value(&self, slot: u32, ijk: IVec3) -> f32 {
+        if slot == EMPTY {
+            self.base_value(ijk)
+        } else if slot & CONST_BIT != 0 {
+            self.constants[(slot & !CONST_BIT) as usize]
+        } else {
+            self.values.get(slot as usize * 512 + brick_offset(ijk))
         }
     }
 
@@ -185,8 +199,8 @@ impl Grid {
         if !p.is_finite() || m >= COORD_LIMIT {
             return None;
         }
-        let f = p.floor();
-        Some((f.as_ivec3(), p - f))
+        let c = crate::math::floor_ivec3(p);
+        Some((c, p - c.as_dvec3()))
     }
 
     /// Trilinear sample at index-space point `p`, in double precision.

@@ -19,6 +19,10 @@ pub struct Segments<'a> {
     rg: &'a RangeGrid,
     o: DVec3,
     d: DVec3,
+    /// `1/d` per axis (0 where `d` is 0: such an axis never exits).
+    inv: DVec3,
+    /// Whether the ray moves towards +∞ on each axis.
+    pos: glam::BVec3,
     c: IVec3,
     t: f64,
     t_end: f64,
@@ -36,6 +40,8 @@ impl<'a> Segments<'a> {
             rg,
             o: o / 8.0,
             d: d / 8.0,
+            inv: DVec3::ZERO,
+            pos: glam::BVec3::FALSE,
             c: IVec3::ZERO,
             t: 0.0,
             t_end: 0.0,
@@ -58,7 +64,9 @@ impl<'a> Segments<'a> {
         s.t = ta;
         s.t_end = tb;
         let p = s.o + s.d * ta;
-        s.c = p.floor().as_ivec3().clamp(rg.bmin, rg.bmax);
+        s.c = crate::math::floor_ivec3(p).clamp(rg.bmin, rg.bmax);
+        s.inv = DVec3::select(s.d.cmpne(DVec3::ZERO), s.d.recip(), DVec3::ZERO);
+        s.pos = s.d.cmpgt(DVec3::ZERO);
         s
     }
 
@@ -86,25 +94,20 @@ impl<'a> Segments<'a> {
             let sh = 2 * level;
             let lo = (self.c >> sh) << sh;
             let hi = lo + (1 << sh);
-            let mut ta = [f64::INFINITY; 3];
-            for (a, t) in ta.iter_mut().enumerate() {
-                let d = self.d[a];
-                if d > 0.0 {
-                    *t = (hi[a] as f64 - self.o[a]) / d;
-                } else if d < 0.0 {
-                    *t = (lo[a] as f64 - self.o[a]) / d;
-                }
-            }
-            let t_exit = ta[0].min(ta[1]).min(ta[2]).max(self.t);
+            // Exit time per axis through the face the ray moves towards (∞ on a still axis).
+            let face = IVec3::select(self.pos, hi, lo).as_dvec3();
+            let ta = (face - self.o) * self.inv;
+            let ta = DVec3::select(self.inv.cmpne(DVec3::ZERO), ta, DVec3::INFINITY);
+            let t_exit = ta.min_element().max(self.t);
             let t1 = t_exit.min(self.t_end);
             let t0 = self.t;
             if t_exit < self.t_end {
                 let mut c = self.c;
                 for a in 0..3 {
                     if ta[a] <= t_exit {
-                        c[a] = if self.d[a] > 0.0 { hi[a] } else { lo[a] - 1 };
+                        c[a] = if self.pos.test(a) { hi[a] } else { lo[a] - 1 };
                     } else {
-                        let f = (self.o[a] + self.d[a] * t_exit).floor() as i32;
+                        let f = crate::math::floor_i32(self.o[a] + self.d[a] * t_exit);
                         c[a] = f.clamp(lo[a], hi[a] - 1);
                     }
                 }

@@ -46,8 +46,48 @@ pub fn exp_neg(tau: Rgb) -> Rgb {
     Rgb::new((-tau.x).exp(), (-tau.y).exp(), (-tau.z).exp())
 }
 
+/// `⌊x⌋` as an integer without a libm call (the baseline x86-64 target has no rounding
+/// instruction, so `f64::floor` is a function call). Exact for |x| < 2³¹; saturates beyond, and
+/// NaN gives 0 (callers clamp or reject such coordinates before using them).
+#[inline(always)]
+pub fn floor_i32(x: f64) -> i32 {
+    let i = x as i32;
+    i - ((x < i as f64) as i32)
+}
+
+/// [`floor_i32`] per component.
+#[inline(always)]
+pub fn floor_ivec3(p: glam::DVec3) -> glam::IVec3 {
+    glam::IVec3::new(floor_i32(p.x), floor_i32(p.y), floor_i32(p.z))
+}
+
 /// `1 - exp(-x)` computed without cancellation for small `x`.
 #[inline]
 pub fn one_minus_exp_neg(x: f64) -> f64 {
     -(-x).exp_m1()
+}
+
+#[cfg(test)]
+mod floor_tests {
+    use super::*;
+
+    #[test]
+    fn floor_i32_matches_floor() {
+        for x in [
+            -2.5,
+            -2.0,
+            -1e-300,
+            -0.0,
+            0.0,
+            0.5,
+            1.0,
+            7.999_999,
+            1e9,
+            -1e9,
+            2147483646.5,
+        ] {
+            assert_eq!(floor_i32(x), x.floor() as i32, "{x}");
+        }
+        assert_eq!(floor_i32(f64::NAN), 0);
+    }
 }

@@ -214,35 +214,56 @@ impl GridMedium {
         (self.sigma_a + self.sigma_s) * d
     }
 
+    /// Majorant segments over `[tmin, tmax]`, runs of empty space fused into one segment.
     pub fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {
-        let Some((t0, t1)) = self.bounds.intersect(ray, tmin, tmax) else {
-            return;
-        };
-        let (iray, _) = self.density.transform().world_ray_to_index(ray);
-        let st = self.sigma_a + self.sigma_s;
         let mut last: Option<Segment> = None;
-        for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
-            let hi = (s.max as f64).max(0.0);
-            let lo = (s.min as f64).max(0.0);
-            let seg = Segment {
-                t0: s.t0,
-                t1: s.t1,
-                sigma_maj: st * hi,
-                sigma_min: st * lo,
-            };
-            // Fuse runs of empty space into one segment.
+        self.walk_majorants(ray, tmin, tmax, |seg| {
             match &mut last {
-                Some(l) if hi == 0.0 && l.sigma_maj == Rgb::ZERO && l.t1 == seg.t0 => l.t1 = seg.t1,
+                Some(l)
+                    if seg.sigma_maj == Rgb::ZERO && l.sigma_maj == Rgb::ZERO && l.t1 == seg.t0 =>
+                {
+                    l.t1 = seg.t1
+                }
                 _ => {
                     if let Some(l) = last.take() {
                         out.push(l);
                     }
-                    last = Some(seg);
+                    last = Some(*seg);
                 }
             }
-        }
+            true
+        });
         if let Some(l) = last {
             out.push(l);
         }
+    }
+
+    /// The majorant segments over `[tmin, tmax]`, computed one at a time as `visit` asks for
+    /// them (the hierarchy's DDA is itself lazy); returns `false` when `visit` stopped the walk.
+    #[inline]
+    pub fn walk_majorants<F: FnMut(&Segment) -> bool>(
+        &self,
+        ray: &Ray,
+        tmin: f64,
+        tmax: f64,
+        mut visit: F,
+    ) -> bool {
+        let Some((t0, t1)) = self.bounds.intersect(ray, tmin, tmax) else {
+            return true;
+        };
+        let (iray, _) = self.density.transform().world_ray_to_index(ray);
+        let st = self.sigma_a + self.sigma_s;
+        for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
+            let seg = Segment {
+                t0: s.t0,
+                t1: s.t1,
+                sigma_maj: st * (s.max as f64).max(0.0),
+                sigma_min: st * (s.min as f64).max(0.0),
+            };
+            if !visit(&seg) {
+                return false;
+            }
+        }
+        true
     }
 }

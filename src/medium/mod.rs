@@ -111,6 +111,40 @@ impl Medium {
         }
     }
 
+    /// Walk this medium's majorant segments over `[tmin, tmax]` lazily (see
+    /// [`crate::tracking::Media::walk_majorants`]): dispatched once per ray, then the concrete
+    /// medium's walk runs with `visit` inlined. Returns `false` when `visit` stopped it.
+    #[inline]
+    pub fn walk_majorants<F: FnMut(&Segment) -> bool>(
+        &self,
+        ray: &Ray,
+        tmin: f64,
+        tmax: f64,
+        scratch: &mut Vec<Segment>,
+        visit: F,
+    ) -> bool {
+        match self {
+            Medium::Grid(m) => m.walk_majorants(ray, tmin, tmax, visit),
+            other => {
+                scratch.clear();
+                other.majorants(ray, tmin, tmax, scratch);
+                scratch.iter().all(visit)
+            }
+        }
+    }
+
+    /// Extinction σt at `p` (no emission or phase lookups).
+    #[inline]
+    pub fn sigma_t(&self, p: Vec3) -> Rgb {
+        match self {
+            Medium::Grid(m) => m.sigma_t(p),
+            other => {
+                let q = other.properties(p);
+                q.sigma_a + q.sigma_s
+            }
+        }
+    }
+
     /// Closed-form optical depth over `[t0, t1]`, for media that have one.
     #[inline]
     pub fn optical_depth(&self, ray: &Ray, t0: f64, t1: f64) -> Option<Rgb> {
@@ -232,12 +266,31 @@ impl crate::tracking::Media for [Medium] {
     #[inline]
     fn sigma_t(&self, p: Vec3) -> Rgb {
         crate::stats::count_lookup();
+        if let [one] = self {
+            return one.sigma_t(p);
+        }
         self.iter()
-            .map(|m| {
-                let q = m.properties(p);
-                q.sigma_a + q.sigma_s
-            })
+            .map(|m| m.sigma_t(p))
             .fold(Rgb::ZERO, |a, b| a + b)
+    }
+
+    #[inline]
+    fn walk_majorants<F: FnMut(&Segment) -> bool>(
+        &self,
+        ray: &Ray,
+        tmin: f64,
+        tmax: f64,
+        scratch: &mut Vec<Segment>,
+        visit: F,
+    ) -> bool {
+        match self {
+            [] => true,
+            [one] => one.walk_majorants(ray, tmin, tmax, scratch, visit),
+            _ => {
+                self.majorants(ray, tmin, tmax, scratch);
+                scratch.iter().all(visit)
+            }
+        }
     }
 
     fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {

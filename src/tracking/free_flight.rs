@@ -16,7 +16,7 @@
 //! [`crate::integrator::PathTracer`]). Where σmaj = 0 nothing is sampled at all, so such a
 //! violation is invisible here; the build-time check of grid majorants covers it.
 
-use super::{sample_exponential, tau, Media};
+use super::{sample_optical_depth, tau, Media};
 use crate::math::{exp_neg, Ray, Rgb};
 use crate::medium::{PointProperties, Segment};
 use crate::sampler::Sampler;
@@ -32,6 +32,12 @@ pub struct Collision {
 }
 
 /// Walk the ray's majorants from 0 to `tmax`; see the module docs.
+///
+/// The walk is lazy: segments are pulled from the media one at a time (see
+/// [`Media::walk_majorants`]) and the walk ends at the collision the caller stops at. One unit
+/// exponential optical depth is drawn per tentative collision and spent across segments, and the
+/// majorant optical depth is summed so that `t_maj` costs one exponential per collision, not one
+/// per segment.
 pub fn free_flight<M: Media + ?Sized>(
     media: &M,
     ray: &Ray,
@@ -41,28 +47,35 @@ pub fn free_flight<M: Media + ?Sized>(
     segments: &mut Vec<Segment>,
     mut on_collision: impl FnMut(&Collision, &mut Sampler) -> bool,
 ) -> Rgb {
-    media.majorants(ray, 0.0, tmax, segments);
-    let mut t_maj = Rgb::ONE;
-    // Gaps between segments are empty: nothing to attenuate there.
-    for seg in segments.iter() {
+    // Majorant optical depth since the last tentative collision, per channel.
+    let mut tau_maj = Rgb::ZERO;
+    // Hero optical depth left to the next tentative collision.
+    let mut target = sample_optical_depth(sampler.next_f64());
+    let mut stopped = false;
+    media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
         let sm = seg.sigma_maj;
+        let sh = sm[hero];
         let mut t = seg.t0;
-        if sm[hero] <= 0.0 {
-            t_maj *= exp_neg(tau(sm, seg.t1 - seg.t0));
-            continue;
+        // Gaps between segments are empty: nothing to attenuate there.
+        if sh <= 0.0 {
+            tau_maj += tau(sm, seg.t1 - seg.t0);
+            return true;
         }
         loop {
-            let dt = sample_exponential(sampler.next_f64(), sm[hero]);
-            let tn = t + dt;
-            if tn >= seg.t1 {
-                t_maj *= exp_neg(tau(sm, seg.t1 - t));
-                break;
+            let left = sh * (seg.t1 - t);
+            if target >= left {
+                target -= left;
+                tau_maj += tau(sm, seg.t1 - t);
+                return true;
             }
-            t_maj *= exp_neg(sm * dt);
+            let dt = target / sh;
+            let tn = (t + dt).min(seg.t1);
+            tau_maj += sm * dt;
+            let t_maj = grey_exp_neg(tau_maj);
             let u = sampler.next_f64();
             let props = media.properties(ray.at(tn), u, hero);
             let st = props.sigma_a + props.sigma_s;
-            crate::stats::count_collision(st[hero] / sm[hero]);
+            crate::stats::count_collision(st[hero] / sh);
             if (0..3).any(|c| crate::stats::is_violation(st[c], sm[c])) {
                 let worst = (0..3)
                     .map(|c| if st[c] > 0.0 { st[c] / sm[c] } else { 0.0 })
@@ -76,11 +89,27 @@ pub fn free_flight<M: Media + ?Sized>(
                 t_maj,
             };
             if !on_collision(&c, sampler) {
-                return Rgb::ONE;
+                stopped = true;
+                return false;
             }
-            t_maj = Rgb::ONE;
+            tau_maj = Rgb::ZERO;
+            target = sample_optical_depth(sampler.next_f64());
             t = tn;
         }
+    });
+    if stopped {
+        Rgb::ONE
+    } else {
+        grey_exp_neg(tau_maj)
     }
-    t_maj
+}
+
+/// `exp(−τ)` per channel, with one exponential when the channels agree (grey media).
+#[inline]
+pub(crate) fn grey_exp_neg(tau: Rgb) -> Rgb {
+    if tau.x == tau.y && tau.y == tau.z {
+        Rgb::splat((-tau.x).exp())
+    } else {
+        exp_neg(tau)
+    }
 }

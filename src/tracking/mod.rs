@@ -26,6 +26,22 @@ pub trait Media {
     fn sigma_t(&self, p: Vec3) -> Rgb;
     /// Ordered, non-overlapping majorant segments over `[tmin, tmax]`; `out` is cleared first.
     fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>);
+    /// The same bounds as [`Media::majorants`], handed to `visit` one segment at a time in ray
+    /// order while it returns `true`. Media that can walk lazily (grids) compute a segment only
+    /// when it is asked for, so a free flight that scatters early never pays for the rest of the
+    /// ray. `scratch` is space for media that build their segments eagerly. Returns `false` when
+    /// `visit` stopped the walk.
+    fn walk_majorants<F: FnMut(&Segment) -> bool>(
+        &self,
+        ray: &Ray,
+        tmin: f64,
+        tmax: f64,
+        scratch: &mut Vec<Segment>,
+        visit: F,
+    ) -> bool {
+        self.majorants(ray, tmin, tmax, scratch);
+        scratch.iter().all(visit)
+    }
     /// `Some(τ)` when every medium the ray meets has a closed-form optical depth.
     fn optical_depth(&self, ray: &Ray, tmin: f64, tmax: f64) -> Option<Rgb>;
 }
@@ -34,6 +50,15 @@ pub trait Media {
 #[inline]
 pub fn sample_exponential(u: f64, sigma: f64) -> f64 {
     -(1.0 - u).ln() / sigma
+}
+
+/// A unit-rate exponential optical depth from a uniform `u` ∈ [0, 1). The estimators draw one per
+/// tentative collision and spend it across majorant segments (a Poisson process with a
+/// piecewise-constant rate is a unit-rate one in optical depth), so crossing a segment costs no
+/// logarithm.
+#[inline]
+pub fn sample_optical_depth(u: f64) -> f64 {
+    -(1.0 - u).ln()
 }
 
 /// Optical depth `sigma · len` per channel with `0 · ∞ = 0` (an unbounded empty channel stays

@@ -20,7 +20,8 @@
 //! is ever sampled, so a density there cannot be seen at run time; the build-time check
 //! ([`crate::majorant::RangeGrid::verify`]) guards against that.
 
-use super::{sample_exponential, tau, Media};
+use super::free_flight::grey_exp_neg;
+use super::{sample_optical_depth, tau, Media};
 use crate::math::{exp_neg, max_component, Ray, Rgb};
 use crate::medium::Segment;
 use crate::sampler::Sampler;
@@ -82,48 +83,56 @@ pub fn transmittance<M: Media + ?Sized>(
             return exp_neg(tau);
         }
     }
-    media.majorants(ray, 0.0, tmax, segments);
     match opts.estimator {
-        Estimator::Ratio => ratio(media, ray, segments, false, opts, sampler),
-        Estimator::ResidualRatio => ratio(media, ray, segments, true, opts, sampler),
+        Estimator::Ratio => ratio(media, ray, tmax, segments, false, opts, sampler),
+        Estimator::ResidualRatio => ratio(media, ray, tmax, segments, true, opts, sampler),
         Estimator::Delta => {
             let mut out = Rgb::ZERO;
             for c in 0..3 {
-                out[c] = delta(media, ray, segments, c, sampler);
+                out[c] = delta(media, ray, tmax, segments, c, sampler);
             }
             out
         }
     }
 }
 
+/// Ratio tracking (residual when `residual`), walking the majorants lazily: the walk ends as soon
+/// as the weight is zero or Russian roulette ends it. One unit exponential optical depth is drawn
+/// per tentative collision and spent across segments.
 fn ratio<M: Media + ?Sized>(
     media: &M,
     ray: &Ray,
-    segments: &[Segment],
+    tmax: f64,
+    segments: &mut Vec<Segment>,
     residual: bool,
     opts: &TransmittanceOptions,
     sampler: &mut Sampler,
 ) -> Rgb {
     let mut w = Rgb::ONE;
-    for seg in segments {
-        let len = seg.t1 - seg.t0;
+    // Control optical depth, applied once at the end (one exponential per ray).
+    let mut tau_c = Rgb::ZERO;
+    let mut target = sample_optical_depth(sampler.next_f64());
+    let alive = media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
         let control = if residual { seg.sigma_min } else { Rgb::ZERO };
-        if control != Rgb::ZERO {
-            w *= exp_neg(tau(control, len));
+        if residual {
+            tau_c += tau(control, seg.t1 - seg.t0);
         }
         // Majorant of the residual σt − σc, one number for all channels.
         let mu = max_component(seg.sigma_maj - control);
         if mu <= 0.0 {
-            continue;
+            return true;
         }
+        let maj = max_component(seg.sigma_maj);
         let mut t = seg.t0;
         loop {
-            t += sample_exponential(sampler.next_f64(), mu);
-            if t >= seg.t1 {
-                break;
+            let left = mu * (seg.t1 - t);
+            if target >= left {
+                target -= left;
+                return true;
             }
+            t = (t + target / mu).min(seg.t1);
+            target = sample_optical_depth(sampler.next_f64());
             let st = media.sigma_t(ray.at(t));
-            let maj = max_component(seg.sigma_maj);
             crate::stats::count_collision(max_component(st) / maj.max(1e-300));
             if (0..3).any(|c| crate::stats::is_violation(st[c], seg.sigma_maj[c])) {
                 crate::stats::count_violation(max_ratio(st, seg.sigma_maj));
@@ -132,47 +141,63 @@ fn ratio<M: Media + ?Sized>(
             // estimate unbiased.
             w *= Rgb::ONE - (st - control) / mu;
             if w == Rgb::ZERO || !roulette(&mut w, opts, sampler) {
-                return Rgb::ZERO;
+                return false;
             }
         }
+    });
+    if !alive {
+        return Rgb::ZERO;
+    }
+    if tau_c != Rgb::ZERO {
+        w *= grey_exp_neg(tau_c);
     }
     w
 }
 
+/// Delta tracking in channel `c` (a binary estimator; signed weights past a violated bound).
 fn delta<M: Media + ?Sized>(
     media: &M,
     ray: &Ray,
-    segments: &[Segment],
+    tmax: f64,
+    segments: &mut Vec<Segment>,
     c: usize,
     sampler: &mut Sampler,
 ) -> f64 {
     let mut w = 1.0;
-    for seg in segments {
+    let mut target = sample_optical_depth(sampler.next_f64());
+    let alive = media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
         let mu = seg.sigma_maj[c];
         if mu <= 0.0 {
-            continue;
+            return true;
         }
         let mut t = seg.t0;
         loop {
-            t += sample_exponential(sampler.next_f64(), mu);
-            if t >= seg.t1 {
-                break;
+            let left = mu * (seg.t1 - t);
+            if target >= left {
+                target -= left;
+                return true;
             }
+            t = (t + target / mu).min(seg.t1);
+            target = sample_optical_depth(sampler.next_f64());
             let st = media.sigma_t(ray.at(t))[c];
             if crate::stats::is_violation(st, mu) {
                 crate::stats::count_violation(st / mu);
                 // Weighted null-collision step (see the module docs).
                 let sn = mu - st;
                 if sampler.next_f64() * (st - sn) < st {
-                    return 0.0;
+                    return false;
                 }
                 w *= (sn - st) / mu;
             } else if sampler.next_f64() * mu < st {
-                return 0.0;
+                return false;
             }
         }
+    });
+    if alive {
+        w
+    } else {
+        0.0
     }
-    w
 }
 
 /// The largest σt/σmaj over channels (+∞ where σmaj = 0 < σt).
