@@ -87,6 +87,7 @@ fn dda(c: &mut Criterion) {
                 tight: 0.2,
                 merge,
                 mode,
+                ..Default::default()
             },
         );
         g.bench_function(label, |b| {

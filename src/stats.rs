@@ -15,6 +15,7 @@ thread_local! {
     static RATIO_SUM: Cell<f64> = const { Cell::new(0.0) };
     static VIOLATIONS: Cell<u64> = const { Cell::new(0) };
     static WORST: Cell<f64> = const { Cell::new(0.0) };
+    static CUT: Cell<u64> = const { Cell::new(0) };
 }
 
 static TOTAL_LOOKUPS: AtomicU64 = AtomicU64::new(0);
@@ -24,6 +25,7 @@ static TOTAL_RATIO_MICRO: AtomicU64 = AtomicU64::new(0);
 static TOTAL_VIOLATIONS: AtomicU64 = AtomicU64::new(0);
 /// Bits of the largest σt/σmaj seen at a violation (non-negative f64s order like their bits).
 static TOTAL_WORST_BITS: AtomicU64 = AtomicU64::new(0);
+static TOTAL_CUT: AtomicU64 = AtomicU64::new(0);
 
 /// This thread's lookups since its last [`flush`] (differences of it measure one sample's work).
 #[inline]
@@ -53,6 +55,12 @@ pub fn count_violation(ratio: f64) {
     WORST.with(|c| c.set(c.get().max(r)));
 }
 
+/// Count one walk cut at [`crate::tracking::MAX_TENTATIVE`] tentative collisions.
+#[cold]
+pub fn count_cut() {
+    CUT.with(|c| c.set(c.get() + 1));
+}
+
 /// Whether `sigma_t` exceeds `sigma_maj` beyond the rounding slack.
 #[inline(always)]
 pub fn is_violation(sigma_t: f64, sigma_maj: f64) -> bool {
@@ -66,6 +74,10 @@ pub fn flush() {
     let r = RATIO_SUM.with(|c| c.replace(0.0));
     let v = VIOLATIONS.with(|c| c.replace(0));
     let w = WORST.with(|c| c.replace(0.0));
+    let cut = CUT.with(|c| c.replace(0));
+    if cut > 0 {
+        TOTAL_CUT.fetch_add(cut, Ordering::Relaxed);
+    }
     TOTAL_LOOKUPS.fetch_add(l, Ordering::Relaxed);
     TOTAL_COLLISIONS.fetch_add(n, Ordering::Relaxed);
     TOTAL_RATIO_MICRO.fetch_add((r * 1e6) as u64, Ordering::Relaxed);
@@ -87,6 +99,10 @@ pub struct Totals {
     pub violations: u64,
     /// The largest σt/σmaj among those (0 when there were none).
     pub worst_violation: f64,
+    /// Walks (free flights, transmittance estimates) cut at
+    /// [`crate::tracking::MAX_TENTATIVE`] tentative collisions and ended as if absorbed: a
+    /// majorant far too loose for delta tracking; the image is darker than it should be there.
+    pub cut_walks: u64,
 }
 
 /// Read the global totals (call [`flush`] on every thread first).
@@ -103,6 +119,7 @@ pub fn totals() -> Totals {
         },
         violations: TOTAL_VIOLATIONS.load(Ordering::Relaxed),
         worst_violation: f64::from_bits(TOTAL_WORST_BITS.load(Ordering::Relaxed)),
+        cut_walks: TOTAL_CUT.load(Ordering::Relaxed),
     }
 }
 
@@ -114,4 +131,5 @@ pub fn reset() {
     TOTAL_RATIO_MICRO.store(0, Ordering::Relaxed);
     TOTAL_VIOLATIONS.store(0, Ordering::Relaxed);
     TOTAL_WORST_BITS.store(0, Ordering::Relaxed);
+    TOTAL_CUT.store(0, Ordering::Relaxed);
 }

@@ -67,9 +67,11 @@ fn check(
             segs.last()
         ));
     }
-    // No more pieces than brick cells crossed (the step cap must never be what ends a walk).
+    // No more pieces than cells crossed (the step cap must never be what ends a walk): bricks,
+    // or the 2-voxel cells of the finest level where bricks were refined.
+    let edge = if rg.refined_bricks() > 0 { 2.0 } else { 8.0 };
     let cells: f64 = (0..3)
-        .map(|a| (d[a] * (tb - ta)).abs() / 8.0 + 2.0)
+        .map(|a| (d[a] * (tb - ta)).abs() / edge + 2.0)
         .sum::<f64>()
         + 1.0;
     if segs.len().max(steps as usize) as f64 > cells {
@@ -100,7 +102,12 @@ fn check(
 }
 
 fn params(tight: f32, merge: f32, mode: DdaMode) -> RangeParams {
-    RangeParams { tight, merge, mode }
+    RangeParams {
+        tight,
+        merge,
+        mode,
+        ..Default::default()
+    }
 }
 
 fn leaf_strategy() -> impl Strategy<Value = (IVec3, u64, f32)> {
@@ -152,6 +159,8 @@ proptest! {
         let raw = RangeGrid::build(&g, params(tight, 0.0, DdaMode::Hierarchy));
         let merged = RangeGrid::build(&g, params(tight, 0.3, DdaMode::Hierarchy));
         let global = RangeGrid::build(&g, params(tight, 0.0, DdaMode::Global));
+        // Sub-brick levels: an opacity that makes every varying brick thick, a small slack.
+        let fine = RangeGrid::build(&g, RangeParams { opacity: 4.0, slack: 0.25, ..params(tight, 0.0, DdaMode::Hierarchy) });
         let (glo, ghi) = global.global_range();
         let (vlo, vhi) = g.value_range();
         prop_assert!(glo <= vlo && ghi >= vhi);
@@ -160,6 +169,10 @@ proptest! {
             let a = check(&g, &raw, o, d, t0, t1).map_err(TestCaseError::fail)?;
             let m = check(&g, &merged, o, d, t0, t1).map_err(TestCaseError::fail)?;
             let gs = check(&g, &global, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            let f = check(&g, &fine, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            for s in &f {
+                prop_assert!(s.min >= glo && s.max <= ghi);
+            }
             prop_assert!(gs.len() <= 1 && m.len() <= a.len());
             // Each merged segment is exactly the union of the raw segments it spans.
             let mut i = 0;

@@ -146,6 +146,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
         scene
     };
+    for m in &scene.media {
+        if let brume::medium::Medium::Grid(g) = m {
+            if let Some(l) = g.loose {
+                eprintln!(
+                    "warning: grid `{}`: the majorant is loose in {} bricks even at 2-voxel cells \
+                     (worst: the brick at index {:?}, up to {:.3e} null collisions per crossing): \
+                     tracking will be slow there, and walks beyond {} tentative collisions are cut",
+                    g.density.name(),
+                    l.count,
+                    l.worst_brick.to_array(),
+                    l.worst,
+                    brume::tracking::MAX_TENTATIVE
+                );
+            }
+        }
+    }
     if let Some(t) = args.time_limit {
         anyhow::ensure!(
             t.is_finite() && t > 0.0,
@@ -322,6 +338,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "warning: density above the majorant at {} tentative collisions (worst σt/σmaj = {:.4}); \
              handled without bias, but the bound is wrong",
             out.stats.violations, out.stats.worst_violation
+        );
+    }
+    if out.stats.cut_walks > 0 {
+        eprintln!(
+            "warning: {} free flights or transmittance estimates were cut at {} tentative collisions \
+             and ended as if absorbed (the image is darker there): the majorant is far too loose \
+             for the distance (see the build warnings)",
+            out.stats.cut_walks,
+            brume::tracking::MAX_TENTATIVE
         );
     }
     for m in &scene.media {

@@ -21,6 +21,12 @@
 //! Parameters (`[integrator]`):
 //! - `max_depth` (u32, default 128): scattering/bounce events per path.
 //! - `rr_depth` (u32, default 3): Russian roulette on throughput after this many events.
+//!   Beyond [`DEEP_DEPTH`] events roulette is forced whatever the throughput (survival at most
+//!   [`DEEP_SURVIVE`], unbiased), so a path in an unbounded albedo-1 medium ends even with
+//!   `max_depth = 4294967295`: about 1/(1 − DEEP_SURVIVE) = 1000 more events on average. The
+//!   survival is that close to 1 because each survivor's weight grows by 1/DEEP_SURVIVE per
+//!   event: the variance stays finite only while that growth is slower than the rate at which
+//!   paths leave the medium by themselves (deep inside an albedo-1 medium, barely below 1).
 //! - `transmittance` (`"ratio"` default, `"residual_ratio"`, `"delta"`): shadow-ray estimator.
 //! - `closed_form` (bool, default true): closed-form transmittance when every medium on a shadow
 //!   ray has one (homogeneous, height fog).
@@ -28,6 +34,11 @@
 //! Scene snippet: `[integrator] type = "path", max_depth = 128, transmittance = "ratio"`.
 
 use crate::film::SampleValue;
+
+/// Events after which Russian roulette is forced (see the module docs).
+pub const DEEP_DEPTH: u32 = 1024;
+/// The largest survival probability of forced roulette.
+pub const DEEP_SURVIVE: f64 = 0.999;
 use crate::math::{average, max_component, Frame, Ray, Rgb, Vec3};
 use crate::medium::Segment;
 use crate::sampler::warp::cosine_hemisphere;
@@ -453,8 +464,10 @@ impl PathTracer {
                 break;
             }
             let rr = max_component((beta / m).abs());
-            if depth > self.rr_depth && rr < 1.0 {
-                let q = (1.0 - rr).max(0.0);
+            let deep = depth > DEEP_DEPTH;
+            if (depth > self.rr_depth && rr < 1.0) || deep {
+                let survive = if deep { rr.min(DEEP_SURVIVE) } else { rr };
+                let q = (1.0 - survive).max(0.0);
                 if sampler.next_f64() < q {
                     break;
                 }

@@ -1,7 +1,8 @@
 //! The hierarchical DDA: walks a ray through the range hierarchy, yielding [`Segment`]s.
 //!
-//! Works in brick units (index coordinates / 8). The current brick `c` is tracked as integers;
-//! at each step the coarsest tight level containing `c` is chosen, the ray's exit from that
+//! Works in units of 2 voxels (index coordinates / 2), the edge of the finest level. The current
+//! cell `c` is tracked as integers; at each step the coarsest usable level containing `c` is
+//! chosen ([`RangeGrid::lookup`]: node, block, brick, sub-block or cell), the ray's exit from that
 //! node's box is computed with the slab formula, and `c` steps across every face hit at the exit
 //! time (corners and edges step several axes at once); the other axes are re-derived from the
 //! exit point and clamped into the node, so rounding can never move `c` backwards out of it.
@@ -38,8 +39,8 @@ impl<'a> Segments<'a> {
     pub(crate) fn new(rg: &'a RangeGrid, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Self {
         let mut s = Segments {
             rg,
-            o: o / 8.0,
-            d: d / 8.0,
+            o: o / 2.0,
+            d: d / 2.0,
             inv: DVec3::ZERO,
             pos: glam::BVec3::FALSE,
             c: IVec3::ZERO,
@@ -64,7 +65,7 @@ impl<'a> Segments<'a> {
         s.t = ta;
         s.t_end = tb;
         let p = s.o + s.d * ta;
-        s.c = crate::math::floor_ivec3(p).clamp(rg.bmin, rg.bmax);
+        s.c = crate::math::floor_ivec3(p).clamp(rg.bmin * 4, rg.bmax * 4 + 3);
         s.inv = DVec3::select(s.d.cmpne(DVec3::ZERO), s.d.recip(), DVec3::ZERO);
         s.pos = s.d.cmpgt(DVec3::ZERO);
         s
@@ -90,8 +91,7 @@ impl<'a> Segments<'a> {
                 return Some(seg);
             }
             self.steps += 1;
-            let ((min, max), level) = self.rg.lookup(self.c, self.rg.params.tight);
-            let sh = 2 * level;
+            let ((min, max), sh) = self.rg.lookup(self.c);
             let lo = (self.c >> sh) << sh;
             let hi = lo + (1 << sh);
             // Exit time per axis through the face the ray moves towards (∞ on a still axis).
@@ -111,7 +111,7 @@ impl<'a> Segments<'a> {
                         c[a] = f.clamp(lo[a], hi[a] - 1);
                     }
                 }
-                if c.cmplt(self.rg.bmin).any() || c.cmpgt(self.rg.bmax).any() {
+                if c.cmplt(self.rg.bmin * 4).any() || c.cmpgt(self.rg.bmax * 4 + 3).any() {
                     // Left the hierarchy: only rounding separates us from `t_end`.
                     self.t = self.t_end;
                     return Some(Segment {

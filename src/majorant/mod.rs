@@ -17,6 +17,11 @@
 //!   spread of their maxima and the spread of their minima both stay within
 //!   `merge·max(|max|, |min|)`.
 //! - `mode` (default `Hierarchy`): `Global` yields one segment with the whole grid's range.
+//! - `slack: f32` (default 1, > 0): for media (which set the hidden `opacity`, σt per unit
+//!   density times the voxel length), a box is also used as is when its slack costs at most
+//!   this many expected null collisions per crossing, `(max − min)·opacity·edge ≤ slack`; bricks
+//!   thicker than that are refined into 4³-voxel sub-blocks and 2³-voxel cells (module `fine`).
+//!   Smaller is tighter (fewer null collisions, more walk steps).
 //!
 //! Grids whose node bounding box exceeds 2²² nodes (very scattered bricks) fall back to `Global`.
 //!
@@ -24,6 +29,7 @@
 //! any range that misses a value; the grid medium runs it once at build time.
 
 mod dda;
+mod fine;
 mod verify;
 
 pub use dda::Segments;
@@ -49,6 +55,11 @@ pub struct RangeParams {
     pub tight: f32,
     pub merge: f32,
     pub mode: DdaMode,
+    pub slack: f32,
+    /// σt per unit density times the world length of one voxel (set by the medium that owns the
+    /// hierarchy; 0 = no optical-depth rule and no sub-brick levels).
+    #[serde(skip)]
+    pub opacity: f32,
 }
 
 impl Default for RangeParams {
@@ -57,6 +68,8 @@ impl Default for RangeParams {
             tight: 0.2,
             merge: 0.1,
             mode: DdaMode::Hierarchy,
+            slack: 1.0,
+            opacity: 0.0,
         }
     }
 }
@@ -95,6 +108,9 @@ pub struct RangeGrid {
     pub(crate) l2: Vec<Node>,
     pub(crate) l1: Vec<[Node; 64]>,
     pub(crate) l0: Vec<[(f32, f32); 64]>,
+    /// Per `l0` block, the index into `fine` of each brick's sub-brick ranges (`NONE`: walked whole).
+    pub(crate) l0_fine: Vec<[u32; 64]>,
+    pub(crate) fine: Vec<fine::FineBrick>,
     pub(crate) global: (f32, f32),
 }
 
@@ -115,6 +131,25 @@ pub(crate) fn is_tight(min: f32, max: f32, tight: f32) -> bool {
     max - min <= tight * max.abs().max(min.abs())
 }
 
+/// May the walk use a box of edge `h` voxels with this range as is (relatively tight, or thin
+/// enough by the slack rule)?
+#[inline(always)]
+fn usable(min: f32, max: f32, h: f32, p: &RangeParams) -> bool {
+    is_tight(min, max, p.tight)
+        || (p.opacity > 0.0 && fine::is_thin((min, max), h, p.opacity, p.slack))
+}
+
+/// What [`RangeGrid::loose_bricks`] found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LooseBricks {
+    /// Bricks with a loose cell.
+    pub count: usize,
+    /// Index coordinates of the origin of the loosest one.
+    pub worst_brick: IVec3,
+    /// Its worst cell's expected extra null collisions per crossing.
+    pub worst: f32,
+}
+
 impl RangeGrid {
     /// Derives the hierarchy from `grid`.
     pub fn build(grid: &Grid, params: RangeParams) -> RangeGrid {
@@ -128,6 +163,8 @@ impl RangeGrid {
             l2: Vec::new(),
             l1: Vec::new(),
             l0: Vec::new(),
+            l0_fine: Vec::new(),
+            fine: Vec::new(),
             global: grid.value_range(),
         };
         let Some((lo, hi)) = grid.index_bbox() else {
@@ -176,7 +213,7 @@ impl RangeGrid {
                 for nz in 0..nd.z {
                     let n = nmin + IVec3::new(nx, ny, nz);
                     let node = if detailed[node_index(n)] {
-                        rg.build_node(n, &brick_range)
+                        rg.build_node(grid, n, &brick_range)
                     } else {
                         let mut r = (f32::INFINITY, f32::NEG_INFINITY);
                         for o in 0..8 {
@@ -199,49 +236,72 @@ impl RangeGrid {
         rg
     }
 
-    fn build_node(&mut self, n: IVec3, brick_range: &impl Fn(IVec3) -> (f32, f32)) -> Node {
+    /// One level-2 node. Children the walk would never visit (the node or block is usable as
+    /// is, see [`usable`]) are not stored, so the walk's lookups only test for a child.
+    fn build_node(
+        &mut self,
+        grid: &Grid,
+        n: IVec3,
+        brick_range: &impl Fn(IVec3) -> (f32, f32),
+    ) -> Node {
+        let p = self.params;
+        let mut blocks = [[(0.0f32, 0.0f32); 64]; 64];
         let mut mids = [Node {
             min: 0.0,
             max: 0.0,
             child: NONE,
         }; 64];
         let mut nr = (f32::INFINITY, f32::NEG_INFINITY);
-        for (i, mid) in mids.iter_mut().enumerate() {
+        for (i, (mid, block)) in mids.iter_mut().zip(blocks.iter_mut()).enumerate() {
             let m = n * 4 + corner4(i);
-            let mut block = [(0.0f32, 0.0f32); 64];
             let mut r = (f32::INFINITY, f32::NEG_INFINITY);
             for (j, slot) in block.iter_mut().enumerate() {
                 *slot = brick_range(m * 4 + corner4(j));
                 r = union(r, *slot);
             }
-            let uniform = block.iter().all(|x| *x == block[0]);
-            let child = if uniform {
-                NONE
-            } else {
-                self.l0.push(block);
-                (self.l0.len() - 1) as u32
-            };
-            *mid = Node {
-                min: r.0,
-                max: r.1,
-                child,
-            };
+            (mid.min, mid.max) = r;
             nr = union(nr, r);
+        }
+        let node = |child| Node {
+            min: nr.0,
+            max: nr.1,
+            child,
+        };
+        if usable(nr.0, nr.1, 128.0, &p) {
+            return node(NONE);
+        }
+        for (i, (mid, block)) in mids.iter_mut().zip(blocks.iter()).enumerate() {
+            if usable(mid.min, mid.max, 32.0, &p) {
+                continue;
+            }
+            let m = n * 4 + corner4(i);
+            let mut fines = [NONE; 64];
+            for (j, f) in fines.iter_mut().enumerate() {
+                let b = m * 4 + corner4(j);
+                let in_bounds = b.cmpge(self.bmin).all() && b.cmple(self.bmax).all();
+                if in_bounds && p.mode == DdaMode::Hierarchy {
+                    if let Some(fb) = fine::FineBrick::build(grid, b, block[j], p.opacity, p.slack)
+                    {
+                        self.fine.push(fb);
+                        *f = (self.fine.len() - 1) as u32;
+                    }
+                }
+            }
+            let uniform = block.iter().all(|x| *x == block[0]) && fines.iter().all(|&f| f == NONE);
+            if !uniform {
+                self.l0.push(*block);
+                self.l0_fine.push(fines);
+                mid.child = (self.l0.len() - 1) as u32;
+            }
         }
         let uniform = mids
             .iter()
             .all(|x| x.child == NONE && (x.min, x.max) == (mids[0].min, mids[0].max));
-        let child = if uniform {
-            NONE
-        } else {
-            self.l1.push(mids);
-            (self.l1.len() - 1) as u32
-        };
-        Node {
-            min: nr.0,
-            max: nr.1,
-            child,
+        if uniform {
+            return node(NONE);
         }
+        self.l1.push(mids);
+        node((self.l1.len() - 1) as u32)
     }
 
     /// The parameters in use (the mode may have fallen back to `Global`).
@@ -259,22 +319,76 @@ impl RangeGrid {
         self.l2.capacity() * std::mem::size_of::<Node>()
             + self.l1.capacity() * std::mem::size_of::<[Node; 64]>()
             + self.l0.capacity() * std::mem::size_of::<[(f32, f32); 64]>()
+            + self.l0_fine.capacity() * std::mem::size_of::<[u32; 64]>()
+            + self.fine.capacity() * std::mem::size_of::<fine::FineBrick>()
     }
 
-    /// The range and level (0 brick, 1 block, 2 node) used for brick coordinate `c`.
+    /// Bricks refined into sub-brick levels (diagnostics).
+    pub fn refined_bricks(&self) -> usize {
+        self.fine.len()
+    }
+
+    /// Bricks whose majorant stays loose even at the finest level: some 2³-voxel cell where one
+    /// crossing can cost more than `collisions` null collisions against an exact bound,
+    /// `(max − min)·opacity·2 > collisions`. Delta and ratio tracking crawl there (and may reach
+    /// [`crate::tracking::MAX_TENTATIVE`]). `None` when there are none or no opacity is known.
+    pub fn loose_bricks(&self, collisions: f32) -> Option<LooseBricks> {
+        let opacity = self.params.opacity;
+        if opacity <= 0.0 {
+            return None;
+        }
+        let mut out: Option<LooseBricks> = None;
+        for fb in &self.fine {
+            let worst = (0..64)
+                .map(|i| {
+                    let (lo, hi) = fb.cell(i);
+                    (hi - lo) * opacity * 2.0
+                })
+                .fold(0.0f32, f32::max);
+            if worst > collisions {
+                let o = out.get_or_insert(LooseBricks {
+                    count: 0,
+                    worst_brick: fb.brick * 8,
+                    worst,
+                });
+                o.count += 1;
+                if worst > o.worst {
+                    o.worst = worst;
+                    o.worst_brick = fb.brick * 8;
+                }
+            }
+        }
+        out
+    }
+
+    /// The range used for the 2³-voxel cell `c` (coordinates in units of 2 voxels) and the
+    /// log₂ of the edge, in those units, of the box it holds for: 6 node (128 voxels), 4 block,
+    /// 2 brick, 1 sub-block (4 voxels), 0 cell (2 voxels).
     #[inline(always)]
-    pub(crate) fn lookup(&self, c: IVec3, tight: f32) -> ((f32, f32), u32) {
-        let r = (c >> 4i32) - self.nmin;
+    pub(crate) fn lookup(&self, c: IVec3) -> ((f32, f32), i32) {
+        let b = c >> 2i32;
+        let r = (b >> 4i32) - self.nmin;
         let d = self.ndims;
         let node = self.l2[((r.x * d.y + r.y) * d.z + r.z) as usize];
-        if node.child == NONE || is_tight(node.min, node.max, tight) {
-            return ((node.min, node.max), 2);
+        if node.child == NONE {
+            return ((node.min, node.max), 6);
         }
-        let mid = self.l1[node.child as usize][local(c >> 2i32)];
-        if mid.child == NONE || is_tight(mid.min, mid.max, tight) {
-            return ((mid.min, mid.max), 1);
+        let mid = self.l1[node.child as usize][local(b >> 2i32)];
+        if mid.child == NONE {
+            return ((mid.min, mid.max), 4);
         }
-        (self.l0[mid.child as usize][local(c)], 0)
+        let k = local(b);
+        let f = self.l0_fine[mid.child as usize][k];
+        if f == NONE {
+            return (self.l0[mid.child as usize][k], 2);
+        }
+        let fb = &self.fine[f as usize];
+        let s = c >> 1i32 & 1;
+        let si = ((s.x << 2) | (s.y << 1) | s.z) as usize;
+        if fb.descend & (1 << si) == 0 {
+            return (fb.sub(si), 1);
+        }
+        (fb.cell(local(c)), 0)
     }
 
     /// Segments of the index-space ray `o + t·d`, `t ∈ [t0, t1]`, clipped to the grid's support

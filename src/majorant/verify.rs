@@ -74,6 +74,28 @@ impl RangeGrid {
             widened += self.verify_constants(grid, &mut global);
         }
         self.global = global;
+        widened + self.verify_fine(grid)
+    }
+
+    /// Sub-brick ranges are exact by construction: rebuild each from the grid and replace (and
+    /// count) any stored one that differs.
+    fn verify_fine(&mut self, grid: &Grid) -> usize {
+        let p = self.params;
+        let mut widened = 0;
+        for fb in &mut self.fine {
+            // Rebuilt against the brick's range as stored (slack 0: always refined).
+            let Some(fresh) =
+                super::fine::FineBrick::build(grid, fb.brick, fb.base, p.opacity, 0.0)
+            else {
+                continue;
+            };
+            let mut fresh = fresh;
+            fresh.descend = fb.descend;
+            if fresh != *fb {
+                *fb = fresh;
+                widened += 1;
+            }
+        }
         widened
     }
 
@@ -222,6 +244,9 @@ impl RangeGrid {
         }
         for b in &mut self.l0 {
             b.iter_mut().for_each(s);
+        }
+        for fb in &mut self.fine {
+            fb.scale(f);
         }
     }
 }

@@ -127,8 +127,15 @@ pub struct GridMedium {
     /// Ranges the build-time check had to widen (0 for a correct majorant build; see
     /// [`RangeGrid::verify`]).
     pub ranges_widened: usize,
+    /// Bricks whose majorant is loose even at the finest level (see
+    /// [`RangeGrid::loose_bricks`]; threshold [`LOOSE_COLLISIONS`]); the CLI warns.
+    pub loose: Option<crate::majorant::LooseBricks>,
     bounds: Aabb,
 }
+
+/// Expected extra null collisions per crossing of one 2³-voxel cell above which a brick's
+/// majorant counts as loose (a build-time warning).
+pub const LOOSE_COLLISIONS: f32 = 1000.0;
 
 impl GridMedium {
     pub fn new(
@@ -139,13 +146,24 @@ impl GridMedium {
         emission: GridEmission,
         phase: Phase,
     ) -> Self {
+        // The slack rule and the sub-brick levels need σt per voxel length (see `majorant`).
+        let mut range_params = range_params;
+        let voxel = density.transform().voxel_size().max_element();
+        let opacity = crate::math::max_component(sigma_a + sigma_s) * voxel;
+        range_params.opacity = if opacity.is_finite() {
+            opacity as f32
+        } else {
+            0.0
+        };
         let mut ranges = RangeGrid::build(&density, range_params);
         let ranges_widened = ranges.verify(&density);
+        let loose = ranges.loose_bricks(LOOSE_COLLISIONS);
         let bounds = density.world_bbox();
         GridMedium {
             density,
             ranges: Arc::new(ranges),
             ranges_widened,
+            loose,
             sigma_a,
             sigma_s,
             emission,

@@ -68,6 +68,9 @@ fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), 
             return Err(problem(format!("{key}.{name}"), "must be finite and ≥ 0"));
         }
     }
+    if !(m.slack.is_finite() && m.slack > 0.0) {
+        return Err(problem(format!("{key}.slack"), "must be finite and > 0"));
+    }
     Ok(())
 }
 

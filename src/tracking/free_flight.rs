@@ -5,7 +5,8 @@
 //! the majorant transmittance `t_maj` (per channel) since the previous tentative collision, and
 //! returns whether to keep walking. The return value is the majorant transmittance from the last
 //! tentative collision to `tmax` (the caller divides by its hero component when the flight
-//! escapes). This is pbrt-v4's `SampleT_maj` in spirit, written for RGB.
+//! escapes; zero when the walk was cut at [`super::MAX_TENTATIVE`] tentative collisions, which
+//! the caller treats as absorption). This is pbrt-v4's `SampleT_maj` in spirit, written for RGB.
 //!
 //! **Majorant violations.** A tentative collision where σt exceeds σmaj in some channel (beyond
 //! [`crate::stats::VIOLATION_EPS`] relative) is counted in [`crate::stats`]. The walk itself
@@ -16,7 +17,7 @@
 //! [`crate::integrator::PathTracer`]). Where σmaj = 0 nothing is sampled at all, so such a
 //! violation is invisible here; the build-time check of grid majorants covers it.
 
-use super::{sample_optical_depth, tau, Media};
+use super::{sample_optical_depth, tau, Media, MAX_TENTATIVE};
 use crate::math::{exp_neg, Ray, Rgb};
 use crate::medium::{PointProperties, Segment};
 use crate::sampler::Sampler;
@@ -52,6 +53,8 @@ pub fn free_flight<M: Media + ?Sized>(
     // Hero optical depth left to the next tentative collision.
     let mut target = sample_optical_depth(sampler.next_f64());
     let mut stopped = false;
+    let mut budget = MAX_TENTATIVE;
+    let mut cut = false;
     media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
         let sm = seg.sigma_maj;
         let sh = sm[hero];
@@ -68,6 +71,13 @@ pub fn free_flight<M: Media + ?Sized>(
                 tau_maj += tau(sm, seg.t1 - t);
                 return true;
             }
+            if budget == 0 {
+                // Cut (see the module docs of `tracking`): ends as if absorbed.
+                crate::stats::count_cut();
+                cut = true;
+                return false;
+            }
+            budget -= 1;
             let dt = target / sh;
             let tn = (t + dt).min(seg.t1);
             tau_maj += sm * dt;
@@ -99,6 +109,8 @@ pub fn free_flight<M: Media + ?Sized>(
     });
     if stopped {
         Rgb::ONE
+    } else if cut {
+        Rgb::ZERO
     } else {
         grey_exp_neg(tau_maj)
     }

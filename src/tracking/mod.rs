@@ -7,6 +7,15 @@
 //! - [`transmittance`]: `exp(−τ)` along a shadow ray, by ratio tracking, residual ratio
 //!   tracking (control = the segment's lower bound) or delta tracking, with Russian roulette on
 //!   low transmittance; closed form when every medium on the ray has one.
+//!
+//! **Bounded work.** Each walk (one free flight, one transmittance estimate) takes at most
+//! [`MAX_TENTATIVE`] tentative collisions. A walk that needs more is cut: it ends as if absorbed
+//! (a free flight terminates its path, a transmittance estimate returns 0) and is counted
+//! ([`crate::stats::Totals::cut_walks`]); the CLI warns with the count. Only majorants that are
+//! absurdly loose for the distance reach the cap — e.g. a chromatic medium with σ = [1e299, 0.1,
+//! 0.1], where a step of 1/σmaj no longer moves `t` at all, or one voxel of 1e7 in a brick of
+//! 0.01 — and there delta tracking cannot finish in any useful time, so a bounded, counted,
+//! darker estimate replaces a render that never ends.
 
 mod free_flight;
 mod transmittance;
@@ -16,6 +25,12 @@ pub use transmittance::{transmittance, Estimator, TransmittanceOptions};
 
 use crate::math::{Ray, Rgb, Vec3};
 use crate::medium::{PointProperties, Segment};
+
+/// The most tentative collisions one walk (free flight or transmittance estimate) may take before
+/// it is cut (see the module docs). 2¹⁶ is far beyond any useful walk — a flight through a
+/// majorant optical depth of 65536 with a real collision probability of < 1/65536 per step —
+/// and bounds a stuck walk to a few milliseconds.
+pub const MAX_TENTATIVE: u32 = 1 << 16;
 
 /// What the tracking estimators need of the media along a ray.
 pub trait Media {

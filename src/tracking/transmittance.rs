@@ -7,6 +7,8 @@
 //!   T = e^(−σc·ℓ) · Π (1 − (σt(x_i) − σc)/(μ − μc)), tentative collisions at rate μ − μc;
 //! - **delta tracking**: a binary estimator per channel (for tests and comparisons).
 //!
+//! A walk cut at [`super::MAX_TENTATIVE`] tentative collisions returns 0 (counted).
+//!
 //! Russian roulette: once every channel's |weight| is below `rr_threshold`, the walk stops with
 //! probability 1 − `rr_survive` and survivors are divided by `rr_survive` (unbiased).
 //!
@@ -21,7 +23,7 @@
 //! ([`crate::majorant::RangeGrid::verify`]) guards against that.
 
 use super::free_flight::grey_exp_neg;
-use super::{sample_optical_depth, tau, Media};
+use super::{sample_optical_depth, tau, Media, MAX_TENTATIVE};
 use crate::math::{exp_neg, max_component, Ray, Rgb};
 use crate::medium::Segment;
 use crate::sampler::Sampler;
@@ -112,6 +114,7 @@ fn ratio<M: Media + ?Sized>(
     // Control optical depth, applied once at the end (one exponential per ray).
     let mut tau_c = Rgb::ZERO;
     let mut target = sample_optical_depth(sampler.next_f64());
+    let mut budget = MAX_TENTATIVE;
     let alive = media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
         let control = if residual { seg.sigma_min } else { Rgb::ZERO };
         if residual {
@@ -129,6 +132,9 @@ fn ratio<M: Media + ?Sized>(
             if target >= left {
                 target -= left;
                 return true;
+            }
+            if !spend(&mut budget) {
+                return false;
             }
             t = (t + target / mu).min(seg.t1);
             target = sample_optical_depth(sampler.next_f64());
@@ -165,6 +171,7 @@ fn delta<M: Media + ?Sized>(
 ) -> f64 {
     let mut w = 1.0;
     let mut target = sample_optical_depth(sampler.next_f64());
+    let mut budget = MAX_TENTATIVE;
     let alive = media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
         let mu = seg.sigma_maj[c];
         if mu <= 0.0 {
@@ -176,6 +183,9 @@ fn delta<M: Media + ?Sized>(
             if target >= left {
                 target -= left;
                 return true;
+            }
+            if !spend(&mut budget) {
+                return false;
             }
             t = (t + target / mu).min(seg.t1);
             target = sample_optical_depth(sampler.next_f64());
@@ -198,6 +208,18 @@ fn delta<M: Media + ?Sized>(
     } else {
         0.0
     }
+}
+
+/// Take one tentative collision from the walk's budget; `false` (and counted) when it is spent:
+/// the walk is cut and the estimate is 0 (see the module docs of `tracking`).
+#[inline(always)]
+fn spend(budget: &mut u32) -> bool {
+    if *budget == 0 {
+        crate::stats::count_cut();
+        return false;
+    }
+    *budget -= 1;
+    true
 }
 
 /// The largest σt/σmaj over channels (+∞ where σmaj = 0 < σt).

@@ -1,0 +1,197 @@
+//! Bounded work in the tracking estimators and the path tracer (hardening): a walk that cannot
+//! advance is cut and counted, forced Russian roulette ends deep paths without bias, and a spike
+//! in a brick no longer makes every crossing of the brick crawl.
+//!
+//! Each render runs on a helper thread with a generous liveness bound: before these fixes the
+//! first two scenes never finished, so a hang fails the test instead of stalling the suite.
+
+mod common;
+
+use brume::render::{render, RenderOptions, RenderOutput};
+use common::scenes::{assert_close, scene};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// Render `text` with `spp` samples on a helper thread; panics if it has not finished within
+/// `limit` (a liveness bound far above the expected time, not a speed assertion).
+fn render_bounded(text: &str, spp: u32, seed: u64, limit: Duration) -> RenderOutput {
+    let s = scene(text);
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let out = render(
+            &s,
+            &RenderOptions {
+                spp,
+                seed,
+                threads: Some(1),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let _ = tx.send(out);
+    });
+    rx.recv_timeout(limit)
+        .unwrap_or_else(|_| panic!("the render did not finish within {limit:?}"))
+}
+
+#[test]
+fn a_flight_that_cannot_advance_is_cut_and_counted() {
+    // σs = 1e17: steps of ~1e-17 are below the resolution of t and of the points on the
+    // sphere's surface, where paths scatter; a flight starting there met null collisions that
+    // never moved it, and the render never ended.
+    let out = render_bounded(
+        r#"
+        [integrator]
+        type = "path"
+        [camera]
+        type = "perspective"
+        position = [0.0, 0.0, 5.0]
+        look_at = [0.0, 0.0, 0.0]
+        fov = 30
+        [film]
+        resolution = [16, 16]
+        [[light]]
+        type = "environment"
+        radiance = 1.0
+        [[medium]]
+        type = "homogeneous"
+        shape = { type = "sphere", center = [0, 0, 0], radius = 1 }
+        sigma_s = 1e17
+        "#,
+        1,
+        1,
+        Duration::from_secs(300),
+    );
+    assert!(out.stats.cut_walks > 0, "no walk was cut: {:?}", out.stats);
+    for y in 0..16 {
+        for x in 0..16 {
+            let (m, _) = out.film.mean(x, y);
+            assert!(
+                m.is_finite() && m.min_element() >= 0.0,
+                "pixel ({x}, {y}): {m:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn forced_roulette_ends_deep_paths_without_bias() {
+    // A furnace: an albedo-1 sphere 30 mean free paths in radius under a uniform environment of
+    // radiance 1 gives L = 1 exactly. Escaping takes ~900 scattering events on average, so many
+    // paths pass the path tracer's DEEP_DEPTH (1024) and are ended by forced roulette; with
+    // `max_depth` and `rr_depth` at their largest nothing else would end them.
+    let text = r#"
+        [integrator]
+        type = "path"
+        max_depth = 4294967295
+        rr_depth = 4294967295
+        [camera]
+        type = "radiance_meter"
+        position = [0.0, 0.0, 0.0]
+        direction = [0.0, 0.0, -1.0]
+        [[light]]
+        type = "environment"
+        radiance = 1.0
+        [[medium]]
+        type = "homogeneous"
+        shape = { type = "sphere", center = [0, 0, 0], radius = 30 }
+        sigma_s = 1.0
+        "#;
+    let out = render_bounded(text, 1500, 7, Duration::from_secs(600));
+    let (m, _) = out.film.mean(0, 0);
+    let se = out.film.std_error(0, 0);
+    assert_close(
+        "deep furnace",
+        [m.x, m.y, m.z],
+        [se.x, se.y, se.z],
+        [1.0; 3],
+        5.0,
+        0.0,
+    );
+}
+
+#[test]
+fn an_unbounded_albedo_one_medium_ends_every_path() {
+    // Nothing ever leaves an albedo-1 medium filling all space: the answer is 0 (no light gets
+    // in), and before forced roulette the render never ended.
+    let out = render_bounded(
+        r#"
+        [integrator]
+        type = "path"
+        max_depth = 4294967295
+        [camera]
+        type = "radiance_meter"
+        position = [0.0, 0.0, 0.0]
+        direction = [0.0, 0.0, -1.0]
+        [[light]]
+        type = "directional"
+        direction = [0.0, -1.0, 0.0]
+        irradiance = 1.0
+        [[medium]]
+        type = "homogeneous"
+        shape = { type = "everywhere" }
+        sigma_s = 1.0
+        "#,
+        64,
+        3,
+        Duration::from_secs(300),
+    );
+    let (m, _) = out.film.mean(0, 0);
+    assert_eq!([m.x, m.y, m.z], [0.0; 3]);
+}
+
+#[test]
+fn a_spike_in_a_brick_is_reported_and_stays_cheap() {
+    // One voxel of 1e7 in a 16³ block of 0.01 (σt = 1 per unit density and voxel): the brick's
+    // majorant is 1e9 times the value around it. Sub-brick levels keep the rest of the brick
+    // tight, so the render ends (before them it took minutes for a 16×16 image), and the cells
+    // at the spike are reported as loose at build time.
+    let dir = common::files::temp_dir("bounded_spike");
+    let n = 16usize;
+    let mut v = vec![0.01f32; n * n * n];
+    v[(5 * n + 6) * n + 7] = 1e7;
+    let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+    std::fs::write(dir.join("spike.raw"), bytes).unwrap();
+    let text = format!(
+        r#"
+        [integrator]
+        type = "path"
+        [camera]
+        type = "perspective"
+        position = [8.0, 8.0, -30.0]
+        look_at = [8.0, 8.0, 8.0]
+        fov = 30
+        [film]
+        resolution = [8, 8]
+        [grids.density]
+        type = "raw"
+        file = "{}"
+        dims = [16, 16, 16]
+        kind = "f32"
+        [[medium]]
+        type = "grid"
+        density = "density"
+        sigma_s = 0.9
+        sigma_a = 0.1
+        [[light]]
+        type = "directional"
+        direction = [0.0, -1.0, 0.3]
+        irradiance = 1.0
+        "#,
+        dir.join("spike.raw").display()
+    );
+    let s = scene(&text);
+    let brume::medium::Medium::Grid(g) = &s.media[0] else {
+        panic!("not a grid medium");
+    };
+    let loose = g.loose.expect("the spike's cells are loose");
+    // x varies slowest in the raw file: the spike is at (5, 6, 7), in brick 0.
+    assert_eq!(loose.worst_brick.to_array(), [0, 0, 0]);
+    assert!(loose.worst > 1e6, "{loose:?}");
+    let out = render_bounded(&text, 2, 1, Duration::from_secs(300));
+    for y in 0..8 {
+        for x in 0..8 {
+            assert!(out.film.mean(x, y).0.is_finite());
+        }
+    }
+}
