@@ -87,6 +87,7 @@ fn dda(c: &mut Criterion) {
                 tight: 0.2,
                 merge,
                 mode,
+                ..RangeParams::default()
             },
         );
         g.bench_function(label, |b| {

@@ -53,6 +53,9 @@ fn temp_dir(tag: &str) -> PathBuf {
 }
 
 fn options(dir: &Path, scene: &Path) -> BenchOptions {
+    // Peers are never run in tests: the section reports them skipped.
+    std::env::set_var("BRUME_PBRT", dir.join("no-such-pbrt"));
+    std::env::set_var("BRUME_PYTHON", "brume-no-such-python");
     BenchOptions {
         scenes: vec![scene.to_path_buf()],
         out_dir: dir.join("out"),
@@ -64,6 +67,8 @@ fn options(dir: &Path, scene: &Path) -> BenchOptions {
         },
         threads: Some(2),
         skip_peers: false,
+        peers: bench::peer::Peers::All,
+        peers_only: false,
         scaling: false,
         child_exe: None,
         compare: None,

@@ -245,6 +245,7 @@ fn peer_section_skips_absent_peers_with_a_message() {
         out_dir: std::env::temp_dir().join("brume_peer_skip"),
         quick: true,
         threads: Some(1),
+        peers: peer::Peers::All,
     })
     .unwrap();
     assert!(s
@@ -252,7 +253,7 @@ fn peer_section_skips_absent_peers_with_a_message() {
         .contains("### Mitsuba 3\n\nSkipped: cannot run `brume-no-such-python`"));
     assert!(s
         .markdown
-        .contains("### pbrt-v4\n\nSkipped: no pbrt binary on PATH."));
+        .contains("### pbrt-v4\n\nSkipped: no pbrt binary"));
 }
 
 /// Writes the reference jobs (run by `bench/peers/make_references.py`).
@@ -276,6 +277,7 @@ fn peer_section_report() {
         out_dir: dir,
         quick: std::env::var("BRUME_PEER_FULL").is_err(),
         threads: Some(2),
+        peers: peer::Peers::All,
     })
     .unwrap();
     println!("{}", s.markdown);
@@ -293,7 +295,7 @@ fn pbrt_path_with_a_stand_in_binary() {
     let script = format!(
         "#!/bin/sh\nwhile [ $# -gt 1 ]; do case $1 in\n  --outfile) out=$2; shift 2;;\n  \
          --spp) spp=$2; shift 2;;\n  --seed) seed=$2; shift 2;;\n  --nthreads) th=$2; shift 2;;\n  \
-         --quiet) shift;;\n  *) echo \"unknown flag $1\" >&2; exit 2;;\nesac; done\n\
+         --quiet) shift;;\n  --pixelbounds) shift 2;;\n  *) echo \"unknown flag $1\" >&2; exit 2;;\nesac; done\n\
          exec '{}' render \"$1\" -o \"$out\" --spp \"$spp\" --seed $((seed + 1000)) --threads \"$th\" -q\n",
         env!("CARGO_BIN_EXE_brume")
     );
@@ -309,8 +311,13 @@ fn pbrt_path_with_a_stand_in_binary() {
         out_dir: dir,
         quick: true,
         threads: Some(2),
+        peers: peer::Peers::All,
     })
     .unwrap();
     println!("{}", s.markdown);
-    assert!(s.markdown.contains("| fog_box.pbrt | 320×200 |"));
+    assert!(
+        s.markdown.contains("| fog_box.pbrt | 40×25 |"),
+        "{}",
+        s.markdown
+    );
 }

@@ -125,6 +125,10 @@ pub struct BenchOptions {
     /// Worker threads of the sweeps (`None`: all cores).
     pub threads: Option<usize>,
     pub skip_peers: bool,
+    /// Which peers the peer section runs.
+    pub peers: peer::Peers,
+    /// Only the peer section (no scene studies, scaling or baseline).
+    pub peers_only: bool,
     /// Run the grid-resolution and image-size studies.
     pub scaling: bool,
     /// The executable to run scaling jobs in (`brume bench-child`); `None`: in this process.
@@ -317,6 +321,40 @@ pub fn run_scene(path: &Path, opts: &BenchOptions) -> Result<SceneResult> {
     })
 }
 
+fn peer_options(opts: &BenchOptions) -> peer::PeerOptions {
+    peer::PeerOptions {
+        out_dir: opts.out_dir.join("peers"),
+        quick: opts.profile.name == "quick",
+        threads: opts.threads,
+        peers: opts.peers,
+    }
+}
+
+/// `--peers-only`: the peer section alone, as the whole report.
+fn peers_only(opts: &BenchOptions) -> Result<BenchRun> {
+    let section = peer::peer_section(&peer_options(opts))?;
+    let md = format!(
+        "# brume peer benchmark ({} profile)\n\n{}",
+        opts.profile.name, section.markdown
+    );
+    if let Some(dir) = opts.report.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        }
+    }
+    crate::film::write_atomically(&opts.report, |tmp| {
+        std::fs::write(tmp, &md).map_err(|e| Error::io(tmp, e))
+    })?;
+    Ok(BenchRun {
+        scenes: Vec::new(),
+        scaling: Vec::new(),
+        report: opts.report.clone(),
+        plots: Vec::new(),
+        baseline: baseline::from_results(opts.profile.name, &[]),
+        comparison: None,
+    })
+}
+
 /// Run everything `opts` asks for and write the report and its plots.
 pub fn run(opts: &BenchOptions) -> Result<BenchRun> {
     let log = |m: &str| {
@@ -325,6 +363,9 @@ pub fn run(opts: &BenchOptions) -> Result<BenchRun> {
         }
     };
     std::fs::create_dir_all(&opts.out_dir).map_err(|e| Error::io(&opts.out_dir, e))?;
+    if opts.peers_only {
+        return peers_only(opts);
+    }
     let mut scenes = Vec::new();
     for path in &opts.scenes {
         scenes.push(run_scene(path, opts)?);
@@ -344,11 +385,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchRun> {
         None
     } else {
         log("peers");
-        let section = peer::peer_section(&peer::PeerOptions {
-            out_dir: opts.out_dir.join("peers"),
-            quick: opts.profile.name == "quick",
-            threads: opts.threads,
-        });
+        let section = peer::peer_section(&peer_options(opts));
         Some(match section {
             Ok(s) => s.markdown,
             Err(e) => format!("## Peer renderers\n\nThe peer comparison failed: {e}\n"),

@@ -1,28 +1,34 @@
 //! The peer section of the benchmark report: brume against Mitsuba 3 (when Python imports it)
 //! and against a `pbrt` binary (when one is on PATH), on scenes both renderers express.
 //!
-//! Method (also printed in the section). Agreement: converged images of both renderers at a low
-//! resolution; brume's per-pixel variance of the mean is its sample variance / n, the peer's is
-//! estimated from two independent seeds, (a₁ − a₂)²/4 for the mean of the two; the section
-//! reports RMSE(brume − peer) against sqrt(mean(σ_b² + σ_p²)), the z-score of the squared
-//! difference under "both unbiased" and the ratio of the mean images per channel.
-//! Efficiency: both renderers at the same spp ladder with fresh seeds; MSE against the average
-//! of the two converged images (unbiased for both once agreement holds, with half the variance
-//! of either), less that reference's own variance; efficiency 1/(MSE·seconds) and the ratio
-//! brume/peer. Seconds are render time only (no process start, scene load or image write) and
-//! both use the same thread count.
+//! Method ([`efficiency`], also printed in the section): both renderers in one run, each
+//! against its own high-spp reference; the references' agreement (per-channel mean difference
+//! over its standard error, z of the squared pixel difference); efficiency 1/(MSE·seconds) along
+//! an spp ladder and the ratio brume ÷ peer, unbiased settings, brume `--adaptive` apart.
+//! Seconds are render time only (no process start, scene load or image write; for pbrt, which
+//! does not report it, its measured start-up is subtracted, see [`pbrt`]) and both use the
+//! same thread count. pbrt-v4 renders `scenes/pbrt/{fog_box,cloud,smoke}.pbrt` (read by both);
+//! Mitsuba 3 the twins `scenes/bench/mitsuba_*.toml`.
 //!
 //! Parameters: [`PeerOptions`] (`out_dir`: working files; `quick`: 32×24 pixels and shorter
-//! ladders, about a minute; `threads`: default all cores).
+//! ladders, about a minute; `threads`: default all cores; `peers`: which peers).
 
+pub mod efficiency;
 mod image;
 mod mitsuba;
-mod pbrt;
+pub mod pbrt;
+mod pbrt_grid;
+mod pbrt_section;
 
+pub use efficiency::{measure, Measurement, Plan, Rung};
 pub use image::{agreement, mse_against, Agreement, Image};
 pub use mitsuba::{
     driver_script, find_mitsuba, job_with, run as run_mitsuba, twin, MitsubaRun, Twin,
 };
+pub use pbrt_grid::{
+    nonzero_bbox, smoke_density_text, twin_text, uniformgrid_text, GridTwin, SMOKE_TWIN,
+};
+pub use pbrt_section::{prepare_pbrt_scene, PbrtBenchScene, PBRT_SCENES};
 
 use crate::render::{render, RenderOptions};
 use crate::scene::Scene;
@@ -35,6 +41,8 @@ pub struct PeerOptions {
     pub out_dir: std::path::PathBuf,
     pub quick: bool,
     pub threads: Option<usize>,
+    /// Which peers to run (default all available).
+    pub peers: Peers,
 }
 
 /// The section's Markdown.
@@ -79,12 +87,24 @@ pub fn render_brume(
     seed: u64,
     threads: Option<usize>,
 ) -> Result<BrumeRun> {
+    render_brume_with(scene, spp, seed, threads, false)
+}
+
+/// [`render_brume`], with adaptive sampling when `adaptive` (same spp budget).
+pub fn render_brume_with(
+    scene: &Scene,
+    spp: u32,
+    seed: u64,
+    threads: Option<usize>,
+    adaptive: bool,
+) -> Result<BrumeRun> {
     let out = render(
         scene,
         &RenderOptions {
             spp,
             seed,
             threads,
+            adaptive,
             ..Default::default()
         },
     )?;
@@ -116,141 +136,30 @@ pub fn load_at(file: &Path, resolution: Option<[u32; 2]>) -> Result<Scene> {
     Ok(s)
 }
 
-/// One renderer's image at some spp and its render seconds.
-pub(crate) struct Shot {
-    pub image: Image,
-    pub seconds: f64,
-}
-
-/// A finished comparison of brume with one peer on one scene.
-pub(crate) struct Comparison {
-    pub scene: String,
-    pub resolution: [u32; 2],
-    pub converged_spp: (u32, u32),
-    pub agreement: Agreement,
-    /// (spp, brume shot, peer shot, brume MSE, peer MSE).
-    pub ladder: Vec<(u32, f64, f64, f64, f64)>,
-    pub note: String,
-}
-
-/// Compare: converged renders, then the ladder. `brume(spp, seed)` and `peer(spp, seed)`.
-pub(crate) fn compare(
-    scene: &str,
-    resolution: [u32; 2],
-    converged: (u32, u32),
-    ladder: &[u32],
-    mut brume: impl FnMut(u32, u64) -> Result<BrumeRun>,
-    mut peer: impl FnMut(u32, u64) -> Result<Shot>,
-) -> Result<Comparison> {
-    let b = brume(converged.0, 1)?;
-    let p1 = peer(converged.1, 1)?;
-    let p2 = peer(converged.1, 2)?;
-    p1.image.check_size(&b.mean, scene)?;
-    p2.image.check_size(&b.mean, scene)?;
-    if !(b.mean.is_finite() && p1.image.is_finite() && p2.image.is_finite()) {
-        return Err(Error::Invalid(format!("{scene}: non-finite pixels")));
-    }
-    let pm = p1.image.zip(&p2.image, |a, c| 0.5 * (a + c));
-    let pv = p1.image.zip(&p2.image, |a, c| 0.25 * (a - c) * (a - c));
-    let agreement = image::agreement(&b.mean, &b.var, &pm, &pv);
-    let reference = b.mean.zip(&pm, |a, c| 0.5 * (a + c));
-    let ref_var = b.var.zip(&pv, |a, c| 0.25 * (a + c));
-    let mut rows = Vec::new();
-    for (k, &spp) in ladder.iter().enumerate() {
-        let seed = 100 + k as u64;
-        let bs = brume(spp, seed)?;
-        let ps = peer(spp, seed)?;
-        let mb = mse_against(&bs.mean, &reference, &ref_var);
-        let mp = mse_against(&ps.image, &reference, &ref_var);
-        rows.push((spp, bs.seconds, ps.seconds, mb, mp));
-    }
-    Ok(Comparison {
-        scene: scene.to_string(),
-        resolution,
-        converged_spp: converged,
-        agreement,
-        ladder: rows,
-        note: String::new(),
-    })
-}
-
-/// The Markdown tables of comparisons with `peer`.
-pub(crate) fn tables(peer: &str, cs: &[Comparison], md: &mut String) {
-    let _ = writeln!(
-        md,
-        "| scene | pixels | spp brume / {peer} (×2 seeds) | RMSE | expected (noise) | z | mean ratio R, G, B |"
-    );
-    let _ = writeln!(md, "| --- | --- | --- | --- | --- | --- | --- |");
-    for c in cs {
-        let a = &c.agreement;
-        let _ = writeln!(
-            md,
-            "| {} | {}×{} | {} / {} | {:.3e} | {:.3e} | {:+.1} | {:.4}, {:.4}, {:.4} |",
-            c.scene,
-            c.resolution[0],
-            c.resolution[1],
-            c.converged_spp.0,
-            c.converged_spp.1,
-            a.rmse,
-            a.expected,
-            a.z(),
-            a.mean_ratio[0],
-            a.mean_ratio[1],
-            a.mean_ratio[2]
-        );
-    }
-    let _ = writeln!(md);
-    let _ = writeln!(
-        md,
-        "| scene | spp | brume s | brume MSE | {peer} s | {peer} MSE | brume 1/(MSE·s) | {peer} 1/(MSE·s) | ratio brume/{peer} |"
-    );
-    let _ = writeln!(
-        md,
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
-    );
-    for c in cs {
-        for &(spp, tb, tp, mb, mp) in &c.ladder {
-            let (eb, ep) = (1.0 / (mb * tb), 1.0 / (mp * tp));
-            let _ = writeln!(
-                md,
-                "| {} | {spp} | {tb:.3} | {mb:.3e} | {tp:.3} | {mp:.3e} | {eb:.3e} | {ep:.3e} | {:.2} |",
-                c.scene,
-                eb / ep
-            );
-        }
-    }
-    for c in cs {
-        if !c.note.is_empty() {
-            let _ = writeln!(md, "\n{}: {}", c.scene, c.note);
-        }
-    }
-    let _ = writeln!(md);
-}
-
 fn source_path(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
-/// Settings for one run of the section.
-struct Plan {
-    resolution_div: u32,
-    converged: (u32, u32),
-    ladder: Vec<u32>,
-}
-
-fn plan(quick: bool) -> Plan {
+/// The Mitsuba twins' resolution divisor and sample counts.
+fn mitsuba_plan(quick: bool) -> (u32, Plan) {
     if quick {
-        Plan {
-            resolution_div: 2,
-            converged: (512, 256),
-            ladder: vec![4, 16, 64],
-        }
+        (
+            2,
+            Plan {
+                reference_spp: 512,
+                ladder: vec![4, 16, 64],
+                adaptive: true,
+            },
+        )
     } else {
-        Plan {
-            resolution_div: 1,
-            converged: (2048, 1024),
-            ladder: vec![4, 16, 64, 256],
-        }
+        (
+            1,
+            Plan {
+                reference_spp: 2048,
+                ladder: vec![4, 16, 64, 256],
+                adaptive: true,
+            },
+        )
     }
 }
 
@@ -271,15 +180,15 @@ fn mitsuba_part(opts: &PeerOptions, threads: usize, md: &mut String) -> Result<(
         );
         return Ok(());
     }
-    let plan = plan(opts.quick);
+    let (div, plan) = mitsuba_plan(opts.quick);
     let dir = opts.out_dir.join("peer_mitsuba");
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-    let mut cs = Vec::new();
+    let mut ms = Vec::new();
     let mut version = String::new();
     for rel in MITSUBA_SCENES {
         let file = source_path(rel);
         let base = twin(&file, None)?;
-        let res = base.resolution.map(|v| (v / plan.resolution_div).max(1));
+        let res = base.resolution.map(|v| (v / div).max(1));
         let t = twin(&file, Some(res))?;
         if let Some(bytes) = &t.vol {
             let name = t.job["medium"]["vol"].as_str().unwrap_or("grid.vol");
@@ -289,46 +198,50 @@ fn mitsuba_part(opts: &PeerOptions, threads: usize, md: &mut String) -> Result<(
         let scene = load_at(&file, Some(res))?;
         let stem = t.job["name"].as_str().unwrap_or("scene").to_string();
         let mut loads = Vec::new();
-        let mut c = compare(
+        let mut m = measure(
             &stem,
-            res,
-            plan.converged,
-            &plan.ladder,
-            |spp, seed| render_brume(&scene, spp, seed, Some(threads)),
+            &plan,
+            |spp, seed, adaptive| render_brume_with(&scene, spp, seed, Some(threads), adaptive),
             |spp, seed| {
                 let out = format!("{stem}_{spp}_{seed}.exr");
                 let job = job_with(&t.job, spp, seed, Some(threads), &out);
                 let run = run_mitsuba(&python, &dir, &format!("{stem}_{spp}_{seed}"), &job)?;
                 loads.push(run.load_seconds);
                 version.clone_from(&run.version);
-                Ok(Shot {
-                    image: Image::read_exr(&dir.join(&out))?,
-                    seconds: run.render_seconds,
-                })
+                Ok((Image::read_exr(&dir.join(&out))?, run.render_seconds))
             },
         )?;
         let max_load = loads.iter().copied().fold(0.0, f64::max);
-        c.note = format!("Mitsuba scene load (excluded from its seconds) at most {max_load:.3} s.");
-        cs.push(c);
+        m.note = format!(
+            "Mitsuba's scene load (excluded from its seconds) took at most {max_load:.3} s."
+        );
+        ms.push(m);
     }
     let _ = writeln!(
         md,
         "Mitsuba {version}, `scalar_rgb`, `volpath` (max_depth = brume's + 1: Mitsuba counts the \
          camera vertex), independent sampler, box filter; brume's `path` integrator. Both on \
-         {threads} thread(s) (Mitsuba via `drjit.set_thread_count`). The twins are translated \
-         from `scenes/bench/mitsuba_*.toml` (grid: the density exported as a zero-padded `.vol` \
-         placed so the two trilinear fields coincide).\n"
+         {threads} thread(s) (Mitsuba via `drjit.set_thread_count`); Mitsuba's seconds are \
+         `mi.render` only. The twins are translated from `scenes/bench/mitsuba_*.toml` (grid: \
+         the density exported as a zero-padded `.vol` placed so the two trilinear fields \
+         coincide).\n"
     );
-    let _ = writeln!(
-        md,
-        "Agreement: converged images; brume's per-pixel variance from its samples, Mitsuba's \
-         from two seeds ((a₁ − a₂)²/4 for their mean); z = (RMSE² − expected²)/sd, |z| ≤ 5 \
-         means agreement within noise. Efficiency: the same spp ladder with fresh seeds, MSE \
-         against the average of the two converged images (unbiased for both when they agree) \
-         less that reference's own variance; seconds are render time only.\n"
-    );
-    tables("Mitsuba", &cs, md);
+    md.push_str(&efficiency::method("Mitsuba"));
+    md.push('\n');
+    efficiency::tables("Mitsuba", &ms, md);
     Ok(())
+}
+
+/// Which peers the section runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Peers {
+    /// Every peer that is available.
+    #[default]
+    All,
+    /// pbrt-v4 only.
+    Pbrt,
+    /// Mitsuba 3 only.
+    Mitsuba,
 }
 
 /// The peer section.
@@ -337,7 +250,11 @@ pub fn peer_section(opts: &PeerOptions) -> crate::Result<PeerSection> {
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mut md = String::from("## Peer renderers\n\n");
-    mitsuba_part(opts, threads, &mut md)?;
-    pbrt::pbrt_part(opts, threads, &mut md)?;
+    if opts.peers != Peers::Pbrt {
+        mitsuba_part(opts, threads, &mut md)?;
+    }
+    if opts.peers != Peers::Mitsuba {
+        pbrt_section::pbrt_part(opts, threads, &mut md)?;
+    }
     Ok(PeerSection { markdown: md })
 }

@@ -1,5 +1,5 @@
 //! `brume bench [SCENES...] [--out DIR] [--quick] [--report FILE] [--compare [FILE]]
-//! [--write-baseline FILE] [--skip-peers] [--threads N]`, and the hidden `brume bench-child`
+//! [--write-baseline FILE] [--skip-peers] [--peers-only [all|pbrt|mitsuba]] [--threads N]`, and the hidden `brume bench-child`
 //! that runs one scaling configuration in a fresh process.
 
 use anyhow::{Context, Result};
@@ -32,12 +32,23 @@ pub struct BenchArgs {
     /// Leave out the peer renderers.
     #[arg(long)]
     pub skip_peers: bool,
+    /// Run only the peer section (pbrt-v4 and/or Mitsuba 3 against brume), as the whole report.
+    #[arg(long, value_enum, value_name = "PEER", num_args = 0..=1, default_missing_value = "all")]
+    pub peers_only: Option<PeerChoice>,
     /// Skip the grid-resolution and image-size scaling studies.
     #[arg(long)]
     pub skip_scaling: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+}
+
+/// The peers `--peers-only` runs.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum PeerChoice {
+    All,
+    Pbrt,
+    Mitsuba,
 }
 
 #[derive(clap::Args)]
@@ -83,6 +94,12 @@ pub fn run(args: BenchArgs) -> Result<()> {
         },
         threads: args.threads,
         skip_peers: args.skip_peers,
+        peers: match args.peers_only {
+            None | Some(PeerChoice::All) => bench::peer::Peers::All,
+            Some(PeerChoice::Pbrt) => bench::peer::Peers::Pbrt,
+            Some(PeerChoice::Mitsuba) => bench::peer::Peers::Mitsuba,
+        },
+        peers_only: args.peers_only.is_some(),
         scaling: !args.skip_scaling,
         child_exe: std::env::current_exe().ok(),
         compare: args.compare,

@@ -1,55 +1,77 @@
-//! The pbrt-v4 part of the peer section: when a `pbrt` binary is on PATH (or named by
-//! `BRUME_PBRT`), render `scenes/pbrt/fog_box.pbrt` with it and with brume's pbrt front end,
-//! and compare them like the Mitsuba twins. pbrt's seconds are the wall-clock time of the
-//! process (including parsing and writing, which it does not report apart); it renders
-//! spectrally, brume in RGB, so small colour differences are expected.
+//! Running pbrt-v4 for the peer section: finding the binary, rendering a scene at a given spp and
+//! seed, and timing it honestly.
+//!
+//! Timing. pbrt does not report its render time apart from parsing, scene construction (BVH,
+//! medium majorant grids) and image output, except as the last figure of its progress bar, to
+//! a tenth of a second. The section therefore measures pbrt's *start-up* separately: the same
+//! scene rendered at 1 spp over a single pixel (`--pixelbounds 0,1,0,1`), the median of three
+//! runs, which is everything but the sampling. A shot's seconds are its wall-clock time less that
+//! start-up (brume's are its render time without scene loading); the progress-bar figure is kept
+//! as a cross-check ([`PbrtShot::progress_seconds`]).
+//!
+//! Resolution. pbrt has no command-line resolution, so [`with_resolution`] rewrites the `Film`'s
+//! `xresolution`/`yresolution` in a copy of the scene text; both renderers read that copy.
 
-use super::{compare, render_brume, tables, Image, PeerOptions, Shot};
-use crate::scene::Scene;
+use super::Image;
 use crate::{Error, Result};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-/// The scene both render.
-pub const PBRT_SCENE: &str = "scenes/pbrt/fog_box.pbrt";
-
-/// The `pbrt` executable: `BRUME_PBRT`, else the first `pbrt` on PATH.
+/// The `pbrt` executable: `BRUME_PBRT`, else the first `pbrt` on PATH, else `../shared/bin/pbrt`
+/// beside the source tree.
 pub fn find_pbrt() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("BRUME_PBRT") {
         let p = PathBuf::from(p);
         return p.is_file().then_some(p);
     }
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|d| d.join("pbrt"))
-        .find(|p| p.is_file())
+    let on_path = std::env::var_os("PATH").and_then(|path| {
+        std::env::split_paths(&path)
+            .map(|d| d.join("pbrt"))
+            .find(|p| p.is_file())
+    });
+    on_path.or_else(|| {
+        let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bin/pbrt");
+        shared.is_file().then_some(shared)
+    })
 }
 
-fn run_pbrt(
+/// One pbrt render.
+pub struct PbrtShot {
+    pub image: Image,
+    /// Wall-clock seconds of the whole process.
+    pub wall_seconds: f64,
+    /// The elapsed time pbrt's progress bar printed last (rendering only), if it printed one.
+    pub progress_seconds: Option<f64>,
+}
+
+/// Render `scene` with pbrt into `out` (EXR). `pixel_bounds`: only those pixels (`x0,x1,y0,y1`).
+pub fn run_pbrt(
     exe: &Path,
     scene: &Path,
     out: &Path,
     spp: u32,
     seed: u64,
     threads: usize,
-) -> Result<Shot> {
-    let start = Instant::now();
-    let o = Command::new(exe)
-        .arg("--quiet")
-        .arg("--outfile")
+    pixel_bounds: Option<[u32; 4]>,
+) -> Result<PbrtShot> {
+    let mut cmd = Command::new(exe);
+    cmd.arg("--outfile")
         .arg(out)
         .arg("--spp")
         .arg(spp.to_string())
         .arg("--seed")
         .arg(seed.to_string())
         .arg("--nthreads")
-        .arg(threads.to_string())
-        .arg(scene)
-        .output()
-        .map_err(|e| Error::io(exe, e))?;
-    let seconds = start.elapsed().as_secs_f64();
+        .arg(threads.to_string());
+    if let Some(b) = pixel_bounds {
+        cmd.arg("--pixelbounds")
+            .arg(format!("{},{},{},{}", b[0], b[1], b[2], b[3]));
+    }
+    cmd.arg(scene);
+    let start = Instant::now();
+    let o = cmd.output().map_err(|e| Error::io(exe, e))?;
+    let wall_seconds = start.elapsed().as_secs_f64();
     if !o.status.success() {
         return Err(Error::Invalid(format!(
             "{}: pbrt failed on {}: {}",
@@ -58,46 +80,88 @@ fn run_pbrt(
             String::from_utf8_lossy(&o.stderr).trim()
         )));
     }
-    Ok(Shot {
+    Ok(PbrtShot {
         image: Image::read_exr(out)?,
-        seconds,
+        wall_seconds,
+        progress_seconds: progress_seconds(&String::from_utf8_lossy(&o.stdout)),
     })
 }
 
-/// Append the pbrt paragraph (or its "skipped" line) to `md`.
-pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> Result<()> {
-    let _ = writeln!(md, "### pbrt-v4\n");
-    let Some(exe) = find_pbrt() else {
-        let _ = writeln!(md, "Skipped: no pbrt binary on PATH.\n");
-        return Ok(());
-    };
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join(PBRT_SCENE);
-    let loaded = Scene::load_pbrt(&file, false)?;
-    let scene = loaded.scene;
-    let dir = opts.out_dir.join("peer_pbrt");
-    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-    let (converged, ladder): ((u32, u32), Vec<u32>) = if opts.quick {
-        ((32, 16), vec![4, 8])
-    } else {
-        ((256, 128), vec![4, 16, 64])
-    };
-    let c = compare(
-        "fog_box.pbrt",
-        [scene.width, scene.height],
-        converged,
-        &ladder,
-        |spp, seed| render_brume(&scene, spp, seed, Some(threads)),
-        |spp, seed| {
-            let out = dir.join(format!("fog_box_{spp}_{seed}.exr"));
-            run_pbrt(&exe, &file, &out, spp, seed, threads)
-        },
-    )?;
-    let _ = writeln!(
-        md,
-        "`{}` and brume's pbrt front end on `{PBRT_SCENE}` ({threads} thread(s) each; pbrt's \
-         seconds are its whole process, brume's render time only; pbrt renders spectrally).\n",
-        exe.display()
-    );
-    tables("pbrt", &[c], md);
-    Ok(())
+/// The last `(N.Ns)` of pbrt's progress output.
+pub fn progress_seconds(stdout: &str) -> Option<f64> {
+    stdout
+        .rsplit('(')
+        .filter_map(|s| s.split_once("s)").map(|(v, _)| v))
+        .find_map(|v| v.trim().parse::<f64>().ok())
+}
+
+/// pbrt's start-up on `scene`: the median wall-clock time of three 1-spp renders of one pixel.
+pub fn startup_seconds(exe: &Path, scene: &Path, dir: &Path, threads: usize) -> Result<f64> {
+    let out = dir.join("startup.exr");
+    let mut t = Vec::new();
+    for seed in 0..3 {
+        t.push(run_pbrt(exe, scene, &out, 1, seed, threads, Some([0, 1, 0, 1]))?.wall_seconds);
+    }
+    t.sort_by(f64::total_cmp);
+    Ok(t[1])
+}
+
+/// `text` with the `Film`'s `"integer xresolution"` and `"integer yresolution"` set to `w`, `h`
+/// (bracketed or bare values); an error naming `what` when either is missing.
+pub fn with_resolution(text: &str, w: u32, h: u32, what: &str) -> Result<String> {
+    let mut s = text.to_string();
+    for (key, v) in [
+        ("\"integer xresolution\"", w),
+        ("\"integer yresolution\"", h),
+    ] {
+        let Some(at) = s.find(key) else {
+            return Err(Error::Invalid(format!("{what}: the Film has no {key}")));
+        };
+        let rest_at = at + key.len();
+        let rest = &s[rest_at..];
+        let lead = rest.len() - rest.trim_start().len();
+        let body = rest.trim_start();
+        let (len, bracketed) = if body.starts_with('[') {
+            match body.find(']') {
+                Some(e) => (e + 1, true),
+                None => return Err(Error::Invalid(format!("{what}: unclosed [ after {key}"))),
+            }
+        } else {
+            (
+                body.find(|c: char| !c.is_ascii_digit())
+                    .unwrap_or(body.len()),
+                false,
+            )
+        };
+        let value = if bracketed {
+            format!("[ {v} ]")
+        } else {
+            v.to_string()
+        };
+        s.replace_range(rest_at + lead..rest_at + lead + len, &value);
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resolution_is_rewritten_in_either_form() {
+        let t = "Film \"rgb\" \"integer xresolution\" [ 240 ] \"integer yresolution\" 320\n";
+        let r = with_resolution(t, 60, 80, "t").unwrap();
+        assert_eq!(
+            r,
+            "Film \"rgb\" \"integer xresolution\" [ 60 ] \"integer yresolution\" 80\n"
+        );
+        assert!(with_resolution("Film \"rgb\"", 1, 1, "t").is_err());
+    }
+
+    #[test]
+    fn progress_time_is_the_last_figure() {
+        let out = "Rendering: [+++   ]  (0.3s|0.4s)  Rendering: [++++++]  (0.9s)       ";
+        assert_eq!(progress_seconds(out), Some(0.9));
+        assert_eq!(progress_seconds("no progress"), None);
+    }
 }
