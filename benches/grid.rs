@@ -81,15 +81,15 @@ fn dda(c: &mut Criterion) {
         ("hierarchy-merge", DdaMode::Hierarchy, 0.1),
         ("global", DdaMode::Global, 0.0),
     ] {
-        let rg = RangeGrid::build(
-            &grid,
-            RangeParams {
-                tight: 0.2,
-                merge,
-                mode,
-                ..RangeParams::default()
-            },
-        );
+        // The struct update keeps this bench building while RangeParams gains fields.
+        #[allow(clippy::needless_update)]
+        let params = RangeParams {
+            tight: 0.2,
+            merge,
+            mode,
+            ..RangeParams::default()
+        };
+        let rg = RangeGrid::build(&grid, params);
         g.bench_function(label, |b| {
             b.iter(|| {
                 rays.iter()

@@ -212,7 +212,7 @@ mod tests {
     #[test]
     fn pads_the_nonzero_box_with_zeros() {
         let mut data = vec![0.0f32; 4 * 4 * 4];
-        data[1 + 4 * (2 + 4 * 1)] = 0.5; // (1, 2, 1)
+        data[1 + 4 * 2 + 16] = 0.5; // (1, 2, 1)
         data[2 + 4 * (2 + 4 * 2)] = 0.25; // (2, 2, 2)
         let g = Grid::from_dense(
             "d",

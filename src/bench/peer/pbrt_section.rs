@@ -22,7 +22,8 @@ use std::path::{Path, PathBuf};
 /// One scene of the pbrt comparison.
 pub struct PbrtBenchScene {
     pub file: &'static str,
-    /// Full-profile resolution divisor; `--quick` doubles it.
+    /// Full-profile resolution divisor; `--quick` doubles it. The full profile takes about four
+    /// minutes on two cores (the procedural cloud is the slowest to evaluate).
     pub divisor: u32,
     pub reference_spp: u32,
     pub ladder: &'static [u32],
@@ -45,17 +46,17 @@ pub const PBRT_SCENES: [PbrtBenchScene; 3] = [
     },
     PbrtBenchScene {
         file: "scenes/pbrt/cloud.pbrt",
-        divisor: 1,
-        reference_spp: 1024,
-        ladder: &[16, 64, 256],
-        quick_reference_spp: 256,
-        quick_ladder: &[16, 64],
+        divisor: 2,
+        reference_spp: 512,
+        ladder: &[16, 64, 128],
+        quick_reference_spp: 128,
+        quick_ladder: &[16, 32],
         twin: None,
     },
     PbrtBenchScene {
         file: "scenes/pbrt/smoke.pbrt",
         divisor: 4,
-        reference_spp: 1024,
+        reference_spp: 512,
         ladder: &[16, 64, 256],
         quick_reference_spp: 256,
         quick_ladder: &[16, 64],
