@@ -140,8 +140,8 @@ pub fn method(peer: &str) -> String {
     format!(
         "Method: one run; brume's reference at the listed spp, {peer}'s at half that with two \
          seeds (their mean, per-pixel variance (a₁ − a₂)²/4). Agreement of the references: \
-         per-channel mean difference ÷ its standard error (z R, G, B) and the z-score of the \
-         squared pixel difference (z px); |z| ≤ 5 is agreement within noise. Ladder: both \
+         mean ratio brume ÷ peer per channel, the mean difference ÷ its standard error \
+         (z R, G, B) and the z-score of the squared pixel difference (z px); |z| ≤ 5 is agreement within noise. Ladder: both \
          renderers at each spp with fresh seeds, brume uniform (unbiased defaults); MSE against \
          the renderer's *own* reference less that reference's variance (an unbiased estimate \
          of its variance); efficiency 1/(MSE·s); the ratio is brume ÷ {peer}, headline at the \
@@ -154,20 +154,23 @@ pub fn method(peer: &str) -> String {
 pub fn tables(peer: &str, ms: &[Measurement], md: &mut String) {
     let _ = writeln!(
         md,
-        "| scene | pixels | reference spp brume / {peer} | z R, G, B | z px | ratio brume/{peer} | adaptive brume/{peer} |"
+        "| scene | pixels | reference spp brume / {peer} | mean ratio R, G, B | z R, G, B | z px | ratio brume/{peer} | adaptive brume/{peer} |"
     );
-    let _ = writeln!(md, "| --- | --- | --- | --- | --- | --- | --- |");
+    let _ = writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |");
     for m in ms {
         let a = &m.agreement;
         let fmt = |r: Option<f64>| r.map_or("–".to_string(), |r| format!("**{r:.2}**"));
         let _ = writeln!(
             md,
-            "| {} | {}×{} | {} / 2×{} | {:+.1}, {:+.1}, {:+.1} | {:+.1} | {} | {} |",
+            "| {} | {}×{} | {} / 2×{} | {:.4}, {:.4}, {:.4} | {:+.1}, {:+.1}, {:+.1} | {:+.1} | {} | {} |",
             m.scene,
             m.resolution[0],
             m.resolution[1],
             m.reference_spp,
             (m.reference_spp / 2).max(1),
+            a.mean_ratio[0],
+            a.mean_ratio[1],
+            a.mean_ratio[2],
             a.mean_z[0],
             a.mean_z[1],
             a.mean_z[2],
