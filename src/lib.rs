@@ -18,6 +18,7 @@ pub mod camera;
 pub mod error;
 pub mod film;
 pub mod grid;
+pub mod input;
 pub mod integrator;
 pub mod light;
 pub mod majorant;

@@ -42,6 +42,8 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // A reader that closed stdout (`brume probe ... | head -1`) is not an error to report.
+        Err(e) if cli::stdout_closed(&e) => ExitCode::from(cli::BROKEN_PIPE_EXIT),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

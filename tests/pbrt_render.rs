@@ -148,7 +148,8 @@ fn film_sampler_integrator_and_lights_translate() {
         .unwrap()
         .scene;
     assert_eq!((s.width, s.height, s.spp), (40, 30, 7));
-    assert_eq!(s.output.as_deref(), Some(Path::new("dir/out/pic.exr")));
+    // Outputs are relative to the current folder, not the scene file's.
+    assert_eq!(s.output.as_deref(), Some(Path::new("out/pic.exr")));
     let brume::integrator::Integrator::Path(p) = &s.integrator else {
         panic!("not the path tracer");
     };
@@ -379,5 +380,5 @@ fn bundled_example_loads_with_the_cli_entry() {
     let l = Scene::load_pbrt(&example("fog_box.pbrt"), false).unwrap();
     assert_eq!((l.scene.width, l.scene.height, l.scene.spp), (320, 200, 16));
     assert!(l.warnings.is_empty(), "{:?}", l.warnings);
-    assert_eq!(l.scene.output, Some(example("fog_box.exr")));
+    assert_eq!(l.scene.output, Some(std::path::PathBuf::from("fog_box.exr")));
 }

@@ -90,7 +90,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     };
     let run = bench::run(&opts).context("benchmark failed")?;
     if let Some(c) = &run.comparison {
-        println!("current ÷ baseline:\n\n{c}");
+        outln!("current ÷ baseline:\n\n{c}");
     }
     if let Some(path) = &args.write_baseline {
         bench::baseline::write(path, &run.baseline)
@@ -113,6 +113,6 @@ pub fn child(args: ChildArgs) -> Result<()> {
         spp: args.spp,
         threads: args.threads,
     })?;
-    println!("{}", serde_json::to_string(&r)?);
+    outln!("{}", serde_json::to_string(&r)?);
     Ok(())
 }

@@ -96,19 +96,19 @@ fn nrrd_info(path: &std::path::Path) -> Result<serde_json::Value> {
 }
 
 fn print_text(v: &serde_json::Value) {
-    println!(
+    outln!(
         "{} ({})",
         v["file"].as_str().unwrap_or(""),
         v["format"].as_str().unwrap_or("")
     );
     if let Some(fv) = v.get("file_version") {
-        println!(
+        outln!(
             "  file version {fv}, library {}",
             v["library_version"].as_str().unwrap_or("?")
         );
     }
     for g in v["grids"].as_array().into_iter().flatten() {
-        println!("  grid `{}`", g["name"].as_str().unwrap_or(""));
+        outln!("  grid `{}`", g["name"].as_str().unwrap_or(""));
         for key in [
             "value_type",
             "saved_as_half",
@@ -124,7 +124,7 @@ fn print_text(v: &serde_json::Value) {
         ] {
             if let Some(x) = g.get(key) {
                 if !x.is_null() {
-                    println!("    {key:<16} {x}");
+                    outln!("    {key:<16} {x}");
                 }
             }
         }
@@ -138,7 +138,7 @@ fn print_text(v: &serde_json::Value) {
             } else {
                 "brume".into()
             };
-            println!(
+            outln!(
                 "    {label:<16} bricks {} tiles {} range [{}, {}] world bbox {} memory {} bytes ({:.2} bytes/active voxel)",
                 s["bricks"], s["tiles"], s["min"], s["max"], s["world_bbox"], s["memory_bytes"],
                 s["bytes_per_active_voxel"].as_f64().unwrap_or(f64::NAN)
@@ -163,7 +163,7 @@ pub fn run(args: InfoArgs) -> Result<()> {
         ),
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print_text(&v);
     }

@@ -82,7 +82,7 @@ fn install_interrupt(flag: Arc<AtomicBool>) {
     let presses = AtomicU32::new(0);
     let _ = ctrlc::set_handler(move || {
         if presses.fetch_add(1, Ordering::SeqCst) == 0 {
-            eprintln!("\ninterrupted: finishing the current pass and writing the image (press again to abort)");
+            eprintln!("\ninterrupted: stopping within a tile, discarding the unfinished pass and writing the image (press again to abort)");
             flag.store(true, Ordering::SeqCst);
         } else {
             std::process::exit(130);
@@ -164,12 +164,34 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(0) = args.threads {
         anyhow::bail!("--threads must be ≥ 1");
     }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = args.threads.map(|t| {
+        if t > cores {
+            eprintln!(
+                "note: --threads {t}: using {cores}, the cores available (more cannot go faster; \
+                 the image does not depend on it)"
+            );
+        }
+        t.min(cores)
+    });
     let output = args
         .output
         .clone()
         .or_else(|| scene.output.clone())
         .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
-    let preview = args.preview.clone().or_else(|| scene.preview.clone());
+    // With -o, the scene's preview is written only when --preview asks for one.
+    let preview = match (&args.preview, &args.output) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(_)) => None,
+        (None, None) => scene.preview.clone(),
+    };
+    {
+        let mut outs: Vec<(&str, &std::path::Path, &str)> = vec![("the output", &output, "exr")];
+        if let Some(p) = &preview {
+            outs.push(("the preview", p, "png"));
+        }
+        super::outputs::check(&args.scene, &outs)?;
+    }
     for a in &args.aov {
         anyhow::ensure!(
             ["depth", "albedo", "transmittance"].contains(&a.as_str()),
@@ -226,7 +248,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let opts = RenderOptions {
         spp,
         seed,
-        threads: args.threads,
+        threads,
         time_limit: args.time_limit,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         stop: Some(stop),
@@ -311,6 +333,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(p) = &preview {
         write_png(&out.film, &scene.tone, p).with_context(|| format!("writing {}", p.display()))?;
     }
+    if out.interrupted && out.spp == 0 {
+        eprintln!(
+            "warning: stopped during the first pass, which was discarded: the image has no samples"
+        );
+    }
+    // f64 means beyond the f32 range become +inf in the EXR: say so (the image is still written).
+    let overflow = rgba
+        .iter()
+        .filter(|p| p[..3].iter().any(|c| c.is_infinite()))
+        .count();
+    if overflow > 0 {
+        eprintln!(
+            "warning: {overflow} pixels have a radiance beyond the f32 range (±3.4e38) and are stored \
+             as ±inf in {}; scale the emission or lights down",
+            output.display()
+        );
+    }
     if out.nonfinite > 0 {
         eprintln!(
             "warning: {} samples were NaN or infinite and were discarded",
@@ -346,7 +385,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         } else {
             "radiance"
         };
-        println!(
+        outln!(
             "{what}: R {:.6} ± {:.6}  G {:.6} ± {:.6}  B {:.6} ± {:.6}  (± one standard error, {} samples)",
             m.x, se.x, m.y, se.y, m.z, se.z, out.spp
         );
@@ -357,7 +396,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         } else {
             ""
         };
-        println!(
+        outln!(
             "{}: {}×{}, {} spp{}, {:.2} s, {:.2} Msamples/s → {}{}",
             scene.name,
             w,
@@ -372,9 +411,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
                 .unwrap_or_default()
         );
         if err.rel_rmse.is_nan() {
-            println!("  estimated relative RMSE: n/a (needs at least 2 spp)");
+            outln!("  estimated relative RMSE: n/a (needs at least 2 spp)");
         } else {
-            println!(
+            outln!(
                 "  estimated relative RMSE {:.4} over the image, {:.4} over the {} pixels that see a medium or surface{}",
                 err.rel_rmse,
                 err.rel_rmse_medium,
@@ -387,7 +426,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             );
         }
         if out.stats.collisions > 0 {
-            println!(
+            outln!(
                 "  {:.1} medium lookups per sample, {:.1} tentative collisions per sample, mean σt/σmaj {:.3}",
                 out.stats.lookups as f64 / out.samples.max(1) as f64,
                 out.stats.collisions as f64 / out.samples.max(1) as f64,

@@ -174,7 +174,7 @@ pub fn run(args: SliceArgs) -> Result<()> {
     }
     img.save(&args.output)
         .with_context(|| format!("writing {}", args.output.display()))?;
-    println!(
+    outln!(
         "{}: {} slice {index} of `{}`, {}×{} voxels, range {lo:.6}..{hi:.6}, {} contour levels → {}",
         args.file.display(),
         args.axis,

@@ -87,6 +87,7 @@ pub fn read_exr(path: &Path) -> crate::Result<ExrImage> {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
+    crate::input::regular_len(path)?;
     let image = read_all_flat_layers_from_file(path).map_err(err)?;
     let layer = image
         .layer_data

@@ -258,9 +258,7 @@ pub fn load_storage(path: &Path, name: &str, storage: Storage) -> Result<Grid> {
 }
 
 fn file_len(path: &Path) -> Result<u64> {
-    Ok(std::fs::metadata(path)
-        .map_err(|e| Error::io(path, e))?
-        .len())
+    crate::input::regular_len(path)
 }
 
 /// Reads a `.nrrd`/`.nhdr` file, checking each value against `policy` as it is decoded
@@ -277,7 +275,7 @@ pub fn load_checked(
 ) -> Result<Loaded> {
     let what = format!("grid `{name}` ({})", path.display());
     budget.check(&what, file_len(path)?.saturating_add(GRID_FIXED_BYTES))?;
-    let file = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let file = crate::input::read_regular(path, u64::MAX)?;
     let h = parse_header(path, &file)?;
     let err = |m: String| Error::format(path, m);
     let kind = h.kind.ok_or_else(|| err("missing field `type`".into()))?;
@@ -317,7 +315,7 @@ pub fn load_checked(
                     .saturating_add(held)
                     .saturating_add(GRID_FIXED_BYTES),
             )?;
-            let d = std::fs::read(&p).map_err(|e| Error::io(&p, e))?;
+            let d = crate::input::read_regular(&p, u64::MAX)?;
             (p, d)
         }
         None => (

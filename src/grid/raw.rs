@@ -140,7 +140,7 @@ impl RawDesc {
                 self.dims, self.kind, self.header_bytes
             )));
         }
-        let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let data = crate::input::read_regular(path, expected)?;
         let payload = data
             .get(self.header_bytes as usize..)
             .filter(|p| p.len() as u64 == bytes)

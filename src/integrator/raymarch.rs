@@ -35,8 +35,10 @@ use crate::sampler::Sampler;
 use crate::scene::Scene;
 use crate::tracking::Media;
 
-/// Most samples one ray takes (a guard for unbounded media).
-const MAX_SAMPLES: i64 = 1 << 24;
+/// Most samples one ray takes. A scene whose bounded data needs more per ray is refused when it
+/// is built ([`RayMarch::check_samples`]); a ray that still runs out (unbounded media) returns
+/// NaN, which the render counts and reports, rather than a silently truncated value.
+pub const MAX_SAMPLES: i64 = 1 << 24;
 
 /// The ray-marching emission–absorption integrator (see the module docs).
 #[derive(Clone, Debug, PartialEq)]
@@ -68,6 +70,8 @@ struct Lattice {
     u: f64,
     next: i64,
     budget: i64,
+    /// Whether `range` was cut short by the budget.
+    truncated: bool,
 }
 
 impl Lattice {
@@ -75,6 +79,7 @@ impl Lattice {
     fn range(&mut self, a: f64, b: f64) -> std::ops::Range<i64> {
         let lo = (((a - self.t0) / self.dt - self.u).ceil() as i64).max(self.next);
         let hi = (((b - self.t0) / self.dt - self.u).ceil() as i64).max(lo);
+        self.truncated |= hi > lo + self.budget.max(0);
         let hi = hi.min(lo + self.budget.max(0));
         self.budget -= hi - lo;
         self.next = self.next.max(hi);
@@ -88,6 +93,38 @@ impl Lattice {
 }
 
 impl RayMarch {
+    /// Refuse a `step` that needs more than [`MAX_SAMPLES`] samples along a ray across the
+    /// `[volume]` data or a grid medium (the message gives the smallest step accepted).
+    pub fn check_samples(&self, media: &[Medium]) -> Result<(), String> {
+        let mut grids: Vec<&crate::grid::Grid> = media
+            .iter()
+            .filter_map(|m| match m {
+                Medium::Grid(g) => Some(&*g.density),
+                _ => None,
+            })
+            .collect();
+        if let Some(v) = &self.volume {
+            grids.push(&v.grid);
+        }
+        for g in grids {
+            let Some((lo, hi)) = g.index_bbox() else {
+                continue;
+            };
+            let diag = (hi.as_dvec3() - lo.as_dvec3() + 1.0).length();
+            let samples = diag / self.step;
+            if samples > MAX_SAMPLES as f64 {
+                return Err(format!(
+                    "step {} voxels needs ~{samples:.2e} samples along a ray across grid `{}` \
+                     ({diag:.0} voxels), more than the {MAX_SAMPLES} a ray may take; use step ≥ {:.3e}",
+                    self.step,
+                    g.name(),
+                    diag / MAX_SAMPLES as f64
+                ));
+            }
+        }
+        Ok(())
+    }
+
     pub fn radiance(&self, scene: &Scene, ray: &Ray, sampler: &mut Sampler) -> SampleValue {
         let u = sampler.next_f64();
         match &self.volume {
@@ -110,6 +147,7 @@ impl RayMarch {
             u,
             next: 0,
             budget: MAX_SAMPLES,
+            truncated: false,
         };
         let mut tau = 0.0;
         for seg in vol.ranges.segments(iray.o, iray.d, ta, tb) {
@@ -123,6 +161,9 @@ impl RayMarch {
             if tau > 50.0 {
                 return 0.0;
             }
+        }
+        if lat.truncated {
+            return f64::NAN;
         }
         (-tau).exp()
     }
@@ -144,6 +185,7 @@ impl RayMarch {
             u,
             next: 0,
             budget: MAX_SAMPLES,
+            truncated: false,
         };
         let mut c = Rgb::ZERO;
         let mut tr = 1.0;
@@ -183,6 +225,9 @@ impl RayMarch {
                 }
             }
         }
+        if lat.truncated && tr >= self.epsilon {
+            return truncated();
+        }
         SampleValue {
             rgb: c + bg * tr,
             alpha: 1.0 - tr,
@@ -219,6 +264,7 @@ impl RayMarch {
             u,
             next: 0,
             budget: MAX_SAMPLES,
+            truncated: false,
         };
         let mut c = Rgb::ZERO;
         let mut tr = Rgb::ONE;
@@ -245,10 +291,22 @@ impl RayMarch {
                 }
             }
         }
+        if lat.truncated && math::max_component(tr) >= self.epsilon {
+            return truncated();
+        }
         SampleValue {
             rgb: c + bg * tr,
             alpha: 1.0 - math::average(tr),
             ..Default::default()
         }
+    }
+}
+
+/// A ray that ran out of samples: NaN, so the render counts it as non-finite and warns.
+fn truncated() -> SampleValue {
+    SampleValue {
+        rgb: Rgb::splat(f64::NAN),
+        alpha: f64::NAN,
+        ..Default::default()
     }
 }

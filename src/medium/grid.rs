@@ -83,10 +83,12 @@ impl BlackbodyTable {
             return Rgb::ZERO;
         }
         let x = t / self.step;
-        let i = x as usize;
-        if i + 1 >= self.values.len() {
+        // Compare in f64 before any cast: a huge (or infinite) temperature saturates the cast.
+        let last = self.values.len().saturating_sub(1);
+        if !(x < last as f64) {
             return *self.values.last().unwrap_or(&Rgb::ZERO);
         }
+        let i = x as usize;
         let f = x - i as f64;
         self.values[i] * (1.0 - f) + self.values[i + 1] * f
     }

@@ -34,12 +34,12 @@ pub mod state;
 
 pub use ir::*;
 
-use crate::{Error, Result};
+use crate::Result;
 use std::path::Path;
 
 /// Parse the pbrt-v4 scene in `path`.
 pub fn parse_file(path: &Path, lenient: bool) -> Result<PbrtScene> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_regular_text(path, parser::MAX_TEXT_BYTES)?;
     parse_str(&text, path, lenient)
 }
 

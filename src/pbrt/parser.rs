@@ -8,7 +8,7 @@ use super::options::Options;
 use super::shapes::PendingShape;
 use super::state::{self, GraphicsState, MaterialSel};
 use crate::math::Vec3;
-use crate::Result;
+use crate::{Error, Result};
 use glam::DMat4;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -16,6 +16,13 @@ use std::sync::Arc;
 
 /// Deepest `Include` nesting accepted (guards against include cycles).
 const MAX_INCLUDE_DEPTH: usize = 32;
+
+/// Most `Include`/`Import` directives followed in one scene, counted over the whole tree (a
+/// file including the next one twice, 31 deep, would otherwise mean 2³¹ parses).
+pub const MAX_INCLUDES: usize = 10_000;
+
+/// Most scene text parsed in one scene: the top file and every inclusion, counted each time.
+pub const MAX_TEXT_BYTES: u64 = 1 << 30;
 
 /// An object definition being recorded (`ObjectBegin`).
 pub struct ObjectDef {
@@ -42,6 +49,10 @@ pub struct Parser {
     pub shapes: Vec<PendingShape>,
     pub objects: HashMap<String, Vec<PendingShape>>,
     pub current_object: Option<ObjectDef>,
+    /// `Include`s followed so far, and the text parsed so far (bounded by [`MAX_INCLUDES`]
+    /// and [`MAX_TEXT_BYTES`]).
+    pub includes: usize,
+    pub text_bytes: u64,
 }
 
 impl Parser {
@@ -61,6 +72,8 @@ impl Parser {
             shapes: Vec::new(),
             objects: HashMap::new(),
             current_object: None,
+            includes: 0,
+            text_bytes: 0,
         }
     }
 
@@ -76,6 +89,16 @@ impl Parser {
 
     /// Parse one file's text (`path` names it; includes resolve against its folder).
     pub fn parse_text(&mut self, text: &str, path: &Path, depth: usize) -> Result<()> {
+        self.text_bytes = self.text_bytes.saturating_add(text.len() as u64);
+        if self.text_bytes > MAX_TEXT_BYTES {
+            return Err(Error::format(
+                path,
+                format!(
+                    "the scene's text, with every Include counted each time it is included, \
+                     exceeds {MAX_TEXT_BYTES} bytes"
+                ),
+            ));
+        }
         let toks = tokenize(text, path)?;
         let eof = Loc {
             file: Arc::from(path),
@@ -310,12 +333,17 @@ impl Parser {
                 "Include \"{file}\": nested more than {MAX_INCLUDE_DEPTH} deep (include cycle?)"
             )));
         }
+        self.includes += 1;
+        if self.includes > MAX_INCLUDES {
+            return Err(loc.error(format!(
+                "Include \"{file}\": more than {MAX_INCLUDES} includes in one scene \
+                 (a file included many times over?)"
+            )));
+        }
         let path = self.resolve(loc, file);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            loc.error(format!(
-                "Include \"{file}\": cannot read {}: {e}",
-                path.display()
-            ))
+        let left = MAX_TEXT_BYTES.saturating_sub(self.text_bytes);
+        let text = crate::input::read_regular_text(&path, left).map_err(|e| {
+            loc.error(format!("Include \"{file}\": cannot read it: {e}"))
         })?;
         self.parse_text(&text, &path, depth + 1)
     }

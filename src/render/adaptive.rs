@@ -121,7 +121,8 @@ pub fn predicted_fraction(film: &Film, counts: &[u32], lookups: &[u64], spent: f
 /// `lookups[i]`. The work is a flat list of pixels, so rayon balances it however few and however
 /// clustered the chosen pixels are (a tile schedule would leave a core idle behind the one tile
 /// that still has work). Samples are added in sample order, so the image is the same for every
-/// thread count. Returns the number of non-finite samples (added as zero).
+/// thread count. Returns the number of non-finite samples (added as zero), or `None` when `cut`
+/// said stop before a pixel's samples (the pass is then discarded: film and lookups untouched).
 pub fn run_pass(
     scene: &Scene,
     seed: u64,
@@ -129,7 +130,8 @@ pub fn run_pass(
     film: &mut Film,
     counts: &[u32],
     lookups: &mut [u64],
-) -> u64 {
+    cut: &(dyn Fn() -> bool + Sync),
+) -> Option<u64> {
     let w = scene.width;
     let work: Vec<(u32, u32, u32)> = counts
         .iter()
@@ -137,18 +139,22 @@ pub fn run_pass(
         .filter(|(_, &k)| k > 0)
         .map(|(i, &k)| (i as u32, film.pixels()[i].n, k))
         .collect();
-    let results: Vec<(Vec<SampleValue>, u64)> = work
+    let results: Option<Vec<(Vec<SampleValue>, u64)>> = work
         .par_iter()
         .map(|&(i, n, k)| {
+            if cut() {
+                return None;
+            }
             let (x, y) = (i % w, i / w);
             let before = crate::stats::thread_lookups();
             let values = (n..n + k)
                 .map(|s| pixel_sample(scene, seed, x, y, s, total))
                 .collect();
-            (values, crate::stats::thread_lookups() - before)
+            Some((values, crate::stats::thread_lookups() - before))
         })
         .collect();
     rayon::broadcast(|_| crate::stats::flush());
+    let results = results?;
     let mut nonfinite = 0;
     for (&(i, _, _), (values, l)) in work.iter().zip(results) {
         lookups[i as usize] += l;
@@ -156,7 +162,7 @@ pub fn run_pass(
             nonfinite += super::add_sample(film, i % w, i / w, v);
         }
     }
-    nonfinite
+    Some(nonfinite)
 }
 
 #[cfg(test)]

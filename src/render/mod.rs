@@ -1,5 +1,6 @@
 //! The render loop: whole-image passes of one sample per pixel, tiles on rayon, deterministic
-//! per-pixel seeding, a time limit and a stop flag checked between passes.
+//! per-pixel seeding, a time limit and a stop flag checked between passes and inside them (per
+//! tile; a pass cut short is discarded, so the image holds whole passes only).
 //!
 //! Determinism: the sample `s` of pixel `(x, y)` depends only on `(seed, x, y, s)`, and each
 //! pixel's samples are summed in sample order, so the image is bit-identical whatever the thread
@@ -16,6 +17,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+/// Most worker threads a render starts (`threads` above it is clamped; the CLI clamps to the
+/// cores available).
+pub const MAX_THREADS: usize = 256;
+
 /// Edge length of a square tile, pixels.
 pub const TILE: u32 = 8;
 
@@ -27,11 +32,12 @@ pub struct RenderOptions {
     pub seed: u64,
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
-    /// Stop before a pass that would end after this many seconds (at least one pass runs).
+    /// Stop before a pass that would end after this many seconds; a pass still running when
+    /// they have passed is cut (within one tile) and discarded, so the image may have 0 spp.
     pub time_limit: Option<f64>,
     /// Show a progress bar on stderr (hidden when stderr is not a terminal).
     pub progress: bool,
-    /// Set from outside (Ctrl-C) to stop at the next pass boundary.
+    /// Set from outside (Ctrl-C) to stop within one tile; the pass it cuts is discarded.
     pub stop: Option<Arc<AtomicBool>>,
     /// Stop once the estimated relative RMSE of the image ([`Film::error_summary`]) is at most
     /// this (checked after every pass from 2·BATCHES spp on); `spp` and `time_limit` still bound it.
@@ -114,7 +120,9 @@ pub fn subpixel(
     total: u32,
     sampler: &mut Sampler,
 ) -> (f64, f64) {
-    let total = total.max(1);
+    // The strata grid has at most 65535² cells (so `nx·ny` fits in u32 whatever `total` is);
+    // beyond that, samples start new permuted cycles as adaptive ones do.
+    let total = total.clamp(1, 65535 * 65535);
     let nx = (total as f64).sqrt().ceil() as u32;
     let ny = total.div_ceil(nx);
     let key = seed ^ ((y as u64) << 32 | x as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
@@ -152,20 +160,28 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
 /// index is the number of samples it already has, so uniform passes use index = pass. With
 /// `cost`, each pixel's medium lookups are added to it (the adaptive allocation's cost per
 /// sample).
+///
+/// `cut` is asked before every tile (time limit, Ctrl-C): once it says stop, the remaining tiles
+/// are skipped and the whole pass is discarded (`None`, the film untouched), so a stop takes
+/// effect within one tile's time and the image keeps whole passes only.
 fn run_pass(
     scene: &Scene,
     seed: u64,
     total: u32,
     film: &mut Film,
     mut cost: Option<&mut [u64]>,
-) -> u64 {
+    cut: &(dyn Fn() -> bool + Sync),
+) -> Option<u64> {
     let (w, h) = (scene.width, scene.height);
     let tiles_x = w.div_ceil(TILE);
     let tiles_y = h.div_ceil(TILE);
     let current: &Film = film;
-    let results: Vec<(u32, Vec<(SampleValue, u64)>)> = (0..tiles_x * tiles_y)
+    let results: Option<Vec<(u32, Vec<(SampleValue, u64)>)>> = (0..tiles_x * tiles_y)
         .into_par_iter()
         .map(|t| {
+            if cut() {
+                return None;
+            }
             let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
             let mut v = Vec::with_capacity((TILE * TILE) as usize);
             for y in y0..(y0 + TILE).min(h) {
@@ -177,11 +193,11 @@ fn run_pass(
                 }
             }
             crate::stats::flush();
-            (t, v)
+            Some((t, v))
         })
         .collect();
     let mut nonfinite = 0;
-    for (t, values) in results {
+    for (t, values) in results? {
         let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
         let mut it = values.into_iter();
         for y in y0..(y0 + TILE).min(h) {
@@ -194,7 +210,7 @@ fn run_pass(
             }
         }
     }
-    nonfinite
+    Some(nonfinite)
 }
 
 /// Add one sample to pixel `(x, y)`; a non-finite one is added as zero. Returns 1 for a
@@ -219,7 +235,8 @@ fn still_needed(est: f64, target: f64, count: f64) -> f64 {
 pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = opts.threads {
-        builder = builder.num_threads(n.max(1));
+        // Thousands of workers take seconds to start and cannot go faster than the cores.
+        builder = builder.num_threads(n.clamp(1, MAX_THREADS));
     }
     let pool = builder
         .build()
@@ -319,6 +336,14 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             .as_ref()
             .is_some_and(|f| f.load(Ordering::Relaxed))
     };
+    // Asked inside passes (per tile, per adaptive pixel): a stop or the time limit cuts the
+    // pass, which is then discarded.
+    let cut = || {
+        stop_requested()
+            || opts
+                .time_limit
+                .is_some_and(|l| start.elapsed().as_secs_f64() >= l)
+    };
     let mut interrupted = false;
     let mut reached_target = false;
     pool.install(|| {
@@ -335,13 +360,20 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             if opts.adaptive && s >= adaptive_floor {
                 break;
             }
-            nonfinite += run_pass(
+            match run_pass(
                 scene,
                 opts.seed,
                 total,
                 &mut film,
                 opts.adaptive.then_some(&mut cost[..]),
-            );
+                &cut,
+            ) {
+                Some(n) => nonfinite += n,
+                None => {
+                    interrupted = true;
+                    break;
+                }
+            }
             taken += pixels;
             done = s + 1;
             if let Err(e) = periodic(&film, done, &cost) {
@@ -402,7 +434,13 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 interrupted = true;
                 break;
             }
-            nonfinite += adaptive::run_pass(scene, opts.seed, total, &mut film, &counts, &mut cost);
+            match adaptive::run_pass(scene, opts.seed, total, &mut film, &counts, &mut cost, &cut) {
+                Some(n) => nonfinite += n,
+                None => {
+                    interrupted = true;
+                    break;
+                }
+            }
             taken += chosen;
             bar.set_position(taken / pixels.max(1));
             let secs = start.elapsed().as_secs_f64().max(1e-9);

@@ -242,7 +242,7 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
 
 /// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_regular_text(path, super::MAX_SCENE_BYTES)?;
     load_str_with(&text, path, opts)
 }
 
@@ -255,7 +255,25 @@ pub fn load_str_with(text: &str, path: &Path, opts: &LoadOptions) -> Result<(Sce
         key: p.key,
         message: p.message,
     })?;
-    build_with(desc, path, opts)
+    build_with(desc, path, opts).map_err(|e| with_line(e, text))
+}
+
+/// A build error on a scene key gets the key's line in `text` (build errors know the key only).
+pub fn with_line(e: Error, text: &str) -> Error {
+    match e {
+        Error::Scene {
+            file,
+            line: None,
+            key,
+            message,
+        } => Error::Scene {
+            line: super::line_of_key(text, &key),
+            file,
+            key,
+            message,
+        },
+        e => e,
+    }
 }
 
 /// Builds the scene: grids are checked against the policy of their use and, with the film,
@@ -363,7 +381,9 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             .unwrap_or((Requirement::Any, "data".to_string()));
         let loaded = load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
             .map_err(|e| match e {
-                e @ (Error::Io { .. } | Error::Format { .. }) => e,
+                // A missing or unreadable file names the scene key that names it.
+                e @ Error::Io { .. } => scene_err(format!("grids.{name}.file"), e.to_string()),
+                e @ Error::Format { .. } => e,
                 e => scene_err(format!("grids.{name}"), e.to_string()),
             })?;
         reports.push(GridReport {
@@ -573,8 +593,10 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
         height,
         spp: d.render.spp,
         seed: d.render.seed,
-        output: d.render.output.as_deref().map(|p| resolve(file, p)),
-        preview: d.render.preview.as_deref().map(|p| resolve(file, p)),
+        // Outputs are relative to the current folder (inputs to the scene file's folder), so a
+        // scene never writes into its own folder by surprise.
+        output: d.render.output.clone(),
+        preview: d.render.preview.clone(),
         camera,
         integrator,
         media,
@@ -756,13 +778,20 @@ fn build_viz(
             if vol.is_none() && homogeneous {
                 built
             } else {
-                Integrator::RayMarch(RayMarch {
+                let r = RayMarch {
                     step,
                     epsilon,
                     shading: shading_of(&shading),
                     shadows,
                     volume: vol,
-                })
+                };
+                r.check_samples(media).map_err(|message| Error::Scene {
+                    file: file.to_path_buf(),
+                    line: None,
+                    key: "integrator.step".into(),
+                    message,
+                })?;
+                Integrator::RayMarch(r)
             }
         }
         IntegratorDesc::Path { .. } => built,

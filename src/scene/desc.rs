@@ -331,7 +331,10 @@ pub enum CameraDesc {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilmDesc {
-    #[serde(default = "default_resolution")]
+    #[serde(
+        default = "default_resolution",
+        deserialize_with = "exact_array::deserialize"
+    )]
     pub resolution: [u32; 2],
     /// Preview exposure in stops.
     #[serde(default)]
@@ -671,4 +674,22 @@ pub enum SurfaceDesc {
         #[serde(default = "half_rgb")]
         albedo: RgbDesc,
     },
+}
+
+/// A fixed-size array that refuses extra elements (`resolution = [480, 320, 3]`): serde's own
+/// `[T; N]` stops reading after N and the TOML reader does not complain about the rest.
+pub mod exact_array {
+    use serde::{Deserialize, Deserializer};
+
+    pub fn deserialize<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        let v: Vec<T> = Vec::deserialize(d)?;
+        let len = v.len();
+        v.try_into().map_err(|_| {
+            serde::de::Error::custom(format!("expected an array of {N} elements, got {len}"))
+        })
+    }
 }

@@ -24,6 +24,9 @@ use crate::integrator::Integrator;
 use crate::math::Rgb;
 use crate::medium::Medium;
 use crate::{Error, Result};
+
+/// Largest scene file read (a scene names its data in other files; this only stops a runaway).
+pub const MAX_SCENE_BYTES: u64 = 256 << 20;
 use std::path::{Path, PathBuf};
 
 /// A ready-to-render scene.
@@ -37,7 +40,8 @@ pub struct Scene {
     pub height: u32,
     pub spp: u32,
     pub seed: u64,
-    /// Output paths from the scene file, already resolved against its folder.
+    /// Output paths from the scene file, as written: relative ones are relative to the current
+    /// folder (not the scene's), like the command line's `-o` and `--preview`.
     pub output: Option<PathBuf>,
     pub preview: Option<PathBuf>,
     pub camera: Camera,
@@ -52,7 +56,7 @@ pub struct Scene {
 impl Scene {
     /// Read, validate and build the scene in `path`.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::input::read_regular_text(path, MAX_SCENE_BYTES)?;
         Scene::from_str(&text, path)
     }
 
@@ -66,7 +70,7 @@ impl Scene {
             key: p.key,
             message: p.message,
         })?;
-        build::build(desc, path)
+        build::build(desc, path).map_err(|e| build::with_line(e, text))
     }
 
     /// Read a pbrt-v4 scene file and translate it (see [`pbrt`]); `lenient` turns unsupported

@@ -141,6 +141,18 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
     if d.render.spp == 0 {
         return Err(problem("render.spp", "must be ≥ 1"));
     }
+    if let Some(name) = &d.name {
+        // The default output is NAME.exr in the current folder: a name must not lead elsewhere.
+        if name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\', '\0']) {
+            return Err(problem(
+                "name",
+                format!(
+                    "`{name}` is not a file name (no path separators; the default output is \
+                     NAME.exr in the current folder — set render.output to write elsewhere)"
+                ),
+            ));
+        }
+    }
     if let Some(m) = &d.render.max_memory {
         m.bytes().map_err(|e| problem("render.max_memory", e))?;
     }

@@ -60,17 +60,17 @@ pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<[f64; 5]>> {
 
 /// Read and check a transfer-function file.
 pub fn load(path: &Path) -> Result<TransferFunction> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-    if meta.len() > MAX_BYTES {
+    let len = crate::input::regular_len(path)?;
+    if len > MAX_BYTES {
         return Err(Error::format(
             path,
             format!(
                 "{} bytes is more than a transfer function needs",
-                meta.len()
+                len
             ),
         ));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_regular_text(path, MAX_BYTES)?;
     let rows = if path.extension().is_some_and(|e| e == "toml") {
         let t: TomlPoints =
             toml::from_str(&text).map_err(|e| Error::format(path, e.to_string()))?;

@@ -50,6 +50,12 @@ impl<'a> Cursor<'a> {
         self.hit_end.get()
     }
 
+    /// Records that a size check failed only because the window ends: the caller may retry with
+    /// a larger window (the check is then made against the file, not the window).
+    pub fn ran_out(&self) {
+        self.hit_end.set(true);
+    }
+
     /// The absolute file offset of the next byte.
     pub fn offset(&self) -> u64 {
         self.base + self.pos as u64

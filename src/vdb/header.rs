@@ -58,6 +58,7 @@ impl Header {
         let count = c.i32("grid count")?;
         // A descriptor is at least three empty strings and three offsets (36 bytes).
         if count < 0 || count as u64 * 36 > c.remaining() as u64 {
+            c.ran_out();
             return Err(c.err_at(
                 at,
                 format!("grid count {count} is impossible for the bytes left"),

@@ -103,6 +103,7 @@ impl Metadata {
         let count = c.u32("metadata count")? as usize;
         // Each entry costs at least 12 bytes (three u32 lengths).
         if count > c.remaining() / 12 {
+            c.ran_out();
             return Err(c.err_at(
                 at,
                 format!("metadata count {count} is larger than the bytes left allow"),
@@ -115,6 +116,7 @@ impl Metadata {
             let vat = c.offset();
             let size = c.u32("metadata value size")? as usize;
             if size > c.remaining() {
+                c.ran_out();
                 return Err(c.err_at(
                     vat,
                     format!(

@@ -56,9 +56,7 @@ pub struct VdbFile {
 impl VdbFile {
     /// Opens `path` and reads its header, metadata and grid descriptors (no grid data).
     pub fn open(path: &Path) -> Result<VdbFile> {
-        let len = std::fs::metadata(path)
-            .map_err(|e| Error::io(path, e))?
-            .len();
+        let len = crate::input::regular_len(path)?;
         Self::build(path, Source::File(len))
     }
 

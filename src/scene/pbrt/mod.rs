@@ -9,7 +9,8 @@
 //! - [`surfaces`]: diffuse shapes.
 //!
 //! Film: `xresolution × yresolution`; `filename` with an `.exr` extension, relative to the
-//! `.pbrt` file's folder, is the default output; `pixelsamples` is the spp; the seed is 0.
+//! current folder (like every output; inputs are relative to the `.pbrt` file), is the default
+//! output; `pixelsamples` is the spp; the seed is 0.
 //! Integrator: `volpath` (or `path`) → brume's path tracer with `max_depth = maxdepth` — both
 //! count scattering and surface events and stop before the one beyond the limit, and both add
 //! medium emission only at depths below it — and Russian roulette after depth 1 (as pbrt-v4).
@@ -135,7 +136,7 @@ pub fn translate(ir: &PbrtScene, file: &Path, lenient: bool) -> Result<PbrtLoade
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into());
     let output = (!ir.film.filename.is_empty())
-        .then(|| super::build::resolve(file, &Path::new(&ir.film.filename).with_extension("exr")));
+        .then(|| Path::new(&ir.film.filename).with_extension("exr"));
     let scene = Scene {
         name,
         source: file.to_path_buf(),
