@@ -1,0 +1,461 @@
+//! Hostile input and faults (issue 17): one regression test per class. Every run of the binary is
+//! a child process killed after a bound, so a hang fails the test instead of stalling the suite.
+//! The bounds are generous (a shared machine); they are hang detectors, not timing assertions.
+
+use brume::film::{read_exr, ExrMeta};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// Kill bound for a run that should end at once (an error, a tiny render).
+const QUICK: u64 = 60;
+
+fn brume() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_brume"))
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("brume-hard-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Wait for `child` at most `secs` seconds; kill it and fail the test if it is still running.
+fn bounded(mut child: Child, secs: u64, what: &str) -> Output {
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed() > Duration::from_secs(secs) {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "{what}: still running after {secs} s (killed); stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Run `brume ARGS` in `dir`, killed after `secs`.
+fn run_in(dir: &Path, args: &[&str], secs: u64) -> Output {
+    let child = brume()
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    bounded(child, secs, &format!("brume {}", args.join(" ")))
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn assert_no_panic(o: &Output) {
+    let e = stderr(o);
+    assert!(
+        !e.contains("panicked") && !e.contains("RUST_BACKTRACE"),
+        "{e}"
+    );
+}
+
+/// A failure with a clear message containing `needle`, and no panic.
+fn assert_error(o: &Output, needle: &str) {
+    assert_no_panic(o);
+    assert!(!o.status.success(), "expected an error containing {needle:?}");
+    let e = stderr(o);
+    assert!(e.contains("error: ") && e.contains(needle), "{e}");
+}
+
+const CAMERA: &str = "[camera]\ntype = \"perspective\"\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 40\n";
+
+/// A tiny emission–absorption scene: one glowing sphere.
+fn tiny_scene(emission: &str) -> String {
+    format!(
+        "[render]\nspp = 2\n[integrator]\ntype = \"emission_absorption\"\n{CAMERA}[film]\nresolution = [8, 8]\n\
+         [[medium]]\ntype = \"homogeneous\"\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 1 }}\n\
+         sigma_a = 1.0\nemission = {emission}\n"
+    )
+}
+
+/// A ray-marched scene whose single pass takes minutes (about 10⁶ samples per ray, no early
+/// termination) but whose tiles take about a second each.
+fn slow_scene() -> String {
+    format!(
+        "[render]\nspp = 4\n[integrator]\ntype = \"emission_absorption\"\nstep = 3e-5\nepsilon = 0\n{CAMERA}\
+         [film]\nresolution = [128, 128]\n\
+         [grids.g]\ntype = \"procedural\"\n\
+         field = {{ type = \"gaussians\", blobs = [ {{ centre = [0, 0, 0], sigma = 0.55, weight = 1.0 }} ] }}\n\
+         bake = {{ min = [-1.2, -1.2, -1.2], max = [1.2, 1.2, 1.2], resolution = [16, 16, 16] }}\n\
+         [volume]\ngrid = \"g\"\n\
+         transfer = {{ colormap = \"inferno\", range = [0.0, 1.0], opacity = [[0, 0.001], [1, 0.001]] }}\n"
+    )
+}
+
+// ---- Crashes ----
+
+#[test]
+fn spp_at_the_u32_limit_renders_without_overflow() {
+    let d = tmpdir("spp");
+    std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
+    let o = run_in(
+        &d,
+        &["render", "s.toml", "--spp", "4294967295", "--time-limit", "1", "-o", "o.exr"],
+        QUICK,
+    );
+    assert_no_panic(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = read_exr(&d.join("o.exr")).unwrap();
+    let Some(ExrMeta::Int(spp)) = img.attribute("brume/spp") else {
+        panic!("no brume/spp")
+    };
+    assert!(*spp >= 1, "{spp}");
+}
+
+#[test]
+fn blackbody_lookup_saturates_for_huge_temperatures() {
+    let t = brume::medium::BlackbodyTable::new(false);
+    let hot = t.get(40_000.0);
+    for temp in [1.8e20, 1e21, 1e300, f64::MAX, f64::INFINITY] {
+        assert_eq!(t.get(temp), hot, "T = {temp}");
+    }
+    assert_eq!(t.get(f64::NAN), brume::math::Rgb::ZERO);
+}
+
+#[test]
+fn closed_stdout_exits_quietly() {
+    let d = tmpdir("pipe");
+    std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
+    let mut child = brume()
+        .args(["render", "s.toml", "-o", "o.exr"])
+        .current_dir(&d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away before the summary is printed.
+    drop(child.stdout.take());
+    let o = bounded(child, QUICK, "render with a closed stdout");
+    assert_no_panic(&o);
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(141));
+    assert!(d.join("o.exr").exists(), "the image is still written");
+}
+
+// ---- Hangs and unbounded work ----
+
+#[test]
+fn time_limit_cuts_a_slow_pass_and_writes_a_valid_image() {
+    let d = tmpdir("tl");
+    std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
+    let o = run_in(
+        &d,
+        &["render", "slow.toml", "--time-limit", "1", "-o", "o.exr"],
+        120,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("first pass, which was discarded"), "{}", stderr(&o));
+    let img = read_exr(&d.join("o.exr")).unwrap();
+    assert_eq!(img.attribute("brume/spp"), Some(&ExrMeta::Int(0)));
+    assert!(img.channel("R").unwrap().iter().all(|v| *v == 0.0));
+}
+
+#[test]
+fn first_ctrl_c_cuts_a_slow_pass() {
+    let d = tmpdir("int");
+    std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
+    let child = brume()
+        .args(["render", "slow.toml", "-o", "o.exr"])
+        .current_dir(&d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Loading the scene takes milliseconds; give the handler ample time to be installed.
+    std::thread::sleep(Duration::from_secs(3));
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = bounded(child, 120, "render after Ctrl-C");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    assert!(read_exr(&d.join("o.exr")).is_ok());
+}
+
+#[test]
+fn ray_march_step_beyond_the_sample_cap_is_refused() {
+    let d = tmpdir("step");
+    let s = slow_scene().replace("step = 3e-5", "step = 1e-9");
+    std::fs::write(d.join("s.toml"), s).unwrap();
+    let o = run_in(&d, &["render", "s.toml", "-o", "o.exr"], QUICK);
+    assert_error(&o, "key `integrator.step`");
+    assert!(stderr(&o).contains("use step ≥"), "{}", stderr(&o));
+}
+
+#[test]
+fn pbrt_include_fan_out_is_bounded() {
+    // 31 files, each including the next twice: within the nesting depth, 2³¹ parses.
+    let d = tmpdir("inc");
+    for i in 0..31 {
+        let body = if i == 30 {
+            "# leaf\n".to_string()
+        } else {
+            format!("Include \"f{}.pbrt\"\nInclude \"f{}.pbrt\"\n", i + 1, i + 1)
+        };
+        std::fs::write(d.join(format!("f{i}.pbrt")), body).unwrap();
+    }
+    std::fs::write(
+        d.join("s.pbrt"),
+        "Film \"rgb\" \"integer xresolution\" [4] \"integer yresolution\" [4]\n\
+         Camera \"perspective\"\nWorldBegin\nInclude \"f0.pbrt\"\n",
+    )
+    .unwrap();
+    let o = run_in(&d, &["render", "s.pbrt", "-o", "o.exr"], QUICK);
+    assert_error(&o, "includes in one scene");
+}
+
+#[test]
+fn devices_and_fifos_are_not_read_as_inputs() {
+    let d = tmpdir("fifo");
+    let made = Command::new("mkfifo").arg(d.join("pipe.raw")).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo");
+    std::fs::write(
+        d.join("v.nhdr"),
+        "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4 4\nencoding: raw\nendian: little\n\
+         data file: pipe.raw\n\n",
+    )
+    .unwrap();
+    let o = run_in(&d, &["info", "v.nhdr"], QUICK);
+    assert_error(&o, "not a regular file");
+    // A transfer function naming a device.
+    let s = slow_scene().replace(
+        "transfer = { colormap = \"inferno\", range = [0.0, 1.0], opacity = [[0, 0.001], [1, 0.001]] }",
+        "transfer = { file = \"/dev/zero\" }",
+    );
+    std::fs::write(d.join("tf.toml"), s).unwrap();
+    let o = run_in(&d, &["render", "tf.toml", "-o", "o.exr"], QUICK);
+    assert_error(&o, "not a regular file");
+    // The scene itself.
+    let o = run_in(&d, &["render", "/dev/zero", "-o", "o.exr"], QUICK);
+    assert_error(&o, "not a regular file");
+}
+
+#[test]
+fn absurd_thread_counts_are_clamped() {
+    let d = tmpdir("threads");
+    std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
+    let o = run_in(
+        &d,
+        &["render", "s.toml", "--threads", "100000", "-o", "o.exr", "--quiet"],
+        QUICK,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("note: --threads 100000: using"), "{}", stderr(&o));
+}
+
+// ---- Silent wrong results ----
+
+#[test]
+fn radiance_beyond_f32_is_warned_and_counted() {
+    let d = tmpdir("inf");
+    std::fs::write(d.join("s.toml"), tiny_scene("1e39")).unwrap();
+    let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = read_exr(&d.join("o.exr")).unwrap();
+    let inf = img
+        .channel("R")
+        .unwrap()
+        .iter()
+        .filter(|v| v.is_infinite())
+        .count();
+    assert!(inf > 0);
+    assert!(
+        stderr(&o).contains(&format!("warning: {inf} pixels have a radiance beyond the f32 range")),
+        "{inf}: {}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn output_format_must_match_its_extension() {
+    let d = tmpdir("ext");
+    std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
+    let o = run_in(&d, &["render", "s.toml", "-o", "x.png"], QUICK);
+    assert_error(&o, "must end in .exr");
+    let o = run_in(&d, &["render", "s.toml", "-o", "x.exr", "--preview", "x.exr"], QUICK);
+    assert_error(&o, "must end in .png");
+    assert!(!d.join("x.exr").exists() && !d.join("x.png").exists());
+}
+
+// ---- Lost work ----
+
+#[test]
+fn an_output_that_is_an_input_is_refused_before_rendering() {
+    let d = tmpdir("clobber");
+    // An environment map is an EXR input: `-o` naming it would overwrite it.
+    let map = brume::film::ExrImage {
+        width: 2,
+        height: 1,
+        channels: ["R", "G", "B"]
+            .iter()
+            .map(|c| (c.to_string(), vec![0.5f32; 2]))
+            .collect(),
+        attributes: Vec::new(),
+    };
+    brume::film::write_exr(&map, &d.join("sky.exr")).unwrap();
+    let before = std::fs::read(d.join("sky.exr")).unwrap();
+    let scene = format!(
+        "{}[[light]]\ntype = \"environment\"\nmap = \"sky.exr\"\n",
+        tiny_scene("1.0").replace("\"emission_absorption\"", "\"path\"")
+    );
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    for out in ["sky.exr", "./sky.exr", "../$D/sky.exr"] {
+        let out = out.replace("$D", d.file_name().unwrap().to_str().unwrap());
+        let o = run_in(&d, &["render", "s.toml", "-o", &out], QUICK);
+        assert_error(&o, "is an input of the scene");
+    }
+    assert_eq!(std::fs::read(d.join("sky.exr")).unwrap(), before);
+    // The scene file itself, as a PNG-named preview cannot be: its extension is refused first.
+    let o = run_in(&d, &["render", "s.toml", "--preview", "s.toml"], QUICK);
+    assert_error(&o, "must end in .png");
+}
+
+#[test]
+fn scene_name_with_a_path_separator_is_refused() {
+    let d = tmpdir("name");
+    for name in ["../x", "a/b", "/abs"] {
+        std::fs::write(
+            d.join("s.toml"),
+            format!("name = \"{name}\"\n{}", tiny_scene("1.0")),
+        )
+        .unwrap();
+        let o = run_in(&d, &["render", "s.toml"], QUICK);
+        assert_error(&o, "key `name`");
+    }
+}
+
+#[test]
+fn unwritable_outputs_are_found_before_rendering() {
+    let d = tmpdir("unwritable");
+    std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
+    std::fs::create_dir_all(d.join("folder.exr")).unwrap();
+    // The slow scene would take minutes: an error at once shows the check comes first.
+    let o = run_in(&d, &["render", "slow.toml", "-o", "folder.exr"], QUICK);
+    assert_error(&o, "is a folder");
+    std::fs::write(d.join("file"), "").unwrap();
+    let o = run_in(&d, &["render", "slow.toml", "-o", "file/o.exr"], QUICK);
+    assert_error(&o, "is not a folder");
+}
+
+#[test]
+fn outputs_are_relative_to_the_current_folder() {
+    let d = tmpdir("rel");
+    std::fs::create_dir_all(d.join("sub")).unwrap();
+    let scene = tiny_scene("1.0").replace(
+        "[render]\n",
+        "[render]\noutput = \"o.exr\"\npreview = \"o.png\"\n",
+    );
+    std::fs::write(d.join("sub/s.toml"), scene).unwrap();
+    let o = run_in(&d, &["render", "sub/s.toml", "--quiet"], QUICK);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.join("o.exr").exists() && d.join("o.png").exists());
+    assert!(!d.join("sub/o.exr").exists());
+    // With -o, the scene's preview is not written unless --preview asks.
+    std::fs::remove_file(d.join("o.png")).unwrap();
+    let o = run_in(&d, &["render", "sub/s.toml", "-o", "p.exr", "--quiet"], QUICK);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.join("p.exr").exists() && !d.join("o.png").exists());
+}
+
+// ---- Valid files refused ----
+
+/// A `.vdb` header with one file-level string metadata entry of `meta_len` bytes and `grids`
+/// empty grid descriptors (enough for `VdbFile::open`, which reads no grid data).
+fn vdb_bytes(meta_len: usize, grids: usize) -> Vec<u8> {
+    let mut b = Vec::new();
+    b.extend([0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0]);
+    b.extend(224u32.to_le_bytes());
+    b.extend(10u32.to_le_bytes());
+    b.extend(0u32.to_le_bytes());
+    b.push(1);
+    b.extend([b'0'; 36]);
+    let string = |b: &mut Vec<u8>, s: &[u8]| {
+        b.extend((s.len() as u32).to_le_bytes());
+        b.extend(s);
+    };
+    b.extend(1u32.to_le_bytes());
+    string(&mut b, b"note");
+    string(&mut b, b"string");
+    string(&mut b, &vec![b'x'; meta_len]);
+    b.extend((grids as i32).to_le_bytes());
+    for i in 0..grids {
+        string(&mut b, format!("g{i}").as_bytes());
+        string(&mut b, b"Tree_float_5_4_3");
+        string(&mut b, b"");
+        let pos = (b.len() + 24) as i64;
+        for _ in 0..3 {
+            b.extend(pos.to_le_bytes());
+        }
+    }
+    b
+}
+
+#[test]
+fn large_vdb_metadata_and_many_grids_are_read() {
+    let d = tmpdir("vdbmeta");
+    let p = d.join("big_meta.vdb");
+    std::fs::write(&p, vdb_bytes(100_000, 1)).unwrap();
+    let f = brume::vdb::VdbFile::open(&p).unwrap();
+    assert_eq!(f.grids().len(), 1);
+    let p = d.join("many.vdb");
+    std::fs::write(&p, vdb_bytes(4, 5000)).unwrap();
+    let f = brume::vdb::VdbFile::open(&p).unwrap();
+    assert_eq!(f.grids().len(), 5000);
+    // A count that the file cannot hold is still refused.
+    let mut b = vdb_bytes(4, 3);
+    let at = b.len() - 3 * (4 + 2 + 4 + 16 + 4 + 24) - 4;
+    b[at..at + 4].copy_from_slice(&100_000i32.to_le_bytes());
+    std::fs::write(&p, b).unwrap();
+    let e = match brume::vdb::VdbFile::open(&p) {
+        Ok(_) => panic!("an impossible grid count was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("grid count 100000 is impossible"), "{e}");
+}
+
+// ---- Friction ----
+
+#[test]
+fn missing_grid_file_names_the_key_and_line_and_says_the_os_error_once() {
+    let d = tmpdir("missing");
+    let scene = format!(
+        "{CAMERA}[grids.smoke]\ntype = \"vdb\"\nfile = \"nope.vdb\"\n\
+         [[medium]]\ntype = \"grid\"\ndensity = \"smoke\"\nsigma_a = 1\nsigma_s = 0\n"
+    );
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = run_in(&d, &["render", "s.toml", "-o", "o.exr"], QUICK);
+    assert_error(&o, "s.toml:8: key `grids.smoke.file`");
+    assert_eq!(stderr(&o).matches("os error").count(), 1, "{}", stderr(&o));
+    let o = run_in(&d, &["render", "absent.toml"], QUICK);
+    assert_eq!(stderr(&o).matches("os error").count(), 1, "{}", stderr(&o));
+}
+
+#[test]
+fn fixed_length_arrays_refuse_extra_elements() {
+    let d = tmpdir("res");
+    std::fs::write(
+        d.join("s.toml"),
+        tiny_scene("1.0").replace("[8, 8]", "[480, 320, 3]"),
+    )
+    .unwrap();
+    let o = run_in(&d, &["render", "s.toml"], QUICK);
+    assert_error(&o, "key `film.resolution`: expected an array of 2 elements, got 3");
+}
