@@ -40,6 +40,13 @@ fn main() -> ExitCode {
         Command::Bench(args) => cli::bench::run(args),
         Command::BenchChild(args) => cli::bench::child(args),
     };
+    if std::env::var_os("BRUME_PEAK_RSS").is_some() {
+        // For the memory tests: the peak resident set, as the kernel counts it.
+        let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+        if let Some(l) = status.lines().find(|l| l.starts_with("VmHWM:")) {
+            eprintln!("peak RSS: {}", l.trim_start_matches("VmHWM:").trim());
+        }
+    }
     match result {
         Ok(()) => ExitCode::SUCCESS,
         // A reader that closed stdout (`brume probe ... | head -1`) is not an error to report.

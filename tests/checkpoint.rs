@@ -109,10 +109,9 @@ fn a_killed_render_resumes_to_the_uninterrupted_image() {
         );
     }
     assert_eq!(a.attribute("brume/spp"), b.attribute("brume/spp"));
-    assert!(
-        !ckpt.exists(),
-        "the checkpoint is removed once the image is complete"
-    );
+    // The checkpoint is kept, complete, so the render can be continued.
+    let (_, meta, _) = read_checkpoint(&ckpt).unwrap();
+    assert_eq!(meta.done, 3000);
 }
 
 #[test]
@@ -141,13 +140,13 @@ fn resume_refuses_a_checkpoint_of_another_render() {
     let o = brume()
         .arg("render")
         .arg(&scene)
-        .args(["--spp", "60", "--resume", "-o"])
+        .args(["--spp", "60", "--seed", "7", "--resume", "-o"])
         .arg(&out)
         .output()
         .unwrap();
     assert!(!o.status.success());
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("--spp 50"),
+        String::from_utf8_lossy(&o.stderr).contains("not --seed 7"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );

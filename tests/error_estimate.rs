@@ -94,7 +94,10 @@ fn target_error_stops_once_the_estimate_is_met() {
     let out = render(&s, &opts).unwrap();
     assert!(out.reached_target);
     assert!(out.spp < 100_000 && out.spp >= 16, "{}", out.spp);
-    assert!(out.film.error_summary().rel_rmse <= 0.05);
+    // Judged over the pixels that see the sphere (the background has no error to dilute it).
+    let e = out.film.error_summary();
+    assert!(e.medium_pixels > 0 && e.rel_rmse_medium <= 0.05, "{e:?}");
+    assert_eq!(brume::render::target_estimate(&out.film), e.rel_rmse_medium);
     // Adaptive sampling stops on the same estimate, after fewer samples than uniform passes
     // needed (they go where the error is), without overshooting far past the target.
     let ad = render(
@@ -105,11 +108,11 @@ fn target_error_stops_once_the_estimate_is_met() {
         },
     )
     .unwrap();
-    let est = ad.film.error_summary().rel_rmse;
+    let est = brume::render::target_estimate(&ad.film);
     eprintln!(
         "target 0.05: uniform {} samples (estimate {:.4}), adaptive {} samples (estimate {est:.4})",
         out.samples,
-        out.film.error_summary().rel_rmse,
+        brume::render::target_estimate(&out.film),
         ad.samples
     );
     assert!(ad.reached_target && est <= 0.05, "{est}");

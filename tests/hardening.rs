@@ -68,12 +68,16 @@ fn assert_no_panic(o: &Output) {
 /// A failure with a clear message containing `needle`, and no panic.
 fn assert_error(o: &Output, needle: &str) {
     assert_no_panic(o);
-    assert!(!o.status.success(), "expected an error containing {needle:?}");
+    assert!(
+        !o.status.success(),
+        "expected an error containing {needle:?}"
+    );
     let e = stderr(o);
     assert!(e.contains("error: ") && e.contains(needle), "{e}");
 }
 
-const CAMERA: &str = "[camera]\ntype = \"perspective\"\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 40\n";
+const CAMERA: &str =
+    "[camera]\ntype = \"perspective\"\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 40\n";
 
 /// A tiny emission–absorption scene: one glowing sphere.
 fn tiny_scene(emission: &str) -> String {
@@ -106,7 +110,16 @@ fn spp_at_the_u32_limit_renders_without_overflow() {
     std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
     let o = run_in(
         &d,
-        &["render", "s.toml", "--spp", "4294967295", "--time-limit", "1", "-o", "o.exr"],
+        &[
+            "render",
+            "s.toml",
+            "--spp",
+            "4294967295",
+            "--time-limit",
+            "1",
+            "-o",
+            "o.exr",
+        ],
         QUICK,
     );
     assert_no_panic(&o);
@@ -160,7 +173,11 @@ fn time_limit_cuts_a_slow_pass_and_writes_a_valid_image() {
         120,
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("first pass, which was discarded"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("first pass, which was discarded"),
+        "{}",
+        stderr(&o)
+    );
     let img = read_exr(&d.join("o.exr")).unwrap();
     assert_eq!(img.attribute("brume/spp"), Some(&ExrMeta::Int(0)));
     assert!(img.channel("R").unwrap().iter().all(|v| *v == 0.0));
@@ -254,11 +271,23 @@ fn absurd_thread_counts_are_clamped() {
     std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
     let o = run_in(
         &d,
-        &["render", "s.toml", "--threads", "100000", "-o", "o.exr", "--quiet"],
+        &[
+            "render",
+            "s.toml",
+            "--threads",
+            "100000",
+            "-o",
+            "o.exr",
+            "--quiet",
+        ],
         QUICK,
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("note: --threads 100000: using"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("note: --threads 100000: using"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 // ---- Silent wrong results ----
@@ -278,7 +307,9 @@ fn radiance_beyond_f32_is_warned_and_counted() {
         .count();
     assert!(inf > 0);
     assert!(
-        stderr(&o).contains(&format!("warning: {inf} pixels have a radiance beyond the f32 range")),
+        stderr(&o).contains(&format!(
+            "warning: {inf} pixels have a radiance beyond the f32 range"
+        )),
         "{inf}: {}",
         stderr(&o)
     );
@@ -290,7 +321,11 @@ fn output_format_must_match_its_extension() {
     std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
     let o = run_in(&d, &["render", "s.toml", "-o", "x.png"], QUICK);
     assert_error(&o, "must end in .exr");
-    let o = run_in(&d, &["render", "s.toml", "-o", "x.exr", "--preview", "x.exr"], QUICK);
+    let o = run_in(
+        &d,
+        &["render", "s.toml", "-o", "x.exr", "--preview", "x.exr"],
+        QUICK,
+    );
     assert_error(&o, "must end in .png");
     assert!(!d.join("x.exr").exists() && !d.join("x.png").exists());
 }
@@ -370,7 +405,11 @@ fn outputs_are_relative_to_the_current_folder() {
     assert!(!d.join("sub/o.exr").exists());
     // With -o, the scene's preview is not written unless --preview asks.
     std::fs::remove_file(d.join("o.png")).unwrap();
-    let o = run_in(&d, &["render", "sub/s.toml", "-o", "p.exr", "--quiet"], QUICK);
+    let o = run_in(
+        &d,
+        &["render", "sub/s.toml", "-o", "p.exr", "--quiet"],
+        QUICK,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(d.join("p.exr").exists() && !d.join("o.png").exists());
 }
@@ -457,5 +496,235 @@ fn fixed_length_arrays_refuse_extra_elements() {
     )
     .unwrap();
     let o = run_in(&d, &["render", "s.toml"], QUICK);
-    assert_error(&o, "key `film.resolution`: expected an array of 2 elements, got 3");
+    assert_error(
+        &o,
+        "key `film.resolution`: expected an array of 2 elements, got 3",
+    );
+}
+
+/// A whole `.vdb` file with one float grid `g` whose only content is an active root tile
+/// (4096³ voxels) of value 1 at `origin`, under the transform map `map` (its type name and its
+/// f64 fields in file order).
+fn vdb_with_root_tile(origin: [i32; 3], map: (&str, &[f64])) -> Vec<u8> {
+    let mut b = Vec::new();
+    b.extend([0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0]);
+    b.extend(224u32.to_le_bytes());
+    b.extend(10u32.to_le_bytes());
+    b.extend(0u32.to_le_bytes());
+    b.push(1);
+    b.extend([b'0'; 36]);
+    let string = |b: &mut Vec<u8>, s: &[u8]| {
+        b.extend((s.len() as u32).to_le_bytes());
+        b.extend(s);
+    };
+    b.extend(0u32.to_le_bytes()); // file metadata count
+    b.extend(1i32.to_le_bytes()); // grid count
+    string(&mut b, b"g");
+    string(&mut b, b"Tree_float_5_4_3");
+    string(&mut b, b"");
+    let mut record = Vec::new();
+    record.extend(0u32.to_le_bytes()); // compression flags
+    record.extend(0u32.to_le_bytes()); // grid metadata count
+    string(&mut record, map.0.as_bytes());
+    for v in map.1 {
+        record.extend(v.to_le_bytes());
+    }
+    record.extend(1i32.to_le_bytes()); // buffer count
+    record.extend(0f32.to_le_bytes()); // background
+    record.extend(1u32.to_le_bytes()); // root tiles
+    record.extend(0u32.to_le_bytes()); // root children
+    for o in origin {
+        record.extend(o.to_le_bytes());
+    }
+    record.extend(1f32.to_le_bytes());
+    record.push(1);
+    let grid_pos = (b.len() + 24) as i64;
+    let end = grid_pos + record.len() as i64;
+    for p in [grid_pos, end, end] {
+        b.extend(p.to_le_bytes());
+    }
+    b.extend(record);
+    b
+}
+
+const UNIT_SCALE: (&str, &[f64]) = (
+    "UniformScaleMap",
+    &[
+        1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.5, 0.5, 0.5,
+    ],
+);
+
+#[test]
+fn vdb_content_beyond_the_addressable_index_range_is_refused() {
+    let d = tmpdir("vdbfar");
+    let p = d.join("g.vdb");
+    // Near the origin the tile loads and reads 1.
+    std::fs::write(&p, vdb_with_root_tile([0, 0, 0], UNIT_SCALE)).unwrap();
+    let g = brume::vdb::load_grid(&p, "g", brume::grid::Storage::F32).unwrap();
+    assert_eq!(g.value(glam::IVec3::new(1, 2, 3)), 1.0);
+    // At |i| ≥ 1e9 (OpenVDB allows it) it would read as background: refused, on either side and
+    // for a tile that only straddles the limit.
+    for origin in [
+        [1_000_001_536, 0, 0],
+        [0, -1_000_001_536, 0],
+        [0, 0, 999_997_440],
+    ] {
+        std::fs::write(&p, vdb_with_root_tile(origin, UNIT_SCALE)).unwrap();
+        let e = brume::vdb::load_grid(&p, "g", brume::grid::Storage::F32)
+            .err()
+            .unwrap_or_else(|| panic!("{origin:?} was accepted"))
+            .to_string();
+        assert!(
+            e.contains("beyond the index range") && e.contains("grid 'g'"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn grid_translated_too_far_to_tell_voxels_apart_is_refused() {
+    let d = tmpdir("vdbshift");
+    let p = d.join("g.vdb");
+    let map = |t: f64| ("TranslationMap", vec![t, 0.0, 0.0]);
+    // 1e6 voxels of size 1 from the origin: fine.
+    let (name, fields) = map(1e6);
+    std::fs::write(&p, vdb_with_root_tile([0, 0, 0], (name, &fields))).unwrap();
+    let g = brume::vdb::load_grid(&p, "g", brume::grid::Storage::F32).unwrap();
+    assert!(g.world_bbox().max.x > g.world_bbox().min.x);
+    // 1e17: neighbouring voxels share a world position; the extent would collapse to zero.
+    let (name, fields) = map(1e17);
+    std::fs::write(&p, vdb_with_root_tile([0, 0, 0], (name, &fields))).unwrap();
+    let e = brume::vdb::load_grid(&p, "g", brume::grid::Storage::F32)
+        .err()
+        .expect("a grid translated by 1e17 was accepted")
+        .to_string();
+    assert!(e.contains("too coarse to tell voxels apart"), "{e}");
+}
+
+#[test]
+fn an_emission_grid_that_emits_nothing_is_warned_about() {
+    let d = tmpdir("nofire");
+    let scene = |weight: f64, cutoff: f64| {
+        format!(
+            "[render]\nspp = 1\n{CAMERA}[film]\nresolution = [4, 4]\n\
+             [grids.smoke]\ntype = \"procedural\"\n\
+             field = {{ type = \"gaussians\", blobs = [ {{ centre = [0, 0, 0], sigma = 0.3, weight = 1.0 }} ] }}\n\
+             bake = {{ min = [-1, -1, -1], max = [1, 1, 1], resolution = [8, 8, 8] }}\n\
+             [grids.flame]\ntype = \"procedural\"\n\
+             field = {{ type = \"gaussians\", blobs = [ {{ centre = [0, 0, 0], sigma = 0.3, weight = {weight} }} ] }}\n\
+             bake = {{ min = [-1, -1, -1], max = [1, 1, 1], resolution = [8, 8, 8] }}\n\
+             [[medium]]\ntype = \"grid\"\ndensity = \"smoke\"\nsigma_a = 1\nsigma_s = 0\n\
+             emission = {{ type = \"blackbody\", temperature = \"flame\", cutoff = {cutoff} }}\n"
+        )
+    };
+    let warned = |o: &Output| {
+        stderr(o)
+            .contains("key `medium[0].emission.temperature`: grid `flame` has no value that emits")
+    };
+    // A frame without fire: all zero.
+    std::fs::write(d.join("s.toml"), scene(0.0, 0.0)).unwrap();
+    let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
+    assert!(o.status.success() && warned(&o), "{}", stderr(&o));
+    // Fire, but all of it below the cutoff.
+    std::fs::write(d.join("s.toml"), scene(900.0, 1000.0)).unwrap();
+    let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
+    assert!(o.status.success() && warned(&o), "{}", stderr(&o));
+    // Fire above the cutoff: no warning.
+    std::fs::write(d.join("s.toml"), scene(1500.0, 1000.0)).unwrap();
+    let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
+    assert!(o.status.success() && !warned(&o), "{}", stderr(&o));
+}
+
+#[test]
+fn target_error_alone_is_not_capped_by_the_scene_spp() {
+    let d = tmpdir("target");
+    // The scene asks for 2 spp; the target needs at least 2·BATCHES = 16 before it is judged.
+    std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
+    let o = run_in(
+        &d,
+        &[
+            "render",
+            "s.toml",
+            "--target-error",
+            "0.05",
+            "--time-limit",
+            "30",
+            "-o",
+            "o.exr",
+        ],
+        QUICK,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = read_exr(&d.join("o.exr")).unwrap();
+    let Some(ExrMeta::Int(spp)) = img.attribute("brume/spp") else {
+        panic!("no brume/spp")
+    };
+    assert!(*spp >= 16, "stopped at {spp} spp");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("(target 0.05 reached over those pixels)"),
+        "{out}"
+    );
+}
+
+fn checkpoint_done(path: &Path) -> u32 {
+    brume::film::read_checkpoint(path).unwrap().1.done
+}
+
+#[test]
+fn resuming_keeps_checkpointing_and_a_finished_render_continues_to_more_samples() {
+    let d = tmpdir("resume");
+    std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
+    let ckpt = d.join("o.exr.checkpoint");
+    // Stopped by the time limit, with a checkpoint.
+    let common = [
+        "render",
+        "s.toml",
+        "-o",
+        "o.exr",
+        "--quiet",
+        "--spp",
+        "100000000",
+    ];
+    let o = run_in(
+        &d,
+        &[&common[..], &["--checkpoint", "1000", "--time-limit", "1"]].concat(),
+        QUICK,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let first = checkpoint_done(&ckpt);
+    // Resumed without --checkpoint and stopped again: the checkpoint moves on.
+    let o = run_in(
+        &d,
+        &[&common[..], &["--resume", "--time-limit", "1"]].concat(),
+        QUICK,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let second = checkpoint_done(&ckpt);
+    assert!(second > first, "{first} → {second}");
+
+    // A finished render keeps its checkpoint and continues to a higher --spp.
+    let run = |extra: &[&str]| {
+        run_in(
+            &d,
+            &[&["render", "s.toml", "-o", "f.exr"][..], extra].concat(),
+            QUICK,
+        )
+    };
+    let o = run(&["--spp", "4", "--checkpoint", "1000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let f_ckpt = d.join("f.exr.checkpoint");
+    assert_eq!(checkpoint_done(&f_ckpt), 4);
+    let o = run(&["--spp", "2", "--resume"]);
+    assert_error(&o, "the checkpoint already has 4 spp, more than --spp 2");
+    let o = run(&["--spp", "8", "--resume"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("continuing a render for 4 spp (4 done) to --spp 8"),
+        "{}",
+        stderr(&o)
+    );
+    let img = read_exr(&d.join("f.exr")).unwrap();
+    assert_eq!(img.attribute("brume/spp"), Some(&ExrMeta::Int(8)));
+    assert_eq!(checkpoint_done(&f_ckpt), 8);
 }

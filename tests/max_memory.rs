@@ -155,12 +155,16 @@ fn vdb_with_more_leaves_than_the_budget_fails_and_exact_budget_succeeds() {
         e.contains("leaves.vdb") && e.contains("memory budget"),
         "{e}"
     );
-    // A budget below the decoded leaves alone: the reader refuses from the topology.
+    // A budget below the decoded leaves alone: the reader refuses from the topology, before
+    // the first internal node's 32³ values are allocated (they alone take 256 KiB with their
+    // child indices).
     let e = load(&mut MemoryBudget::new(64 * 512 * 4 - 1))
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("leaves.vdb") && e.contains("64 leaves need more than the memory budget"),
+        e.contains("leaves.vdb")
+            && e.contains("0 internal nodes of 32³ and 0 of 16³ read so far and one more")
+            && e.contains("more than the memory budget"),
         "{e}"
     );
 }
@@ -283,8 +287,8 @@ bake = { min = [-1, -1, -1], max = [1, 1, 1], resolution = [64, 64, 64] }"#;
 #[test]
 fn pbrt_scenes_are_held_to_the_budget_too() {
     // A pbrt-v4 file holds its grids inline: 32³ density samples (64 KiB of text, a grid of
-    // 128 KiB and more) under a 100 KiB budget are refused after parsing, before rendering;
-    // under 16 KiB, before parsing; the same file fits in 64M.
+    // 128 KiB and more) under 100 KiB or 16 KiB budgets are refused before parsing; the same
+    // file fits in 64M.
     let dir = temp_dir("pbrt");
     let n = 32usize;
     // Alternating values, so no brick is constant (constant bricks are stored as one value);
@@ -316,11 +320,13 @@ fn pbrt_scenes_are_held_to_the_budget_too() {
             .output()
             .unwrap()
     };
+    // Parsing holds about 60 bytes per byte of text (tokens and parameter lists), far more than
+    // the grids it makes: 64 KiB of text is refused under 100 KiB before parsing.
     let out = run("100K");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("s.pbrt: the media's grids") && err.contains("memory budget of 100.00 KiB"),
+        err.contains("s.pbrt: the scene text") && err.contains("memory budget of 100.00 KiB"),
         "{err}"
     );
     // Smaller than the text itself: refused before parsing.

@@ -380,5 +380,8 @@ fn bundled_example_loads_with_the_cli_entry() {
     let l = Scene::load_pbrt(&example("fog_box.pbrt"), false).unwrap();
     assert_eq!((l.scene.width, l.scene.height, l.scene.spp), (320, 200, 16));
     assert!(l.warnings.is_empty(), "{:?}", l.warnings);
-    assert_eq!(l.scene.output, Some(std::path::PathBuf::from("fog_box.exr")));
+    assert_eq!(
+        l.scene.output,
+        Some(std::path::PathBuf::from("fog_box.exr"))
+    );
 }

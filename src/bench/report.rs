@@ -303,6 +303,58 @@ pub fn estimate_check(s: &SceneResult) -> Option<Vec<String>> {
     Some(cells)
 }
 
+/// The scenes `brume bench` runs when none are named.
+const DEFAULT_SCENES: [&str; 5] = [
+    "smoke.toml",
+    "cloud.toml",
+    "fog.toml",
+    "explosion.toml",
+    "viz_phantom_ea.toml",
+];
+
+/// `path` relative to the current folder when it lies inside it, else as given (so a report
+/// names no machine-specific folder for the usual relative arguments).
+fn shown(path: &Path) -> String {
+    let cwd = std::env::current_dir().ok();
+    let rel = cwd
+        .as_deref()
+        .and_then(|c| path.strip_prefix(c).ok())
+        .unwrap_or(path);
+    rel.display().to_string()
+}
+
+/// The command line that made this run, from its options (the scenes only when they are not
+/// the default set).
+fn command_line(opts: &BenchOptions, scenes: &[&str]) -> String {
+    let mut cmd = String::from("cargo run --release -- bench");
+    if scenes != DEFAULT_SCENES {
+        for s in &opts.scenes {
+            cmd += &format!(" {}", shown(s));
+        }
+    }
+    if opts.profile.name == "quick" {
+        cmd += " --quick";
+    }
+    if opts.skip_peers {
+        cmd += " --skip-peers";
+    }
+    if !opts.scaling {
+        cmd += " --skip-scaling";
+    }
+    if let Some(t) = opts.threads {
+        cmd += &format!(" --threads {t}");
+    }
+    if let Some(c) = &opts.compare {
+        cmd += &format!(" --compare={}", shown(c));
+    }
+    cmd += &format!(
+        " --out {} --report {}",
+        shown(&opts.out_dir),
+        shown(&opts.report)
+    );
+    cmd
+}
+
 /// The Markdown report.
 pub fn markdown(
     run: &BenchRun,
@@ -316,18 +368,17 @@ pub fn markdown(
     let scenes: Vec<&str> = run.scenes.iter().map(|s| s.file.as_str()).collect();
     let _ = writeln!(
         md,
-        "Made by one command, `cargo run --release -- bench{}{} --out bench-out --report \
-         docs/benchmarks.md` (profile `{}`, scenes {}; `--quick` gives a one-minute version). \
-         References are cached in `bench-out/refs`, so a second run only re-renders what \
+        "Made by one command, `{}` (profile `{}`, scenes {}; `--quick` gives a one-minute \
+         version). References are cached in `{}`, so a second run only re-renders what \
          changed.\n",
-        if p.name == "quick" { " --quick" } else { "" },
-        if opts.skip_peers { " --skip-peers" } else { "" },
+        command_line(opts, &scenes),
         p.name,
         scenes
             .iter()
             .map(|s| format!("`{s}`"))
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", "),
+        shown(&opts.out_dir.join("refs"))
     );
     let _ = writeln!(md, "## How to read it\n");
     let _ = writeln!(

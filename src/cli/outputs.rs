@@ -54,7 +54,11 @@ pub fn input_files(scene_file: &Path) -> Vec<PathBuf> {
         };
         let dir = file.parent().unwrap_or(Path::new("")).to_path_buf();
         let strings: Vec<String> = if has_ext(&file, "pbrt") {
-            text.split('"').skip(1).step_by(2).map(str::to_string).collect()
+            text.split('"')
+                .skip(1)
+                .step_by(2)
+                .map(str::to_string)
+                .collect()
         } else {
             let mut v = Vec::new();
             if let Ok(value) = text.parse::<toml::Table>() {

@@ -30,23 +30,27 @@ pub struct RenderArgs {
     /// Worker threads (default: all cores). The image does not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Stop at a whole-pass boundary before this many seconds have passed; the EXR header
-    /// records the spp reached.
+    /// Stop before this many seconds have passed: at a pass boundary when the next pass would
+    /// not fit, else within one tile (that unfinished pass is discarded). The EXR header records
+    /// the spp reached.
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
     /// Also write a tone-mapped PNG preview here (overrides `render.preview`).
     #[arg(long, value_name = "OUT.png")]
     pub preview: Option<PathBuf>,
-    /// Render until the estimated relative RMSE of the image is at most E (e.g. 0.01), or
-    /// until --spp / --time-limit, whichever comes first.
+    /// Render until the estimated relative RMSE over the pixels that see a medium or surface is
+    /// at most E (e.g. 0.01), or until --spp / --time-limit, whichever comes first. Without
+    /// --spp there is no sample cap (the scene's spp is not used).
     #[arg(long, value_name = "E")]
     pub target_error: Option<f64>,
     /// Every SECONDS, write the accumulated state to OUT.exr.checkpoint (atomically, at a pass
-    /// boundary); it is also written when the render stops early and removed when it completes.
+    /// boundary); it is also written when the render stops or completes (and kept, so a
+    /// finished render can be continued with `--resume --spp N`).
     #[arg(long, value_name = "SECONDS")]
     pub checkpoint: Option<f64>,
-    /// Continue from OUT.exr.checkpoint: the result is bit-identical to an uninterrupted render
-    /// with the same scene, --spp and --seed.
+    /// Continue from OUT.exr.checkpoint (and keep checkpointing to it): the result is
+    /// bit-identical to an uninterrupted render with the same scene, --spp and --seed; a higher
+    /// --spp continues it to more samples.
     #[arg(long)]
     pub resume: bool,
     /// Compositing AOVs to add as EXR layers, comma-separated: depth (first scattering event or
@@ -73,6 +77,13 @@ pub struct RenderArgs {
     pub quiet: bool,
 }
 
+/// The checkpoint interval when resuming without --checkpoint.
+const RESUME_CHECKPOINT_SECONDS: f64 = 300.0;
+
+/// Peak bytes the pbrt parser holds per byte of scene text (measured ~26 for 4-byte numbers,
+/// ~50 for 2-byte ones).
+const PBRT_PARSE_FACTOR: u64 = 60;
+
 fn parse_max_memory(s: &str) -> std::result::Result<u64, String> {
     brume::grid::budget::parse_size(s)
 }
@@ -95,15 +106,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .scene
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"));
-    let scene = if is_pbrt {
+    let (scene, budget) = if is_pbrt {
         // A pbrt-v4 file holds its grids inline, so its text bounds what parsing allocates:
         // check the text first, then the built grids and the film, against one budget.
         let mut budget = args.max_memory.map_or_else(
             brume::grid::budget::MemoryBudget::system_default,
             brume::grid::budget::MemoryBudget::new,
         );
+        // Parsing holds tokens and parameter lists: measured at up to ~50 bytes per byte of
+        // text (a number of two characters becomes a token and an f64), so budget 60.
         let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
-        budget.check(&format!("{}: the scene text", args.scene.display()), text)?;
+        budget.check(
+            &format!(
+                "{}: the scene text (parsing holds ~{PBRT_PARSE_FACTOR} bytes per byte of text)",
+                args.scene.display()
+            ),
+            text.saturating_mul(PBRT_PARSE_FACTOR),
+        )?;
         let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
         for w in &loaded.warnings {
             eprintln!("warning: {w}");
@@ -115,17 +134,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
             grids,
         )?;
         budget.commit(grids);
-        budget.check(
-            &format!("{}: the film", args.scene.display()),
-            brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty()),
-        )?;
-        scene
+        let film = brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty());
+        budget.check(&format!("{}: the film", args.scene.display()), film)?;
+        budget.commit(film);
+        (scene, budget)
     } else {
         let opts = brume::scene::LoadOptions {
             max_memory: args.max_memory,
             sanitize: args.sanitize,
         };
         let (scene, report) = brume::scene::load_with(&args.scene, &opts)?;
+        for w in &report.warnings {
+            eprintln!("warning: {w}");
+        }
         for g in &report.grids {
             if g.sanitized.total() > 0 {
                 eprintln!(
@@ -136,16 +157,26 @@ pub fn run(args: RenderArgs) -> Result<()> {
                 );
             }
         }
+        let mut b = brume::grid::budget::MemoryBudget::new(report.budget_limit);
+        b.commit(report.budget_used);
         if !args.aov.is_empty() {
             // The film was budgeted without AOVs; add what they need.
             let extra = brume::grid::budget::film_bytes(scene.width, scene.height, true)
                 - brume::grid::budget::film_bytes(scene.width, scene.height, false);
-            let mut b = brume::grid::budget::MemoryBudget::new(report.budget_limit);
-            b.commit(report.budget_used);
             b.check("the film's AOVs", extra)?;
+            b.commit(extra);
         }
-        scene
+        (scene, b)
     };
+    // Checkpoints (written with --checkpoint, and when resuming) hold a serialised copy of the
+    // film's sums while they are written or read.
+    let checkpointing = args.checkpoint.is_some() || args.resume;
+    if checkpointing {
+        budget.check(
+            "the checkpoint buffer",
+            brume::grid::budget::checkpoint_bytes(scene.width, scene.height),
+        )?;
+    }
     if let Some(t) = args.time_limit {
         anyhow::ensure!(
             t.is_finite() && t > 0.0,
@@ -222,7 +253,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let mut ckpt_name = output.clone().into_os_string();
     ckpt_name.push(".checkpoint");
     let ckpt_path = PathBuf::from(ckpt_name);
-    let spp = args.spp.unwrap_or(scene.spp);
+    // With --target-error, the sample count is a cap only when the user gives one: the scene's
+    // default spp is not a target's limit (--time-limit and Ctrl-C still are).
+    let spp = match (args.spp, args.target_error) {
+        (Some(n), _) => n,
+        (None, Some(_)) => u32::MAX,
+        (None, None) => scene.spp,
+    };
     let seed = args.seed.unwrap_or(scene.seed);
     let resume = if args.resume {
         let (film, meta, lookups) = brume::film::read_checkpoint(&ckpt_path)
@@ -233,12 +270,28 @@ pub fn run(args: RenderArgs) -> Result<()> {
             ckpt_path.display()
         );
         anyhow::ensure!(
-            meta.total_spp == spp && meta.seed == seed,
-            "{}: the checkpoint is for --spp {} --seed {}, not --spp {spp} --seed {seed}",
+            meta.seed == seed,
+            "{}: the checkpoint is for --seed {}, not --seed {seed}",
             ckpt_path.display(),
-            meta.total_spp,
             meta.seed
         );
+        // A render (finished or not) continues to another sample count as long as that is not
+        // below what it already has: each sample is uniform over its pixel on its own, so the
+        // image stays unbiased, but it is bit-identical to a single render only at the same
+        // --spp.
+        anyhow::ensure!(
+            meta.done <= spp,
+            "{}: the checkpoint already has {} spp, more than --spp {spp}",
+            ckpt_path.display(),
+            meta.done
+        );
+        if meta.total_spp != spp && !args.quiet {
+            eprintln!(
+                "note: continuing a render for {} spp ({} done) to --spp {spp} (unbiased, but not \
+                 bit-identical to a single render at {spp} spp)",
+                meta.total_spp, meta.done
+            );
+        }
         Some((film, meta.done, lookups))
     } else {
         None
@@ -253,8 +306,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
         progress: !args.quiet && std::io::stderr().is_terminal(),
         stop: Some(stop),
         target_error: args.target_error,
-        checkpoint: args.checkpoint.map(|_| ckpt_path.clone()),
-        checkpoint_interval: args.checkpoint.unwrap_or(f64::INFINITY),
+        // Resuming keeps checkpointing to the same file (when stopped again, and every
+        // RESUME_CHECKPOINT_SECONDS unless --checkpoint says otherwise).
+        checkpoint: checkpointing.then(|| ckpt_path.clone()),
+        checkpoint_interval: args.checkpoint.unwrap_or(if args.resume {
+            RESUME_CHECKPOINT_SECONDS
+        } else {
+            f64::INFINITY
+        }),
         scene_hash,
         resume,
         aovs: !args.aov.is_empty(),
@@ -326,9 +385,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
         ],
     };
     write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
-    if out.spp >= spp && (args.checkpoint.is_some() || args.resume) {
-        // The image is complete: the checkpoint has done its job.
-        let _ = std::fs::remove_file(&ckpt_path);
+    if out.spp >= spp && checkpointing && !args.quiet {
+        // The image is complete; its checkpoint is kept so it can be continued.
+        eprintln!(
+            "note: {} kept: `--resume --spp N` continues this render to N spp; delete it when done",
+            ckpt_path.display()
+        );
     }
     if let Some(p) = &preview {
         write_png(&out.film, &scene.tone, p).with_context(|| format!("writing {}", p.display()))?;
@@ -419,7 +481,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
                 err.rel_rmse_medium,
                 err.medium_pixels,
                 match args.target_error {
+                    Some(t) if out.reached_target && err.medium_pixels > 0 => {
+                        format!(" (target {t} reached over those pixels)")
+                    }
                     Some(t) if out.reached_target => format!(" (target {t} reached)"),
+                    Some(t) if err.medium_pixels > 0 => {
+                        format!(" (target {t} not reached over those pixels)")
+                    }
                     Some(t) => format!(" (target {t} not reached)"),
                     None => String::new(),
                 }

@@ -137,7 +137,13 @@ pub fn run(args: SliceArgs) -> Result<()> {
     let index = match args.index {
         Some(i) => i,
         None => {
-            let (lo, hi) = grid.index_bbox().context("the grid is empty")?;
+            let (lo, hi) = grid.index_bbox().with_context(|| {
+                format!(
+                    "{}: grid `{}` is empty (no active voxels): give --index",
+                    args.file.display(),
+                    grid.name()
+                )
+            })?;
             let n = axis.axes().0;
             (lo[n] + hi[n]) / 2
         }

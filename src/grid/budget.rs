@@ -4,8 +4,9 @@
 //! out-of-memory kill.
 //!
 //! Parameters: `limit` (bytes). [`MemoryBudget::system_default`] is the machine's RAM
-//! (`MemTotal` of `/proc/meminfo`; unlimited where that is not available), a sanity bound that
-//! refuses obviously impossible sizes. [`parse_size`] reads `512M`, `2G`, `1.5GiB`, `4096`
+//! (`MemTotal` of `/proc/meminfo`; unlimited where that is not available), or the process's
+//! limit when lower (three quarters of `ulimit -v`, a cgroup's `memory.max`), so a film or grid
+//! too big for a container is refused instead of aborting the process. [`parse_size`] reads `512M`, `2G`, `1.5GiB`, `4096`
 //! (binary multiples: K = 1024).
 
 use crate::{Error, Result};
@@ -26,6 +27,9 @@ pub enum BudgetSource {
     Explicit,
     /// The machine's RAM.
     SystemRam,
+    /// The process's limit: `ulimit -v` (less a quarter for code, stacks and allocator slack)
+    /// or a cgroup (container) memory limit, when lower than the RAM.
+    ProcessLimit,
     /// No limit.
     Unlimited,
 }
@@ -57,15 +61,21 @@ impl MemoryBudget {
         }
     }
 
-    /// The machine's RAM, or unlimited when it cannot be read.
+    /// The machine's RAM, or the process's limit (`ulimit -v`, cgroup memory) when lower, or
+    /// unlimited when none can be read.
     pub fn system_default() -> Self {
-        match system_memory() {
-            Some(b) => MemoryBudget {
-                limit: b,
-                used: 0,
-                source: BudgetSource::SystemRam,
-            },
-            None => Self::unlimited(),
+        let ram = system_memory();
+        let process = process_limit();
+        let (limit, source) = match (ram, process) {
+            (Some(r), Some(p)) if p < r => (p, BudgetSource::ProcessLimit),
+            (None, Some(p)) => (p, BudgetSource::ProcessLimit),
+            (Some(r), _) => (r, BudgetSource::SystemRam),
+            (None, None) => return Self::unlimited(),
+        };
+        MemoryBudget {
+            limit,
+            used: 0,
+            source,
         }
     }
 
@@ -95,6 +105,10 @@ impl MemoryBudget {
         let (name, hint) = match self.source {
             BudgetSource::Explicit => ("the memory budget", "raise --max-memory"),
             BudgetSource::SystemRam => ("the machine's memory", "this cannot fit in RAM"),
+            BudgetSource::ProcessLimit => (
+                "the process's memory limit (ulimit -v or the container's)",
+                "raise the limit",
+            ),
             BudgetSource::Unlimited => ("the address space", "this cannot be allocated"),
         };
         let others = if self.used > 0 {
@@ -128,6 +142,38 @@ pub fn system_memory() -> Option<u64> {
         .parse()
         .ok()?;
     kib.checked_mul(1024)
+}
+
+/// The lowest of the address-space limit (`ulimit -v`, from `/proc/self/limits`, less a quarter
+/// left for code, thread stacks and allocator slack) and the cgroup memory limit (v2
+/// `memory.max`, v1 `memory.limit_in_bytes`), in bytes; `None` when there is none.
+pub fn process_limit() -> Option<u64> {
+    let address_space = std::fs::read_to_string("/proc/self/limits")
+        .ok()
+        .and_then(|t| {
+            let line = t.lines().find(|l| l.starts_with("Max address space"))?;
+            // "Max address space   <soft>   <hard>   bytes"
+            let soft = line
+                .trim_start_matches("Max address space")
+                .split_whitespace()
+                .next()?;
+            soft.parse::<u64>().ok()
+        })
+        .map(|b| b / 4 * 3);
+    let cgroup = [
+        "/sys/fs/cgroup/memory.max",
+        "/sys/fs/cgroup/memory/memory.limit_in_bytes",
+    ]
+    .iter()
+    .filter_map(|p| std::fs::read_to_string(p).ok())
+    .filter_map(|t| t.trim().parse::<u64>().ok())
+    // cgroup v1 reports "no limit" as a huge page-rounded number.
+    .filter(|&b| b < 1 << 60)
+    .min();
+    match (address_space, cgroup) {
+        (Some(a), Some(c)) => Some(a.min(c)),
+        (a, c) => a.or(c),
+    }
 }
 
 /// `1.50 GiB (1610612736 bytes)`.
@@ -225,6 +271,14 @@ pub fn film_bytes(width: u32, height: u32, aovs: bool) -> u64 {
         0
     };
     n.saturating_mul(sums + out + aov)
+}
+
+/// Estimated bytes of a checkpoint of a `width × height` film (its serialised sums and batch
+/// sums, held while it is written or read).
+pub fn checkpoint_bytes(width: u32, height: u32) -> u64 {
+    let n = width as u64 * height as u64;
+    let sums = std::mem::size_of::<crate::film::PixelSum>() as u64 + 8 * 12;
+    n.saturating_mul(sums).saturating_add(4096)
 }
 
 #[cfg(test)]

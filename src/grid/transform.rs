@@ -52,6 +52,23 @@ impl Transform {
                 "grid transform is singular (determinant {det:e})"
             )));
         }
+        // Far from the origin, f64 world positions are spaced by ulp(|t|): once that is a sizeable
+        // part of a voxel, neighbouring voxels land on the same world position and the grid's
+        // extent collapses (a grid translated by 1e17). Refuse below 1/1000 of a voxel.
+        let t = index_to_world.translation.abs().max_element();
+        let voxel = m
+            .x_axis
+            .length()
+            .min(m.y_axis.length())
+            .min(m.z_axis.length());
+        let spacing = t * f64::EPSILON;
+        if spacing > 1e-3 * voxel {
+            return Err(Error::Invalid(format!(
+                "grid transform translates by {t:e} with voxels of {voxel:e}: world positions \
+                 there are {spacing:e} apart, too coarse to tell voxels apart (move the grid \
+                 and the scene closer to the origin)"
+            )));
+        }
         let world_to_index = index_to_world.inverse();
         if !affine_is_finite(&world_to_index) {
             return Err(Error::Invalid(

@@ -281,6 +281,25 @@ impl EnvMap {
 }
 
 /// `(width, height, texels)` of an EXR file's R, G, B channels (or Y as grey), top row first.
+/// Bytes held while loading and after loading the map in `path` (texels in f64, the sampling
+/// distribution, the decoded EXR channels and the decoder's buffers), from the EXR header alone.
+pub fn estimated_bytes(path: &Path) -> Result<u64> {
+    crate::input::regular_len(path)?;
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| Error::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let pixels: u64 = meta
+        .headers
+        .iter()
+        .map(|h| h.layer_size.area() as u64)
+        .fold(0, u64::saturating_add);
+    Ok(pixels.saturating_mul(ENV_BYTES_PER_PIXEL))
+}
+
+/// See [`estimated_bytes`].
+pub const ENV_BYTES_PER_PIXEL: u64 = 96;
+
 pub fn read_rgb_exr(path: &Path) -> Result<(usize, usize, Vec<Rgb>)> {
     let img = crate::film::read_exr(path)?;
     let n = img.width * img.height;

@@ -16,6 +16,7 @@ mod point;
 mod spot;
 
 pub use directional::Directional;
+pub use env_map::estimated_bytes as env_map_bytes;
 pub use environment::Environment;
 pub use point::Point;
 pub use spot::Spot;

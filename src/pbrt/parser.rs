@@ -342,9 +342,8 @@ impl Parser {
         }
         let path = self.resolve(loc, file);
         let left = MAX_TEXT_BYTES.saturating_sub(self.text_bytes);
-        let text = crate::input::read_regular_text(&path, left).map_err(|e| {
-            loc.error(format!("Include \"{file}\": cannot read it: {e}"))
-        })?;
+        let text = crate::input::read_regular_text(&path, left)
+            .map_err(|e| loc.error(format!("Include \"{file}\": cannot read it: {e}")))?;
         self.parse_text(&text, &path, depth + 1)
     }
 

@@ -39,8 +39,9 @@ pub struct RenderOptions {
     pub progress: bool,
     /// Set from outside (Ctrl-C) to stop within one tile; the pass it cuts is discarded.
     pub stop: Option<Arc<AtomicBool>>,
-    /// Stop once the estimated relative RMSE of the image ([`Film::error_summary`]) is at most
-    /// this (checked after every pass from 2·BATCHES spp on); `spp` and `time_limit` still bound it.
+    /// Stop once the estimated relative RMSE over the pixels that see something
+    /// ([`target_estimate`]) is at most this (checked after every pass from 2·BATCHES spp on);
+    /// `spp` and `time_limit` still bound it.
     pub target_error: Option<f64>,
     /// Write the accumulated state here every `checkpoint_interval` seconds (at pass boundaries)
     /// and when the render ends early.
@@ -231,6 +232,18 @@ fn still_needed(est: f64, target: f64, count: f64) -> f64 {
     (count * (est / target).powi(2) - count).max(0.0)
 }
 
+/// The estimate `target_error` is judged by: the relative RMSE over the pixels that see a medium
+/// or a surface (background pixels have no error and would dilute it), or over the whole image
+/// when no pixel sees anything.
+pub fn target_estimate(film: &Film) -> f64 {
+    let e = film.error_summary();
+    if e.medium_pixels > 0 {
+        e.rel_rmse_medium
+    } else {
+        e.rel_rmse
+    }
+}
+
 /// Render `scene` under `opts`.
 pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput> {
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -388,7 +401,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             );
             if let Some(target) = opts.target_error {
                 if done as usize >= 2 * crate::film::BATCHES {
-                    let est = film.error_summary().rel_rmse;
+                    let est = target_estimate(&film);
                     // Predict the passes, and so the time, still needed to reach the target.
                     let eta = still_needed(est, target, done as f64) * secs / done as f64;
                     msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
@@ -404,7 +417,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         let budget = total as u64 * pixels;
         // The estimate after the last pass (adaptive passes with a target).
         let mut est = match opts.target_error {
-            Some(_) if opts.adaptive => film.error_summary().rel_rmse,
+            Some(_) if opts.adaptive => target_estimate(&film),
             _ => f64::NAN,
         };
         while opts.adaptive
@@ -447,7 +460,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             let since = (taken - taken0) as f64;
             let mut msg = format!("{:.2} Msamples/s (adaptive)", since / secs / 1e6);
             if let Some(target) = opts.target_error {
-                est = film.error_summary().rel_rmse;
+                est = target_estimate(&film);
                 let eta = still_needed(est, target, taken as f64) * secs / since.max(1.0);
                 msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
                 if est <= target {
@@ -469,9 +482,9 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     if let Some(e) = checkpoint_error {
         return Err(e);
     }
-    if interrupted || reached_target {
-        save(&film, done, &cost)?;
-    }
+    // Stopped, on target or complete: the checkpoint holds the final state (a complete one
+    // lets the render be continued to more samples).
+    save(&film, done, &cost)?;
     Ok(RenderOutput {
         film,
         spp: done,

@@ -99,6 +99,8 @@ pub struct LoadReport {
     /// The budget's limit and the bytes committed to it (grids and the film).
     pub budget_limit: u64,
     pub budget_used: u64,
+    /// Things that render but are probably not what was meant (an emission grid that is empty).
+    pub warnings: Vec<String>,
 }
 
 /// Load one grid source with a value requirement (`sanitize` replaces violations), the use it
@@ -532,10 +534,21 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             } => {
                 let map = match map {
                     None => None,
-                    Some(p) => Some(
-                        EnvMap::load(&resolve(file, p), *mapping)
-                            .map_err(|e| scene_err(format!("light[{i}].map"), e.to_string()))?,
-                    ),
+                    Some(p) => {
+                        let path = resolve(file, p);
+                        let key = format!("light[{i}].map");
+                        // Counted against the budget from its header, before decoding.
+                        let bytes = crate::light::env_map_bytes(&path)
+                            .map_err(|e| scene_err(key.clone(), e.to_string()))?;
+                        budget
+                            .check(&format!("the environment map {}", path.display()), bytes)
+                            .map_err(|e| scene_err(key.clone(), e.to_string()))?;
+                        budget.commit(bytes);
+                        Some(
+                            EnvMap::load(&path, *mapping)
+                                .map_err(|e| scene_err(key, e.to_string()))?,
+                        )
+                    }
                 };
                 Light::Environment(Environment {
                     radiance: Rgb::from(*radiance),
@@ -581,10 +594,50 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scene".into())
     });
+    let mut warnings = Vec::new();
+    for (i, m) in media.iter().enumerate() {
+        let Medium::Grid(g) = m else { continue };
+        // The largest value that emits, and the bound it must exceed.
+        let (key, grid, hot, above) = match &g.emission {
+            GridEmission::Grid { grid, .. } => ("emission.grid", grid, grid.value_range().1, 0.0),
+            GridEmission::Blackbody {
+                grid,
+                offset,
+                temperature_scale,
+                cutoff,
+                ..
+            } => {
+                let (lo, hi) = grid.value_range();
+                let t = ((lo as f64 - offset) * temperature_scale)
+                    .max((hi as f64 - offset) * temperature_scale);
+                (
+                    "emission.temperature",
+                    grid,
+                    t as f32,
+                    cutoff.max(0.0) as f32,
+                )
+            }
+            _ => continue,
+        };
+        if grid.index_bbox().is_none() || hot.is_nan() || hot <= above {
+            warnings.push(format!(
+                "{}: key `medium[{i}].{key}`: grid `{}` has no value that emits (none above \
+                 {above}{}): this medium emits nothing",
+                file.display(),
+                grid.name(),
+                if matches!(g.emission, GridEmission::Blackbody { .. }) {
+                    " K after offset and temperature_scale"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
     let report = LoadReport {
         grids: reports,
         budget_limit: budget.limit(),
         budget_used: budget.used(),
+        warnings,
     };
     let scene = Scene {
         name,

@@ -64,10 +64,7 @@ pub fn load(path: &Path) -> Result<TransferFunction> {
     if len > MAX_BYTES {
         return Err(Error::format(
             path,
-            format!(
-                "{} bytes is more than a transfer function needs",
-                len
-            ),
+            format!("{} bytes is more than a transfer function needs", len),
         ));
     }
     let text = crate::input::read_regular_text(path, MAX_BYTES)?;

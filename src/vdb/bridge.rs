@@ -34,6 +34,29 @@ fn scalar(v: &Value, c: Component) -> f32 {
     }
 }
 
+/// Index coordinates brume's grid addresses: |i| below this (lookups beyond read the
+/// background). OpenVDB allows the full 32-bit range; content beyond this is refused.
+pub const INDEX_LIMIT: i64 = 1_000_000_000;
+
+/// Refuse a leaf or tile of `edge` voxels at `origin` that reaches |i| ≥ [`INDEX_LIMIT`].
+fn check_reach(g: &VdbGrid, path: &Path, what: &str, origin: IVec3, edge: u32) -> Result<()> {
+    let lo = origin.as_i64vec3();
+    let hi = lo + i64::from(edge) - 1;
+    if lo.min_element() > -INDEX_LIMIT && hi.max_element() < INDEX_LIMIT {
+        return Ok(());
+    }
+    Err(Error::format(
+        path,
+        format!(
+            "grid '{}': a {what} at index {:?} (edge {edge}) lies beyond the index range brume \
+             addresses (|i| < {INDEX_LIMIT}); move the content closer to the index origin (and \
+             the transform's translation with it)",
+            g.name,
+            origin.to_array()
+        ),
+    ))
+}
+
 /// Bytes per value of the decoded OpenVDB tree.
 fn elem_bytes(t: ValueType) -> u64 {
     match t {
@@ -85,18 +108,24 @@ pub fn to_grid_checked(
     for t in g.tiles() {
         slots += 1;
         if scalar(&t.value, component).to_bits() != raw_background.to_bits() {
+            check_reach(g, path, "tile", t.origin, t.edge)?;
             match t.edge {
                 8 => consts += 1,
                 e => tiles = tiles.saturating_add((e as u64 / 128).max(1).pow(3)),
             }
         }
     }
-    let tree = leaves.saturating_mul(512 * elem) + slots.saturating_mul(elem);
+    // The decoded tree as the reader counted it (internal nodes included), or its values
+    // alone, whichever is more.
+    let tree = (leaves.saturating_mul(512 * elem) + slots.saturating_mul(elem)).max(g.tree_bytes());
     let estimate = tree
         .saturating_add(leaves.saturating_mul(BUILDER_LEAF_BYTES))
         .saturating_add((tiles + consts).saturating_mul(2 * BRICK_OVERHEAD_BYTES))
         .saturating_add(grid_bytes(leaves, consts + tiles, storage));
     budget.check(&format!("grid '{}' ({})", g.name, path.display()), estimate)?;
+    for leaf in g.leaves() {
+        check_reach(g, path, "leaf", leaf.origin, 8)?;
+    }
     let mut b = GridBuilder::new(&g.name, background, transform);
     for t in g.tiles() {
         // Tiles that hold the background change no value: keep the grid's bounds tight (and

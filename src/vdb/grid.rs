@@ -100,6 +100,11 @@ impl VdbGrid {
         with_tree!(&self.tree, t => t.active_voxel_count())
     }
 
+    /// Bytes the decoded tree holds (internal nodes and leaves), as the reader budgets them.
+    pub fn tree_bytes(&self) -> u64 {
+        with_tree!(&self.tree, t => t.decoded_bytes(0))
+    }
+
     /// Number of leaf nodes.
     pub fn leaf_count(&self) -> usize {
         with_tree!(&self.tree, t => t.leaves.len())

@@ -206,7 +206,19 @@ impl VdbFile {
         let Some(d) = self.grids.get(i) else {
             return Err(Error::Invalid(format!("grid index {i} out of range")));
         };
-        let data = self.read_range(d.grid_pos, d.end_pos - d.grid_pos)?;
+        // The record is held whole while decoding: check its length before reading it.
+        let record = d.end_pos - d.grid_pos;
+        if record > self.budget {
+            return Err(Error::format(
+                &self.path,
+                format!(
+                    "grid '{}': its record of {record} bytes is more than the memory budget of {} bytes",
+                    d.display_name(),
+                    self.budget
+                ),
+            ));
+        }
+        let data = self.read_range(d.grid_pos, record)?;
         let mut c = Cursor::new(&self.path, &data, d.grid_pos);
         c.set_context(format!("grid '{}'", d.display_name()));
         let flags_at = c.offset();
@@ -257,7 +269,10 @@ impl VdbFile {
                     d.block_pos
                 )));
             }
-            (self.read_tree(&mut c, d, value_type, flags, half)?, None)
+            (
+                self.read_tree(&mut c, d, value_type, flags, half, record)?,
+                None,
+            )
         };
         if half && value_type == ValueType::Float {
             value_type = ValueType::Half;
@@ -285,6 +300,7 @@ impl VdbFile {
         vt: ValueType,
         flags: u32,
         half: bool,
+        record: u64,
     ) -> Result<AnyTree> {
         let kind = match vt {
             ValueType::Bool => LeafKind::Bool,
@@ -295,7 +311,8 @@ impl VdbFile {
             flags,
             half,
             kind,
-            budget: self.budget,
+            // The record is still held while the tree is decoded.
+            budget: self.budget.saturating_sub(record),
         };
         Ok(match vt {
             ValueType::Float | ValueType::Half => AnyTree::F32(passes(c, d, &o)?),

@@ -141,18 +141,51 @@ impl<T: Elem> Tree<T> {
             }
             t.read_internal(c, o, origin, 5)?;
         }
-        let bytes = (t.leaves.len() as u64) * 512 * std::mem::size_of::<T>() as u64;
-        if bytes + (t.n5_values.len() + t.n4_values.len()) as u64 * std::mem::size_of::<T>() as u64
-            > o.budget
-        {
-            return Err(c.err(format!(
-                "{} leaves need more than the memory budget of {} bytes",
-                t.leaves.len(),
-                o.budget
-            )));
-        }
+        t.check_budget(c, o, 0)?;
         t.leaf_values = vec![background; t.leaves.len() * 512];
         Ok(t)
+    }
+
+    /// Bytes the decoded tree holds, with `more` internal-node slots about to be allocated:
+    /// per internal slot its value, its child index (u32) and its value-mask bit; per leaf its
+    /// 512 values, origin and mask.
+    pub fn decoded_bytes(&self, more: usize) -> u64 {
+        let size = std::mem::size_of::<T>() as u64;
+        let slots = (self.n5_values.len() + self.n4_values.len() + more) as u64;
+        slots
+            .saturating_mul(size + 4)
+            .saturating_add(slots / 8)
+            .saturating_add((self.leaves.len() as u64).saturating_mul(512 * size + 80))
+    }
+
+    /// Refuse the tree when [`Self::decoded_bytes`] exceeds `o.budget` (checked before each
+    /// internal node's allocation, so a file of many empty nodes is refused before it is held,
+    /// and once the topology is read, before the leaf values are).
+    fn check_budget(&self, c: &Cursor<'_>, o: &ReadOpts, more: usize) -> Result<()> {
+        let bytes = self.decoded_bytes(more);
+        if bytes <= o.budget {
+            return Ok(());
+        }
+        let nodes = format!(
+            "{} internal nodes of 32³ and {} of 16³",
+            self.n5_values.len() / 32768,
+            self.n4_values.len() / 4096
+        );
+        Err(c.err(if more > 0 {
+            format!(
+                "the tree's {nodes} read so far and one more, with {} leaves, need {bytes} bytes, \
+                 more than the memory budget of {} bytes",
+                self.leaves.len(),
+                o.budget
+            )
+        } else {
+            format!(
+                "the tree's {nodes} and {} leaves need {bytes} bytes, more than the memory \
+                 budget of {} bytes",
+                self.leaves.len(),
+                o.budget
+            )
+        }))
     }
 
     fn root_origin(c: &mut Cursor<'_>, what: &str) -> Result<[i32; 3]> {
@@ -190,6 +223,7 @@ impl<T: Elem> Tree<T> {
                 format!("node at {origin:?} has more children than bytes left"),
             ));
         }
+        self.check_budget(c, o, count)?;
         let values = if log2 == 5 {
             &mut self.n5_values
         } else {

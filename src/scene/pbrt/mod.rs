@@ -135,8 +135,8 @@ pub fn translate(ir: &PbrtScene, file: &Path, lenient: bool) -> Result<PbrtLoade
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into());
-    let output = (!ir.film.filename.is_empty())
-        .then(|| Path::new(&ir.film.filename).with_extension("exr"));
+    let output =
+        (!ir.film.filename.is_empty()).then(|| Path::new(&ir.film.filename).with_extension("exr"));
     let scene = Scene {
         name,
         source: file.to_path_buf(),
