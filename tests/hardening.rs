@@ -728,3 +728,95 @@ fn resuming_keeps_checkpointing_and_a_finished_render_continues_to_more_samples(
     assert_eq!(img.attribute("brume/spp"), Some(&ExrMeta::Int(8)));
     assert_eq!(checkpoint_done(&f_ckpt), 8);
 }
+
+/// The box [0, 1]×[0, 2]×[0, 3] as six bilinear patches with outward normals.
+fn box_patches() -> String {
+    [
+        "0 0 0  0 0 3  0 2 0  0 2 3",
+        "1 0 0  1 2 0  1 0 3  1 2 3",
+        "0 0 0  1 0 0  0 0 3  1 0 3",
+        "0 2 0  0 2 3  1 2 0  1 2 3",
+        "0 0 0  0 2 0  1 0 0  1 2 0",
+        "0 0 3  1 0 3  0 2 3  1 2 3",
+    ]
+    .iter()
+    .map(|p| format!("Shape \"bilinearmesh\" \"point3 P\" [{p}]"))
+    .collect::<Vec<_>>()
+    .join("\n")
+}
+
+fn pbrt_grid_scene(medium: &str, shape: &str) -> String {
+    format!(
+        "Film \"rgb\" \"integer xresolution\" 4 \"integer yresolution\" 4\n\
+         LookAt 0.5 1 -6  0.5 1 1.5  0 1 0\nCamera \"perspective\" \"float fov\" 40\nWorldBegin\n\
+         {medium}\nAttributeBegin\nMediumInterface \"g\" \"\"\nMaterial \"interface\"\n{shape}\nAttributeEnd\n"
+    )
+}
+
+#[test]
+fn pbrt_grid_media_live_inside_their_interface_shape() {
+    let d = tmpdir("pbrtclip");
+    let p = d.join("s.pbrt");
+    let load = |text: String, lenient: bool| {
+        std::fs::write(&p, text).unwrap();
+        brume::scene::Scene::load_pbrt(&p, lenient)
+    };
+    // An rgbgrid padded by a quarter beyond its box shape: clipped to the box, as pbrt-v4 does.
+    let rgb =
+        "MakeNamedMedium \"g\" \"string type\" \"rgbgrid\" \"integer nx\" 2 \"integer ny\" 2 \
+               \"integer nz\" 2 \"point3 p0\" [-0.25 -0.25 -0.25] \"point3 p1\" [1.25 2.25 3.25] \
+               \"rgb sigma_a\" [1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1]";
+    let loaded = load(pbrt_grid_scene(rgb, &box_patches()), false).unwrap();
+    let brume::medium::Medium::RgbGrid(m) = &loaded.scene.media[0] else {
+        panic!("not an rgbgrid")
+    };
+    let sigma = |x: f64, y: f64, z: f64| m.coefficients(glam::DVec3::new(x, y, z)).0.r;
+    assert!(sigma(0.5, 1.0, 1.5) > 0.0);
+    assert!(sigma(0.02, 1.98, 2.98) > 0.0);
+    for outside in [
+        (-0.1, 1.0, 1.5),
+        (0.5, 2.1, 1.5),
+        (0.5, 1.0, 3.1),
+        (1.1, -0.1, 3.2),
+    ] {
+        assert_eq!(sigma(outside.0, outside.1, outside.2), 0.0, "{outside:?}");
+    }
+    // A uniformgrid cannot be clipped (the grid bounds the medium): refused, not rendered wrong;
+    // with --pbrt-lenient a warning.
+    let uni =
+        "MakeNamedMedium \"g\" \"string type\" \"uniformgrid\" \"integer nx\" 2 \"integer ny\" 2 \
+               \"integer nz\" 2 \"point3 p0\" [-0.25 -0.25 -0.25] \"point3 p1\" [1.25 2.25 3.25] \
+               \"float density\" [1 1 1 1 1 1 1 1]";
+    let e = load(pbrt_grid_scene(uni, &box_patches()), false)
+        .err()
+        .expect("a uniformgrid beyond its shape was accepted")
+        .to_string();
+    assert!(
+        e.contains("s.pbrt:") && e.contains("reaches beyond the shape that bounds it"),
+        "{e}"
+    );
+    let loaded = load(pbrt_grid_scene(uni, &box_patches()), true).unwrap();
+    assert!(
+        loaded
+            .warnings
+            .iter()
+            .any(|w| w.contains("reaches beyond the shape")),
+        "{:?}",
+        loaded.warnings
+    );
+    // Inside its shape (a sphere around the box) it is accepted as before.
+    let sphere = "Translate 0.5 1 1.5\nShape \"sphere\" \"float radius\" 2";
+    let inside = uni
+        .replace("-0.25 -0.25 -0.25", "0 0 0")
+        .replace("1.25 2.25 3.25", "1 2 3");
+    load(pbrt_grid_scene(&inside, sphere), false).unwrap();
+    // Beyond a sphere: refused too.
+    let e = load(
+        pbrt_grid_scene(&inside, &sphere.replace("radius\" 2", "radius\" 1.5")),
+        false,
+    )
+    .err()
+    .expect("a grid beyond its sphere was accepted")
+    .to_string();
+    assert!(e.contains("reaches beyond the shape that bounds it"), "{e}");
+}

@@ -16,8 +16,9 @@
 //!   pbrt-v4's `SampledGrid::Lookup` interpolates trilinearly between those sample positions and
 //!   reads 0 outside `[0, n)`, so inside `[p0, p1]` brume's vertex-centred lookup is the same
 //!   function. Residual difference: pbrt clips the medium to `[p0, p1]`, brume's grid also has
-//!   the fading half-cell shell outside it (zero when the boundary samples are zero). The region
-//!   shapes are not used (the grid bounds the medium). Emission: pbrt-v4 stores a constant
+//!   the fading half-cell shell outside it (zero when the boundary samples are zero). The grid
+//!   bounds the medium, so a box `[p0, p1]` reaching beyond the shape that bounds it (which
+//!   pbrt-v4 clips it to) is refused (a warning with `--pbrt-lenient`). Emission: pbrt-v4 stores a constant
 //!   `Lescale` as a 1×1×1 grid — a tent, 1 at the box centre and ½ per axis on its faces — and
 //!   brume reproduces it exactly with a 1×1×1 emission grid; per-voxel `Lescale` maps to an
 //!   emission grid likewise. A temperature grid maps to brume's normalised blackbody with
@@ -27,7 +28,8 @@
 //!   placed like `uniformgrid` (sample `(i, j, k)` at `p0 + (p1 − p0)·((i, j, k) + ½)/n`, zero
 //!   outside the samples, trilinear in between: pbrt's `SampledGrid::Lookup`), and clipped
 //!   exactly to `[p0, p1]` (index box `[−½, n − ½]³`), so unlike `uniformgrid` there is no shell
-//!   outside the box. σ = `scale`·rgb (pbrt's `RGBUnboundedSpectrum` reproduces its RGB); an
+//!   outside the box; a box reaching beyond the one axis-aligned box that bounds it is clipped to
+//!   that box too (pbrt-v4's region), other shapes it reaches beyond are refused. σ = `scale`·rgb (pbrt's `RGBUnboundedSpectrum` reproduces its RGB); an
 //!   absent `sigma_a` or `sigma_s` is the constant 1·`scale` inside the box, as in pbrt-v4.
 //!   `Le` is an `RGBIlluminantSpectrum` that pbrt-v4 does *not* divide by its photometric
 //!   value (unlike `homogeneous`/`uniformgrid`), so its `cie1931` sensor records
@@ -239,6 +241,71 @@ pub fn grid_transform(
     Transform::from_affine(m).map_err(|e| located(loc, e.to_string()))
 }
 
+/// Where a grid medium's box `[p0, p1]` (medium space) stands against the shapes that bound it.
+enum Reach {
+    /// Inside one of them (or bounded by none): pbrt-v4's medium is the whole box.
+    Inside,
+    /// Beyond them, with a world box that bounds it (pbrt-v4 clips the box to the shape).
+    Beyond(Option<Aabb>),
+}
+
+/// Whether the box `[p0, p1]` under `medium_to_world` lies inside one of `regions` (all eight
+/// corners inside a convex region put the whole box inside it).
+fn reach(dims: &GridDims, medium_to_world: &DMat4, regions: &[Shape]) -> Reach {
+    if regions.is_empty() {
+        return Reach::Inside;
+    }
+    let m = DAffine3::from_mat4(*medium_to_world);
+    let corners: Vec<Vec3> = (0..8)
+        .map(|i| {
+            let pick = |bit: usize, a: f64, b: f64| if i >> bit & 1 == 0 { a } else { b };
+            m.transform_point3(Vec3::new(
+                pick(0, dims.p0.x, dims.p1.x),
+                pick(1, dims.p0.y, dims.p1.y),
+                pick(2, dims.p0.z, dims.p1.z),
+            ))
+        })
+        .collect();
+    let inside = |r: &Shape, p: Vec3| match r {
+        Shape::Everywhere => true,
+        // A relative tolerance: a box that touches its shape is inside it.
+        Shape::Cuboid(c) => {
+            let tol = 1e-9 * (c.aabb.max - c.aabb.min).max_element().max(1e-300);
+            p.cmpge(c.aabb.min - tol).all() && p.cmple(c.aabb.max + tol).all()
+        }
+        Shape::Sphere(s) => (p - s.center).length() <= s.radius * (1.0 + 1e-9),
+    };
+    if regions
+        .iter()
+        .any(|r| corners.iter().all(|&p| inside(r, p)))
+    {
+        return Reach::Inside;
+    }
+    match regions {
+        [Shape::Cuboid(c)] => Reach::Beyond(Some(c.aabb)),
+        _ => Reach::Beyond(None),
+    }
+}
+
+/// A medium-to-world map without rotation or shear (so a world box is a box in index space).
+fn axis_aligned(m: &DMat4) -> bool {
+    let a = DAffine3::from_mat4(*m).matrix3;
+    a.x_axis.y == 0.0
+        && a.x_axis.z == 0.0
+        && a.y_axis.x == 0.0
+        && a.y_axis.z == 0.0
+        && a.z_axis.x == 0.0
+        && a.z_axis.y == 0.0
+}
+
+fn beyond_message(name: &str) -> String {
+    format!(
+        "medium \"{name}\": its grid box p0/p1 reaches beyond the shape that bounds it \
+         (MediumInterface); pbrt-v4 clips the medium to that shape, which brume can do only for \
+         an rgbgrid in one axis-aligned box: make p0/p1 fit inside the shape"
+    )
+}
+
 fn dense(name: &str, n: [usize; 3], data: &[f32], t: Transform, loc: &str) -> Result<Arc<Grid>> {
     Grid::from_dense(name, n, data, t, 0.0)
         .map(Arc::new)
@@ -310,7 +377,9 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
             temperature_offset,
             temperature_scale,
         } => {
-            regions(ir, name)?;
+            if let Reach::Beyond(_) = reach(dims, &m.medium_to_world, &regions(ir, name)?) {
+                issues.unsupported(loc, beyond_message(name))?;
+            }
             let n = [dims.nx, dims.ny, dims.nz];
             let t = grid_transform(dims, n, &m.medium_to_world, loc)?;
             let grid = dense(name, n, density, t, loc)?;
@@ -361,7 +430,7 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
             scale,
             g,
         } => {
-            regions(ir, name)?;
+            let reach = reach(dims, &m.medium_to_world, &regions(ir, name)?);
             let n = [dims.nx, dims.ny, dims.nz];
             let t = grid_transform(dims, n, &m.medium_to_world, loc)?;
             let channel_grids = |v: &[[f32; 3]], what: &str| -> Result<[Arc<Grid>; 3]> {
@@ -389,11 +458,29 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
                 }),
                 _ => None,
             };
-            let clip = ClipBox {
+            let mut clip = ClipBox {
                 transform: t,
                 lo: Vec3::splat(-0.5),
                 hi: Vec3::new(n[0] as f64, n[1] as f64, n[2] as f64) - 0.5,
             };
+            match reach {
+                Reach::Inside => {}
+                // One axis-aligned box, no rotation: the box is a box in index space too, so
+                // the clip is [p0, p1] ∩ the shape, exactly as pbrt-v4 has it.
+                Reach::Beyond(Some(b)) if axis_aligned(&m.medium_to_world) => {
+                    let a = t.world_to_index_point(b.min);
+                    let c = t.world_to_index_point(b.max);
+                    clip.lo = clip.lo.max(a.min(c));
+                    clip.hi = clip.hi.min(a.max(c));
+                    if !clip.lo.cmplt(clip.hi).all() {
+                        issues.unsupported(
+                            loc,
+                            format!("medium \"{name}\": its grid box p0/p1 does not meet the shape that bounds it"),
+                        )?;
+                    }
+                }
+                Reach::Beyond(_) => issues.unsupported(loc, beyond_message(name))?,
+            }
             let medium = RgbGridMedium::new(
                 channels(sigma_a, "sigma_a")?,
                 channels(sigma_s, "sigma_s")?,

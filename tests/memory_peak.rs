@@ -1,0 +1,292 @@
+//! Peak memory against `--max-memory` (issue 17): for each input that used to allocate far beyond
+//! the budget, a child `brume render` under the budget reports its peak resident set (`VmHWM`,
+//! printed when `BRUME_PEAK_RSS` is set), which must stay within the budget plus [`SLACK`] — the
+//! binary, thread stacks and allocator overhead, which no budget can count. Every child is
+//! killed after a bound, so a hang fails instead of stalling the suite.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// What the process holds beyond the budget: code, stacks, the allocator's slack.
+const SLACK: u64 = 48 << 20;
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("brume-peak-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `brume ARGS` in `dir` (through `sh -c` with `prefix` when given, e.g. a `ulimit`), with its
+/// peak RSS in bytes; killed after 120 s.
+fn run(dir: &Path, prefix: Option<&str>, args: &[&str]) -> (Output, u64) {
+    let exe = env!("CARGO_BIN_EXE_brume");
+    let mut cmd = match prefix {
+        Some(p) => {
+            let mut c = Command::new("sh");
+            c.arg("-c")
+                .arg(format!("{p}; exec \"$0\" \"$@\""))
+                .arg(exe)
+                .args(args);
+            c
+        }
+        None => {
+            let mut c = Command::new(exe);
+            c.args(args);
+            c
+        }
+    };
+    let mut child = cmd
+        .current_dir(dir)
+        .env("BRUME_PEAK_RSS", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!(
+                "brume {}: still running after 120 s (killed)",
+                args.join(" ")
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let kib: u64 = err
+        .lines()
+        .find_map(|l| l.strip_prefix("peak RSS: "))
+        .and_then(|v| v.trim_end_matches(" kB").trim().parse().ok())
+        .unwrap_or_else(|| panic!("no peak RSS in: {err}"));
+    (out, kib * 1024)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn within(case: &str, peak: u64, budget: u64) {
+    eprintln!(
+        "{case}: peak RSS {:.1} MiB, budget {:.1} MiB (+ {} MiB slack)",
+        peak as f64 / 1048576.0,
+        budget as f64 / 1048576.0,
+        SLACK >> 20
+    );
+    assert!(
+        peak <= budget + SLACK,
+        "{case}: peak RSS {peak} bytes > budget {budget} + {SLACK}"
+    );
+}
+
+fn refused(o: &Output, needle: &str) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains(needle) && !e.contains("panicked"), "{e}");
+}
+
+const CAMERA: &str = "[render]\nspp = 1\n[camera]\ntype = \"perspective\"\nposition = [0, 0, 4]\n\
+                      look_at = [0, 0, 0]\nfov = 40\n[film]\nresolution = [4, 4]\n";
+
+fn vdb_scene() -> String {
+    format!(
+        "{CAMERA}[grids.g]\ntype = \"vdb\"\nfile = \"g.vdb\"\n\
+         [[medium]]\ntype = \"grid\"\ndensity = \"g\"\nsigma_a = 1\nsigma_s = 0\n"
+    )
+}
+
+/// A `.vdb` file with one float grid `g` of `nodes` empty 32³ internal nodes (each: origin, two
+/// 4096-byte masks, one metadata byte, no values); its record claims `claim` bytes when given
+/// (past the data: the rest of the file is a hole).
+fn vdb_of_empty_nodes(nodes: usize, claim: Option<u64>) -> Vec<u8> {
+    let mut b = Vec::new();
+    b.extend([0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0]);
+    b.extend(224u32.to_le_bytes());
+    b.extend(10u32.to_le_bytes());
+    b.extend(0u32.to_le_bytes());
+    b.push(1);
+    b.extend([b'0'; 36]);
+    let string = |b: &mut Vec<u8>, s: &[u8]| {
+        b.extend((s.len() as u32).to_le_bytes());
+        b.extend(s);
+    };
+    b.extend(0u32.to_le_bytes());
+    b.extend(1i32.to_le_bytes());
+    string(&mut b, b"g");
+    string(&mut b, b"Tree_float_5_4_3");
+    string(&mut b, b"");
+    let mut r = Vec::new();
+    r.extend(2u32.to_le_bytes()); // ACTIVE_MASK: a node stores its active values only
+    r.extend(0u32.to_le_bytes());
+    string(&mut r, b"UniformScaleMap");
+    for v in [
+        1.0f64, 1., 1., 1., 1., 1., 1., 1., 1., 1., 1., 1., 0.5, 0.5, 0.5,
+    ] {
+        r.extend(v.to_le_bytes());
+    }
+    r.extend(1i32.to_le_bytes());
+    r.extend(0f32.to_le_bytes());
+    r.extend(0u32.to_le_bytes());
+    r.extend((nodes as u32).to_le_bytes());
+    for i in 0..nodes {
+        for o in [(i as i32) * 4096, 0, 0] {
+            r.extend(o.to_le_bytes());
+        }
+        r.extend(std::iter::repeat_n(0u8, 2 * 4096 + 1));
+    }
+    let grid_pos = (b.len() + 24) as u64;
+    let block = grid_pos + r.len() as u64;
+    for p in [grid_pos, block, claim.unwrap_or(block)] {
+        b.extend(p.to_le_bytes());
+    }
+    b.extend(r);
+    b
+}
+
+#[test]
+fn vdb_record_claiming_gigabytes_is_refused_before_it_is_read() {
+    let d = tmpdir("record");
+    std::fs::write(d.join("s.toml"), vdb_scene()).unwrap();
+    // A sparse file: 8 KiB of data, 4 GiB long.
+    let f = std::fs::File::create(d.join("g.vdb")).unwrap();
+    let claim = 4u64 << 30;
+    std::io::Write::write_all(&mut &f, &vdb_of_empty_nodes(1, Some(claim))).unwrap();
+    f.set_len(claim + 16).unwrap();
+    drop(f);
+    let (o, peak) = run(
+        &d,
+        None,
+        &["render", "s.toml", "--max-memory", "64M", "-o", "o.exr"],
+    );
+    refused(&o, "is more than the memory budget");
+    within(
+        "VDB record claiming 4 GiB, --max-memory 64M",
+        peak,
+        64 << 20,
+    );
+}
+
+#[test]
+fn vdb_of_empty_internal_nodes_is_refused_before_they_are_held() {
+    let d = tmpdir("nodes");
+    std::fs::write(d.join("s.toml"), vdb_scene()).unwrap();
+    // 3000 empty nodes: 25 MB of file, 3000 × 32768 slots (768 MiB with their child indices).
+    std::fs::write(d.join("g.vdb"), vdb_of_empty_nodes(3000, None)).unwrap();
+    let (o, peak) = run(
+        &d,
+        None,
+        &["render", "s.toml", "--max-memory", "32M", "-o", "o.exr"],
+    );
+    refused(&o, "internal nodes of 32³");
+    within("25 MB of empty VDB nodes, --max-memory 32M", peak, 32 << 20);
+}
+
+/// A pbrt scene with an n³ `uniformgrid` of two-character numbers.
+fn pbrt_scene(n: usize) -> String {
+    let values: Vec<&str> = (0..n * n * n).map(|i| ["1", "2"][i % 2]).collect();
+    format!(
+        "Film \"rgb\" \"integer xresolution\" 4 \"integer yresolution\" 4\n\
+         Camera \"perspective\" \"float fov\" 40\nWorldBegin\n\
+         MakeNamedMedium \"g\" \"string type\" \"uniformgrid\" \"integer nx\" {n} \"integer ny\" {n} \
+         \"integer nz\" {n} \"float density\" [{}]\n\
+         AttributeBegin\nMediumInterface \"g\" \"\"\nShape \"sphere\" \"float radius\" 10\nAttributeEnd\n",
+        values.join(" ")
+    )
+}
+
+#[test]
+fn pbrt_text_is_budgeted_for_what_parsing_holds() {
+    let d = tmpdir("pbrt");
+    // 100³ samples: 2 MB of text.
+    std::fs::write(d.join("s.pbrt"), pbrt_scene(100)).unwrap();
+    let args = |b: &'static str| {
+        [
+            "render",
+            "s.pbrt",
+            "--spp",
+            "1",
+            "--max-memory",
+            b,
+            "-o",
+            "o.exr",
+        ]
+    };
+    let (o, peak) = run(&d, None, &args("64M"));
+    refused(&o, "the scene text");
+    within(
+        "2 MB of pbrt text, --max-memory 64M (refused)",
+        peak,
+        64 << 20,
+    );
+    let (o, peak) = run(&d, None, &args("200M"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    within(
+        "2 MB of pbrt text, --max-memory 200M (rendered)",
+        peak,
+        200 << 20,
+    );
+}
+
+#[test]
+fn environment_maps_are_budgeted_before_decoding() {
+    let d = tmpdir("env");
+    let (w, h) = (1024usize, 512usize);
+    let map = brume::film::ExrImage {
+        width: w,
+        height: h,
+        channels: ["R", "G", "B"]
+            .iter()
+            .map(|c| (c.to_string(), vec![0.25f32; w * h]))
+            .collect(),
+        attributes: Vec::new(),
+    };
+    brume::film::write_exr(&map, &d.join("sky.exr")).unwrap();
+    let scene = format!(
+        "{}[integrator]\ntype = \"path\"\n[[light]]\ntype = \"environment\"\nmap = \"sky.exr\"\n",
+        CAMERA
+    );
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let args = |b: &'static str| ["render", "s.toml", "--max-memory", b, "-o", "o.exr"];
+    // 512 Ki texels: an estimated 48 MiB.
+    let (o, peak) = run(&d, None, &args("32M"));
+    refused(&o, "the environment map");
+    within(
+        "1024×512 environment map, --max-memory 32M (refused)",
+        peak,
+        32 << 20,
+    );
+    let (o, peak) = run(&d, None, &args("96M"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    within(
+        "1024×512 environment map, --max-memory 96M (rendered)",
+        peak,
+        96 << 20,
+    );
+}
+
+#[test]
+fn default_budget_follows_the_address_space_limit() {
+    let d = tmpdir("ulimit");
+    // A 2000×2000 film (about 0.8 GiB of sums and output buffers) fits most machines' RAM but
+    // not three quarters of a 1 GiB address space: refused with the limit named, not aborted.
+    let scene = format!(
+        "{}[[medium]]\ntype = \"homogeneous\"\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 1 }}\nsigma_a = 1\nsigma_s = 0\n",
+        CAMERA.replace("[4, 4]", "[2000, 2000]")
+    );
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let (o, peak) = run(
+        &d,
+        Some("ulimit -v 1048576"),
+        &["render", "s.toml", "-o", "o.exr"],
+    );
+    refused(&o, "the process's memory limit");
+    within(
+        "2000×2000 film under ulimit -v 1 GiB (refused)",
+        peak,
+        768 << 20,
+    );
+}
