@@ -770,7 +770,7 @@ fn pbrt_grid_media_live_inside_their_interface_shape() {
     let brume::medium::Medium::RgbGrid(m) = &loaded.scene.media[0] else {
         panic!("not an rgbgrid")
     };
-    let sigma = |x: f64, y: f64, z: f64| m.coefficients(glam::DVec3::new(x, y, z)).0.r;
+    let sigma = |x: f64, y: f64, z: f64| m.coefficients(glam::DVec3::new(x, y, z)).0.x;
     assert!(sigma(0.5, 1.0, 1.5) > 0.0);
     assert!(sigma(0.02, 1.98, 2.98) > 0.0);
     for outside in [

@@ -9,7 +9,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// What the process holds beyond the budget: code, stacks, the allocator's slack.
-const SLACK: u64 = 48 << 20;
+const SLACK: u64 = 16 << 20;
 
 fn tmpdir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("brume-peak-{}-{name}", std::process::id()));
