@@ -97,8 +97,15 @@ fn time_limit_stops_at_a_pass_boundary_and_records_the_spp_reached() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(out.stdout.is_empty(), "--quiet prints nothing");
+    // The limit is checked per tile (issue 17): it runs out inside the first pass, which is
+    // discarded, so the image is written with 0 spp and a warning says so.
     let img = read_exr(&exr).unwrap();
-    assert_eq!(img.attribute("brume/spp"), Some(&ExrMeta::Int(1)));
+    assert_eq!(img.attribute("brume/spp"), Some(&ExrMeta::Int(0)));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("the image has no samples"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
