@@ -595,9 +595,10 @@ fn grid_translated_too_far_to_tell_voxels_apart_is_refused() {
     let (name, fields) = map(1e17);
     std::fs::write(&p, vdb_with_root_tile([0, 0, 0], (name, &fields))).unwrap();
     let e = brume::vdb::load_grid(&p, "g", brume::grid::Storage::F32)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
         .err()
-        .expect("a grid translated by 1e17 was accepted")
-        .to_string();
+        .unwrap_or_else(|| panic!("a grid translated by 1e17 was accepted"));
     assert!(e.contains("too coarse to tell voxels apart"), "{e}");
 }
 
@@ -788,9 +789,10 @@ fn pbrt_grid_media_live_inside_their_interface_shape() {
                \"integer nz\" 2 \"point3 p0\" [-0.25 -0.25 -0.25] \"point3 p1\" [1.25 2.25 3.25] \
                \"float density\" [1 1 1 1 1 1 1 1]";
     let e = load(pbrt_grid_scene(uni, &box_patches()), false)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
         .err()
-        .expect("a uniformgrid beyond its shape was accepted")
-        .to_string();
+        .unwrap_or_else(|| panic!("a uniformgrid beyond its shape was accepted"));
     assert!(
         e.contains("s.pbrt:") && e.contains("reaches beyond the shape that bounds it"),
         "{e}"
@@ -815,8 +817,9 @@ fn pbrt_grid_media_live_inside_their_interface_shape() {
         pbrt_grid_scene(&inside, &sphere.replace("radius\" 2", "radius\" 1.5")),
         false,
     )
+    .map(|_| ())
+    .map_err(|e| e.to_string())
     .err()
-    .expect("a grid beyond its sphere was accepted")
-    .to_string();
+    .unwrap_or_else(|| panic!("a grid beyond its sphere was accepted"));
     assert!(e.contains("reaches beyond the shape that bounds it"), "{e}");
 }

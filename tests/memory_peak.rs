@@ -136,7 +136,7 @@ fn vdb_of_empty_nodes(nodes: usize, claim: Option<u64>) -> Vec<u8> {
         for o in [(i as i32) * 4096, 0, 0] {
             r.extend(o.to_le_bytes());
         }
-        r.extend(std::iter::repeat_n(0u8, 2 * 4096 + 1));
+        r.resize(r.len() + 2 * 4096 + 1, 0);
     }
     let grid_pos = (b.len() + 24) as u64;
     let block = grid_pos + r.len() as u64;

@@ -85,7 +85,8 @@ impl BlackbodyTable {
         let x = t / self.step;
         // Compare in f64 before any cast: a huge (or infinite) temperature saturates the cast.
         let last = self.values.len().saturating_sub(1);
-        if !(x < last as f64) {
+        // (NaN is not below it either.)
+        if x.partial_cmp(&(last as f64)) != Some(std::cmp::Ordering::Less) {
             return *self.values.last().unwrap_or(&Rgb::ZERO);
         }
         let i = x as usize;

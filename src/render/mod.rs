@@ -21,6 +21,9 @@ use std::time::Instant;
 /// cores available).
 pub const MAX_THREADS: usize = 256;
 
+/// One tile's samples (with their medium lookups), tagged by the tile's index.
+type TileSamples = (u32, Vec<(SampleValue, u64)>);
+
 /// Edge length of a square tile, pixels.
 pub const TILE: u32 = 8;
 
@@ -177,7 +180,7 @@ fn run_pass(
     let tiles_x = w.div_ceil(TILE);
     let tiles_y = h.div_ceil(TILE);
     let current: &Film = film;
-    let results: Option<Vec<(u32, Vec<(SampleValue, u64)>)>> = (0..tiles_x * tiles_y)
+    let results: Option<Vec<TileSamples>> = (0..tiles_x * tiles_y)
         .into_par_iter()
         .map(|t| {
             if cut() {
