@@ -749,3 +749,44 @@ fn join(v: &[u32]) -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::Profile;
+
+    #[test]
+    fn the_report_names_the_command_line_that_made_it() {
+        let mut opts = BenchOptions {
+            scenes: DEFAULT_SCENES
+                .iter()
+                .map(|s| Path::new("scenes").join(s))
+                .collect(),
+            out_dir: PathBuf::from("bench-out"),
+            report: PathBuf::from("docs/benchmarks.md"),
+            profile: Profile::full(),
+            threads: None,
+            skip_peers: false,
+            scaling: true,
+            child_exe: None,
+            compare: None,
+            verbose: false,
+        };
+        assert_eq!(
+            command_line(&opts, &DEFAULT_SCENES),
+            "cargo run --release -- bench --out bench-out --report docs/benchmarks.md"
+        );
+        opts.scenes = vec![PathBuf::from("scenes/fog.toml")];
+        opts.profile = Profile::quick();
+        opts.skip_peers = true;
+        opts.scaling = false;
+        opts.threads = Some(2);
+        opts.out_dir = PathBuf::from("o");
+        opts.report = PathBuf::from("o/r.md");
+        assert_eq!(
+            command_line(&opts, &["fog.toml"]),
+            "cargo run --release -- bench scenes/fog.toml --quick --skip-peers --skip-scaling \
+             --threads 2 --out o --report o/r.md"
+        );
+    }
+}
