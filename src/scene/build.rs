@@ -99,6 +99,8 @@ pub struct LoadReport {
     /// The budget's limit and the bytes committed to it (grids and the film).
     pub budget_limit: u64,
     pub budget_used: u64,
+    /// Things that render but are probably not what was meant (an emission grid that is empty).
+    pub warnings: Vec<String>,
 }
 
 /// Load one grid source with a value requirement (`sanitize` replaces violations), the use it
@@ -242,7 +244,7 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
 
 /// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_regular_text(path, super::MAX_SCENE_BYTES)?;
     load_str_with(&text, path, opts)
 }
 
@@ -255,7 +257,25 @@ pub fn load_str_with(text: &str, path: &Path, opts: &LoadOptions) -> Result<(Sce
         key: p.key,
         message: p.message,
     })?;
-    build_with(desc, path, opts)
+    build_with(desc, path, opts).map_err(|e| with_line(e, text))
+}
+
+/// A build error on a scene key gets the key's line in `text` (build errors know the key only).
+pub fn with_line(e: Error, text: &str) -> Error {
+    match e {
+        Error::Scene {
+            file,
+            line: None,
+            key,
+            message,
+        } => Error::Scene {
+            line: super::line_of_key(text, &key),
+            file,
+            key,
+            message,
+        },
+        e => e,
+    }
 }
 
 /// Builds the scene: grids are checked against the policy of their use and, with the film,
@@ -363,7 +383,9 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             .unwrap_or((Requirement::Any, "data".to_string()));
         let loaded = load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
             .map_err(|e| match e {
-                e @ (Error::Io { .. } | Error::Format { .. }) => e,
+                // A missing or unreadable file names the scene key that names it.
+                e @ Error::Io { .. } => scene_err(format!("grids.{name}.file"), e.to_string()),
+                e @ Error::Format { .. } => e,
                 e => scene_err(format!("grids.{name}"), e.to_string()),
             })?;
         reports.push(GridReport {
@@ -512,10 +534,21 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             } => {
                 let map = match map {
                     None => None,
-                    Some(p) => Some(
-                        EnvMap::load(&resolve(file, p), *mapping)
-                            .map_err(|e| scene_err(format!("light[{i}].map"), e.to_string()))?,
-                    ),
+                    Some(p) => {
+                        let path = resolve(file, p);
+                        let key = format!("light[{i}].map");
+                        // Counted against the budget from its header, before decoding.
+                        let bytes = crate::light::env_map_bytes(&path)
+                            .map_err(|e| scene_err(key.clone(), e.to_string()))?;
+                        budget
+                            .check(&format!("the environment map {}", path.display()), bytes)
+                            .map_err(|e| scene_err(key.clone(), e.to_string()))?;
+                        budget.commit(bytes);
+                        Some(
+                            EnvMap::load(&path, *mapping)
+                                .map_err(|e| scene_err(key, e.to_string()))?,
+                        )
+                    }
                 };
                 Light::Environment(Environment {
                     radiance: Rgb::from(*radiance),
@@ -561,10 +594,50 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scene".into())
     });
+    let mut warnings = Vec::new();
+    for (i, m) in media.iter().enumerate() {
+        let Medium::Grid(g) = m else { continue };
+        // The largest value that emits, and the bound it must exceed.
+        let (key, grid, hot, above) = match &g.emission {
+            GridEmission::Grid { grid, .. } => ("emission.grid", grid, grid.value_range().1, 0.0),
+            GridEmission::Blackbody {
+                grid,
+                offset,
+                temperature_scale,
+                cutoff,
+                ..
+            } => {
+                let (lo, hi) = grid.value_range();
+                let t = ((lo as f64 - offset) * temperature_scale)
+                    .max((hi as f64 - offset) * temperature_scale);
+                (
+                    "emission.temperature",
+                    grid,
+                    t as f32,
+                    cutoff.max(0.0) as f32,
+                )
+            }
+            _ => continue,
+        };
+        if grid.index_bbox().is_none() || hot.is_nan() || hot <= above {
+            warnings.push(format!(
+                "{}: key `medium[{i}].{key}`: grid `{}` has no value that emits (none above \
+                 {above}{}): this medium emits nothing",
+                file.display(),
+                grid.name(),
+                if matches!(g.emission, GridEmission::Blackbody { .. }) {
+                    " K after offset and temperature_scale"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
     let report = LoadReport {
         grids: reports,
         budget_limit: budget.limit(),
         budget_used: budget.used(),
+        warnings,
     };
     let scene = Scene {
         name,
@@ -573,8 +646,10 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
         height,
         spp: d.render.spp,
         seed: d.render.seed,
-        output: d.render.output.as_deref().map(|p| resolve(file, p)),
-        preview: d.render.preview.as_deref().map(|p| resolve(file, p)),
+        // Outputs are relative to the current folder (inputs to the scene file's folder), so a
+        // scene never writes into its own folder by surprise.
+        output: d.render.output.clone(),
+        preview: d.render.preview.clone(),
         camera,
         integrator,
         media,
@@ -756,13 +831,20 @@ fn build_viz(
             if vol.is_none() && homogeneous {
                 built
             } else {
-                Integrator::RayMarch(RayMarch {
+                let r = RayMarch {
                     step,
                     epsilon,
                     shading: shading_of(&shading),
                     shadows,
                     volume: vol,
-                })
+                };
+                r.check_samples(media).map_err(|message| Error::Scene {
+                    file: file.to_path_buf(),
+                    line: None,
+                    key: "integrator.step".into(),
+                    message,
+                })?;
+                Integrator::RayMarch(r)
             }
         }
         IntegratorDesc::Path { .. } => built,
