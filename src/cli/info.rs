@@ -3,10 +3,7 @@
 //! index and world bounding boxes, active voxel count, brick and tile counts, value range and
 //! memory once loaded into brume.
 
-use anyhow::{Context, Result};
-use brume::grid::{Grid, Storage};
-use brume::vdb::{to_grid, Component, ValueType, VdbFile};
-use serde_json::json;
+use anyhow::Result;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -16,83 +13,6 @@ pub struct InfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-}
-
-fn grid_stats(g: &Grid) -> serde_json::Value {
-    let m = g.memory_report();
-    let (lo, hi) = g.value_range();
-    let wb = g.world_bbox();
-    json!({
-        "bricks": g.brick_count(),
-        "tiles": g.tile_count(),
-        "min": lo,
-        "max": hi,
-        "world_bbox": [wb.min.to_array(), wb.max.to_array()],
-        "memory_bytes": m.bytes,
-        "bytes_per_active_voxel": m.bytes_per_active_voxel,
-    })
-}
-
-fn vdb_info(path: &std::path::Path) -> Result<serde_json::Value> {
-    let file = VdbFile::open(path)?;
-    let mut grids = Vec::new();
-    for d in file.grids() {
-        let name = d.display_name();
-        let g = file
-            .read_grid(&name)
-            .with_context(|| format!("grid `{name}`"))?;
-        let m = g.index_to_world;
-        let voxel = [
-            m.matrix3.x_axis.length(),
-            m.matrix3.y_axis.length(),
-            m.matrix3.z_axis.length(),
-        ];
-        let bbox = g.index_bbox().map(|(a, b)| [a.to_array(), b.to_array()]);
-        let mut entry = json!({
-            "name": name,
-            "value_type": g.value_type.to_string(),
-            "saved_as_half": g.saved_as_half,
-            "class": g.class,
-            "background": g.background.to_string(),
-            "map": g.map.type_name(),
-            "index_to_world": [m.matrix3.x_axis.to_array(), m.matrix3.y_axis.to_array(), m.matrix3.z_axis.to_array(), m.translation.to_array()],
-            "voxel_size": voxel,
-            "index_bbox": bbox,
-            "active_voxels": g.active_voxel_count(),
-            "leaves": g.leaf_count(),
-            "instance_of": g.instance_of,
-        });
-        let components: Vec<Component> =
-            if matches!(g.value_type, ValueType::Vec3s | ValueType::Vec3d) {
-                (0..3).map(Component::Axis).collect()
-            } else {
-                vec![Component::Scalar]
-            };
-        let mut brume = Vec::new();
-        for c in components {
-            brume.push(grid_stats(&to_grid(&g, c, Storage::F32)?));
-        }
-        entry["brume"] = serde_json::Value::Array(brume);
-        grids.push(entry);
-    }
-    let (maj, min) = file.library_version();
-    Ok(json!({
-        "file": path.display().to_string(),
-        "format": "vdb",
-        "file_version": file.file_version(),
-        "library_version": format!("{maj}.{min}"),
-        "grids": grids,
-    }))
-}
-
-fn nrrd_info(path: &std::path::Path) -> Result<serde_json::Value> {
-    let g = brume::grid::nrrd::load(path, "data")?;
-    let mut s = grid_stats(&g);
-    s["name"] = json!("data");
-    s["index_bbox"] = json!(g.index_bbox().map(|(a, b)| [a.to_array(), b.to_array()]));
-    s["voxel_size"] = json!(g.transform().voxel_size().to_array());
-    s["active_voxels"] = json!(g.active_voxel_count());
-    Ok(json!({ "file": path.display().to_string(), "format": "nrrd", "grids": [s] }))
 }
 
 fn print_text(v: &serde_json::Value) {
@@ -148,20 +68,7 @@ fn print_text(v: &serde_json::Value) {
 }
 
 pub fn run(args: InfoArgs) -> Result<()> {
-    let ext = args
-        .file
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let v = match ext.as_str() {
-        "vdb" => vdb_info(&args.file)?,
-        "nrrd" | "nhdr" => nrrd_info(&args.file)?,
-        _ => anyhow::bail!(
-            "{}: unknown volume format (expected .vdb, .nrrd or .nhdr)",
-            args.file.display()
-        ),
-    };
+    let v = brume::vdb::info::file_info(&args.file)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {

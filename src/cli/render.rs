@@ -2,7 +2,7 @@
 //! [--time-limit SECONDS] [--preview OUT.png] [--max-memory SIZE] [--sanitize] [--quiet]`
 
 use anyhow::{Context, Result};
-use brume::film::{write_exr, write_png, ExrImage, ExrMeta};
+use brume::film::{write_exr, write_png};
 use brume::render::{render, RenderOptions};
 use brume::scene::Scene;
 use std::io::IsTerminal;
@@ -172,7 +172,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let preview = args.preview.clone().or_else(|| scene.preview.clone());
     for a in &args.aov {
         anyhow::ensure!(
-            ["depth", "albedo", "transmittance"].contains(&a.as_str()),
+            brume::film::layers::AOV_NAMES.contains(&a.as_str()),
             "--aov: unknown AOV `{a}` (expected depth, albedo, transmittance)"
         );
     }
@@ -237,6 +237,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         resume,
         aovs: !args.aov.is_empty(),
         adaptive: args.adaptive,
+        progress_spp: None,
     };
     // A checkpoint that does not fit the render (size, adaptive or not) is refused by `render`.
     let out = match render(&scene, &opts) {
@@ -248,61 +249,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
         r => r?,
     };
     let (w, h) = (scene.width as usize, scene.height as usize);
-    let rgba = out.film.rgba_f32();
-    let channel = |i: usize| rgba.iter().map(|p| p[i]).collect::<Vec<f32>>();
-    let [se_r, se_g, se_b] = out.film.std_error_planes();
-    let aov = out.film.aov_means();
-    let mut aov_channels: Vec<(String, Vec<f32>)> = Vec::new();
-    for a in &args.aov {
-        match a.as_str() {
-            "depth" => {
-                aov_channels.push(("depth.Z".into(), aov.iter().map(|v| v.0 as f32).collect()))
-            }
-            "albedo" | "transmittance" => {
-                for (k, c) in ["R", "G", "B"].iter().enumerate() {
-                    let data = aov
-                        .iter()
-                        .map(|v| (if a == "albedo" { v.1 } else { v.2 })[k] as f32)
-                        .collect();
-                    aov_channels.push((format!("{a}.{c}"), data));
-                }
-            }
-            _ => {}
-        }
-    }
     let err = out.film.error_summary();
     let scene_file = args
         .scene
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let img = ExrImage {
-        width: w,
-        height: h,
-        channels: vec![
-            ("R".into(), channel(0)),
-            ("G".into(), channel(1)),
-            ("B".into(), channel(2)),
-            ("A".into(), channel(3)),
-            ("stderr.R".into(), se_r),
-            ("stderr.G".into(), se_g),
-            ("stderr.B".into(), se_b),
-        ]
-        .into_iter()
-        .chain(aov_channels)
-        .collect(),
-        attributes: vec![
-            ("brume/spp".into(), ExrMeta::Int(out.spp as i32)),
-            ("brume/seed".into(), ExrMeta::Text(opts.seed.to_string())),
-            ("brume/render_seconds".into(), ExrMeta::Float(out.seconds)),
-            (
-                "brume/version".into(),
-                ExrMeta::Text(env!("CARGO_PKG_VERSION").into()),
-            ),
-            ("brume/scene".into(), ExrMeta::Text(scene_file)),
-            ("brume/rel_rmse".into(), ExrMeta::Float(err.rel_rmse)),
-        ],
+    let meta = brume::film::layers::ImageMeta {
+        spp: out.spp,
+        seed: opts.seed,
+        seconds: out.seconds,
+        scene: scene_file,
     };
+    let img = brume::film::layers::to_exr(&out.film, &args.aov, &meta);
     write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
     if out.spp >= spp && (args.checkpoint.is_some() || args.resume) {
         // The image is complete: the checkpoint has done its job.

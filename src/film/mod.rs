@@ -4,6 +4,7 @@
 
 mod checkpoint;
 mod exr_out;
+pub mod layers;
 mod png_out;
 mod tonemap;
 

@@ -8,6 +8,7 @@
 //! bricks read the value of a large constant tile (128³ voxels, aligned) or the background.
 //! Coordinates with a magnitude of 10⁹ or more read the background.
 
+pub mod array;
 pub mod budget;
 mod builder;
 pub mod nrrd;

@@ -12,7 +12,7 @@ use crate::math;
 use crate::sampler::{mix64, Sampler};
 use crate::scene::Scene;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -51,6 +51,9 @@ pub struct RenderOptions {
     /// error (same total budget spp × pixels). Per-pixel stopping decisions depend on each
     /// pixel's own samples, which biases the result slightly (documented in scene-format.md).
     pub adaptive: bool,
+    /// Set after every pass to the samples per pixel done (the mean, for adaptive passes), for
+    /// a progress display in another thread (the Python API's callback).
+    pub progress_spp: Option<Arc<AtomicU32>>,
 }
 
 /// What a render produced.
@@ -319,6 +322,11 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             .as_ref()
             .is_some_and(|f| f.load(Ordering::Relaxed))
     };
+    let report_progress = |spp: u32| {
+        if let Some(p) = &opts.progress_spp {
+            p.store(spp, Ordering::Relaxed);
+        }
+    };
     let mut interrupted = false;
     let mut reached_target = false;
     pool.install(|| {
@@ -350,6 +358,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             }
             let secs = start.elapsed().as_secs_f64().max(1e-9);
             bar.set_position(done as u64);
+            report_progress(done);
             let mut msg = format!(
                 "{:.2} Msamples/s",
                 (done as u64 * pixels) as f64 / secs / 1e6
@@ -405,6 +414,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             nonfinite += adaptive::run_pass(scene, opts.seed, total, &mut film, &counts, &mut cost);
             taken += chosen;
             bar.set_position(taken / pixels.max(1));
+            report_progress((taken / pixels.max(1)) as u32);
             let secs = start.elapsed().as_secs_f64().max(1e-9);
             let since = (taken - taken0) as f64;
             let mut msg = format!("{:.2} Msamples/s (adaptive)", since / secs / 1e6);

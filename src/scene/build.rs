@@ -4,6 +4,7 @@ use super::desc::*;
 use super::Scene;
 use crate::camera::{Camera, LookAt, Orthographic, Perspective};
 use crate::film::ToneSettings;
+use crate::grid::array::Arrays;
 use crate::grid::budget::{film_bytes, MemoryBudget};
 use crate::grid::policy::{BadValues, Loaded, Requirement, ValuePolicy};
 use crate::grid::Grid;
@@ -158,6 +159,23 @@ pub fn load_grid_checked(
             purpose,
             budget,
         ),
+        GridSourceDesc::Array {
+            data,
+            origin,
+            spacing,
+            storage,
+            sanitize,
+        } => crate::grid::array::load_checked(
+            name,
+            data,
+            *origin,
+            *spacing,
+            *storage,
+            policy(*sanitize),
+            purpose,
+            scene_file,
+            budget,
+        ),
         GridSourceDesc::Vdb {
             file,
             grid,
@@ -248,7 +266,29 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)>
 
 /// [`load_with`] for TOML `text` as if it were the file `path`.
 pub fn load_str_with(text: &str, path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
-    let desc: SceneDesc = super::parse_toml(path, text)?;
+    load_str_with_arrays(text, path, opts, &Arrays::new())
+}
+
+/// [`load_str_with`] with in-memory arrays for the scene's `type = "array"` grid sources
+/// (attached after parsing, before validation; see [`crate::grid::array`]).
+pub fn load_str_with_arrays(
+    text: &str,
+    path: &Path,
+    opts: &LoadOptions,
+    arrays: &Arrays,
+) -> Result<(Scene, LoadReport)> {
+    let mut desc: SceneDesc = super::parse_toml(path, text)?;
+    for (name, src) in desc.grids.iter_mut() {
+        if let GridSourceDesc::Array { data, .. } = src {
+            let key = format!("grids.{name}.data");
+            data.array = Some(arrays.get(&data.key).cloned().ok_or_else(|| Error::Scene {
+                file: path.to_path_buf(),
+                line: super::line_of_key(text, &key),
+                key,
+                message: format!("no in-memory array `{}` was given", data.key),
+            })?);
+        }
+    }
     super::validate::validate(&desc).map_err(|p| Error::Scene {
         file: path.to_path_buf(),
         line: super::line_of_key(text, &p.key),

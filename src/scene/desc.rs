@@ -527,6 +527,19 @@ pub enum GridSourceDesc {
         #[serde(default)]
         sanitize: bool,
     },
+    /// An in-memory array (numpy from Python): `data` is its key in the
+    /// [`crate::grid::array::Arrays`] given with the scene; `origin`, `spacing` as for `raw`.
+    Array {
+        data: crate::grid::array::ArrayRef,
+        #[serde(default)]
+        origin: [f64; 3],
+        #[serde(default = "ones3")]
+        spacing: [f64; 3],
+        #[serde(default)]
+        storage: crate::grid::Storage,
+        #[serde(default)]
+        sanitize: bool,
+    },
     /// A grid of an OpenVDB file (`grid` defaults to the table's name).
     Vdb {
         file: PathBuf,

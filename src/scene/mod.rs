@@ -13,8 +13,8 @@ pub mod pbrt;
 mod validate;
 
 pub use build::{
-    load_env_map, load_grid, load_grid_checked, load_str_with, load_with, GridReport, LoadOptions,
-    LoadReport,
+    load_env_map, load_grid, load_grid_checked, load_str_with, load_str_with_arrays, load_with,
+    GridReport, LoadOptions, LoadReport,
 };
 pub use locate::{line_of_key, parse_toml};
 

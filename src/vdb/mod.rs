@@ -15,6 +15,7 @@ mod cursor;
 mod descriptor;
 mod grid;
 mod header;
+pub mod info;
 mod metadata;
 mod topology;
 mod transform;
