@@ -269,7 +269,7 @@ pub fn render(
             .map(|f| f.to_string_lossy().into_owned())
             .unwrap_or_default();
         let result = RenderOutput {
-            tone: s.tone.clone(),
+            tone: s.tone,
             aovs,
             meta: ImageMeta {
                 spp: out.spp,

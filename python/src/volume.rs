@@ -223,7 +223,7 @@ impl VdbGrid {
             };
             let n = (hi - lo + IVec3::ONE).as_i64vec3();
             let count = n.x.checked_mul(n.y).and_then(|v| v.checked_mul(n.z));
-            if count.is_none_or(|c| c > 1 << 31) {
+            if count.map_or(true, |c| c > 1 << 31) {
                 return Err(BrumeError::new_err(format!(
                     "grid `{}`: the active bounding box ({}×{}×{}) is too large for a dense array; use leaves()",
                     g.name, n.x, n.y, n.z
@@ -351,6 +351,12 @@ fn sample_bytes(py: Python<'_>, grids: &[Grid], pts: &[DVec3]) -> Vec<u8> {
 #[pyclass(module = "brume._brume", frozen)]
 pub struct Volume {
     inner: Grid,
+}
+
+impl Volume {
+    pub(crate) fn new(inner: Grid) -> Self {
+        Volume { inner }
+    }
 }
 
 #[pyfunction]
