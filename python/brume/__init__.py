@@ -34,6 +34,7 @@ __all__ = [
     "RenderResult",
     "Scene",
     "SceneError",
+    "from_numpy",
     "load_dict",
     "load_file",
     "nrrd",
@@ -76,6 +77,38 @@ def _grid_array(key: str, data: Any) -> Tuple[Tuple[int, int, int], bytes]:
     # data[i, j, k] is sample (i, j, k); the library takes x fastest.
     fortran = np.ascontiguousarray(a.transpose(2, 1, 0))
     return (int(a.shape[0]), int(a.shape[1]), int(a.shape[2])), fortran.tobytes()
+
+
+def from_numpy(
+    data: Any,
+    *,
+    origin: Sequence[float] = (0.0, 0.0, 0.0),
+    spacing: Sequence[float] = (1.0, 1.0, 1.0),
+    storage: str = "f32",
+) -> "nrrd.Volume":
+    """The brume grid that ``{"type": "array", "data": data, ...}`` in :func:`load_dict`
+    builds, as a :class:`brume.nrrd.Volume` (``to_numpy``, ``probe``, ``sample``, ``leaves``).
+
+    ``data[i, j, k]`` is the sample at ``origin + spacing * (i, j, k)`` (converted to
+    float32); ``storage`` is ``"f32"`` or ``"f16"`` (half floats, as the renderer would hold
+    them). Reading it back shows what the renderer sees: ``to_numpy()`` covers whole 8³
+    bricks, so the array sits inside it at ``-index_bbox[0]``, zeros around it.
+    """
+    try:
+        a = np.asarray(data, dtype=np.float32)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"data cannot be read as a float32 array: {e}") from None
+    if a.ndim != 3 or 0 in a.shape:
+        raise ValueError(f"data must be a non-empty 3-D array [i, j, k], got shape {a.shape}")
+    fortran = np.ascontiguousarray(a.transpose(2, 1, 0))
+    native = _brume.array_volume(
+        [int(n) for n in a.shape],
+        fortran.tobytes(),
+        origin=[float(x) for x in origin],
+        spacing=[float(x) for x in spacing],
+        storage=storage,
+    )
+    return nrrd.Volume(native)
 
 
 def _scene_error(key: str, message: str) -> SceneError:

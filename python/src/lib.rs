@@ -5,6 +5,7 @@
 //! exceptions. Every entry point runs under [`guard`], so a panic becomes a `BrumeError` instead
 //! of taking the interpreter down.
 
+mod array;
 mod render;
 mod scene;
 mod volume;
@@ -130,5 +131,6 @@ fn _brume(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(volume::vdb_open, m)?)?;
     m.add_function(wrap_pyfunction!(volume::nrrd_open, m)?)?;
     m.add_function(wrap_pyfunction!(volume::raw_open, m)?)?;
+    m.add_function(wrap_pyfunction!(array::array_volume, m)?)?;
     Ok(())
 }

@@ -120,3 +120,36 @@ density = "density"
     assert e.value.key == "grids.density.data"
     assert e.value.line == 8
     assert "mine" in str(e.value)
+
+
+def test_numpy_arrays_round_trip_through_the_grid_the_renderer_builds() -> None:
+    """numpy → the array source's brume grid (the code load_dict uses) → numpy, exactly."""
+    a = blob()
+    a[0, 0, 0] = 7.5  # a corner sample: the array's origin lands where it should
+    v = brume.from_numpy(a, origin=ORIGIN, spacing=SPACING)
+    values, m = v.to_numpy()
+    lo = np.array(v.index_bbox[0])
+    assert (lo <= 0).all() and (lo % 8 == 0).all()
+    inner = values[-lo[0] : -lo[0] + SHAPE[0], -lo[1] : -lo[1] + SHAPE[1], -lo[2] : -lo[2] + SHAPE[2]]
+    assert inner.dtype == np.float32 and np.array_equal(inner.view(np.uint32), a.view(np.uint32))
+    assert values.sum(dtype=np.float64) == pytest.approx(a.sum(dtype=np.float64), rel=1e-12)
+    # index → world: array index (i, j, k) of the dense block is sample lo + (i, j, k)
+    ijk = np.array([[0, 0, 0], [5, 3, 9], [23, 15, 19]])
+    world = (m @ np.c_[ijk - lo, np.ones(3)].T).T[:, :3]
+    assert np.allclose(world, np.array(ORIGIN) + np.array(SPACING) * ijk)
+    assert np.array_equal(v.probe(ijk), a[tuple(ijk.T)])
+    # trilinear sampling at the sample positions gives the samples; between them, the mean
+    assert np.allclose(v.sample(np.array(ORIGIN) + np.array(SPACING) * ijk), a[tuple(ijk.T)], rtol=1e-6, atol=1e-6)
+    mid = np.array(ORIGIN) + np.array(SPACING) * (np.array([5, 3, 9]) + 0.5)
+    assert v.sample(mid) == pytest.approx(float(a[5:7, 3:5, 9:11].mean(dtype=np.float64)), rel=1e-5)
+    # half-float storage rounds each sample to float16, as the renderer would hold it
+    h = brume.from_numpy(a, origin=ORIGIN, spacing=SPACING, storage="f16")
+    hv, _ = h.to_numpy()
+    hinner = hv[-lo[0] : -lo[0] + SHAPE[0], -lo[1] : -lo[1] + SHAPE[1], -lo[2] : -lo[2] + SHAPE[2]]
+    assert np.array_equal(hinner, a.astype(np.float16).astype(np.float32))
+    with pytest.raises(ValueError):
+        brume.from_numpy(np.zeros((3, 3)))
+    with pytest.raises(ValueError):
+        brume.from_numpy(a, storage="f8")
+    with pytest.raises(brume.BrumeError):
+        brume.from_numpy(a, spacing=[0.1, 0.0, 0.1])
