@@ -39,9 +39,11 @@ pip=("$venv_dir/bin/python" -m pip --quiet --disable-pip-version-check)
 "${pip[@]}" install pytest numpy
 t_setup=$(date +%s)
 
-# The CLI is what the tests compare `brume.vdb` with (`brume probe`, `brume info`); after
-# `cargo test --release` it is already built.
-cargo build --release --bin brume --quiet
+# The CLI is what the tests compare `brume.vdb` with (`brume probe`, `brume info`). Asked for
+# as `cargo test` builds it, so that after `cargo test --release` (as in .ci/run) this is a
+# no-op: `cargo build --bin brume` would resolve features without the dev-dependencies and
+# build the library a second time.
+cargo test --release --no-run --test cli --quiet
 echo "== cargo clippy -p brume-python"
 cargo clippy --release -p brume-python --quiet -- -D warnings
 echo "== pip install ./python (the README's command)"
