@@ -79,12 +79,20 @@ print(f"reference at {args.reference_spp} spp")
 reference = brume.render(scene, spp=args.reference_spp, seed=1000, progress=progress)
 print(f"\n  {reference}")
 ref = reference.rgb.astype(np.float64)
-norm = np.sqrt(np.mean(ref**2))
+
+
+def rel_rmse(rgb: np.ndarray) -> float:
+    """Per-pixel relative RMSE against the reference, as brume defines its estimate:
+    sqrt(mean over pixels of |rgb - ref|² / (|ref|² + 1e-4)). It includes the reference's own
+    noise (its estimate is printed above), so keep reference_spp well above the sample counts."""
+    d2 = np.sum((rgb - ref) ** 2, axis=-1)
+    return float(np.sqrt(np.mean(d2 / (np.sum(ref**2, axis=-1) + 1e-4))))
+
 
 rows = []
 for spp in args.spp:
     r = brume.render(scene, spp=spp, seed=1)
-    true_err = float(np.sqrt(np.mean((r.rgb - ref) ** 2)) / norm)
+    true_err = rel_rmse(r.rgb)
     rows.append((spp, r.seconds, true_err, r.rel_rmse))
     print(f"{spp:>5} spp: {r.seconds:.2f} s, rel. RMSE {true_err:.4f} (vs reference), {r.rel_rmse:.4f} (brume's estimate)")
     r.write_png(f"vdb_example_{spp}spp.png")

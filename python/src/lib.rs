@@ -15,20 +15,20 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 create_exception!(
-    _brume,
+    brume,
     BrumeError,
     PyException,
     "Base class of brume's errors."
 );
 create_exception!(
-    _brume,
+    brume,
     SceneError,
     BrumeError,
     "A scene (file or dict) is malformed or out of range. Attributes: `key` (the key path, e.g. \
      `medium[0].sigma_a`, or \"\"), `line` (1-based, files only, else None), `file`, `message`."
 );
 create_exception!(
-    _brume,
+    brume,
     FormatError,
     BrumeError,
     "A data file (VDB, NRRD, raw, EXR) is malformed or unsupported."

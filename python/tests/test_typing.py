@@ -57,3 +57,9 @@ def test_the_package_is_typed_and_documented() -> None:
                 if inspect.isfunction(obj):
                     sig = inspect.signature(obj)
                     assert sig.return_annotation is not inspect.Signature.empty, f"{name}: no return type"
+
+
+def test_exceptions_are_named_as_users_import_them() -> None:
+    for e in (brume.BrumeError, brume.SceneError, brume.FormatError):
+        assert e.__module__ == "brume" and issubclass(e, Exception)
+    assert issubclass(brume.SceneError, brume.BrumeError) and issubclass(brume.FormatError, brume.BrumeError)
