@@ -338,6 +338,13 @@ fn command_line(opts: &BenchOptions, scenes: &[&str]) -> String {
     if opts.skip_peers {
         cmd += " --skip-peers";
     }
+    if opts.peers_only {
+        cmd += match opts.peers {
+            super::peer::Peers::All => " --peers-only",
+            super::peer::Peers::Pbrt => " --peers-only pbrt",
+            super::peer::Peers::Mitsuba => " --peers-only mitsuba",
+        };
+    }
     if !opts.scaling {
         cmd += " --skip-scaling";
     }
@@ -767,6 +774,8 @@ mod tests {
             profile: Profile::full(),
             threads: None,
             skip_peers: false,
+            peers: crate::bench::peer::Peers::All,
+            peers_only: false,
             scaling: true,
             child_exe: None,
             compare: None,

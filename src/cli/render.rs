@@ -376,9 +376,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
         );
     }
     // f64 means beyond the f32 range become +inf in the EXR: say so (the image is still written).
-    let overflow = rgba
-        .iter()
-        .filter(|p| p[..3].iter().any(|c| c.is_infinite()))
+    let overflow = (0..out.film.height)
+        .flat_map(|y| (0..out.film.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let m = out.film.mean(x, y).0;
+            [m.x, m.y, m.z].iter().any(|c| (*c as f32).is_infinite())
+        })
         .count();
     if overflow > 0 {
         eprintln!(
