@@ -16,8 +16,11 @@
 pub mod bench;
 pub mod camera;
 pub mod error;
+pub mod farm;
 pub mod film;
 pub mod grid;
+pub mod hash;
+pub mod inputs;
 pub mod integrator;
 pub mod light;
 pub mod majorant;

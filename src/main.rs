@@ -23,6 +23,11 @@ enum Command {
     Probe(cli::probe::ProbeArgs),
     /// A colour-mapped cross-section of a grid with contour lines, as a PNG.
     Slice(cli::slice::SliceArgs),
+    /// Merge part files of a frame into its image, bit-identical to a single render.
+    Merge(cli::merge::MergeArgs),
+    /// Plan renders on a farm (Slurm, JSON task lists, shell scripts).
+    #[command(subcommand)]
+    Farm(cli::farm::FarmCommand),
     /// Benchmark settings that trade speed for accuracy; write a Markdown report with plots.
     Bench(cli::bench::BenchArgs),
     /// Run one benchmark scaling configuration and print its measures as JSON (internal).
@@ -37,6 +42,8 @@ fn main() -> ExitCode {
         Command::Info(args) => cli::info::run(args),
         Command::Probe(args) => cli::probe::run(args),
         Command::Slice(args) => cli::slice::run(args),
+        Command::Merge(args) => cli::merge::run(args),
+        Command::Farm(cmd) => cli::farm::run(cmd),
         Command::Bench(args) => cli::bench::run(args),
         Command::BenchChild(args) => cli::bench::child(args),
     };

@@ -141,13 +141,13 @@ fn resume_refuses_a_checkpoint_of_another_render() {
     let o = brume()
         .arg("render")
         .arg(&scene)
-        .args(["--spp", "60", "--resume", "-o"])
+        .args(["--spp", "50", "--seed", "9", "--resume", "-o"])
         .arg(&out)
         .output()
         .unwrap();
     assert!(!o.status.success());
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("--spp 50"),
+        String::from_utf8_lossy(&o.stderr).contains("--seed"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );

@@ -71,6 +71,35 @@ pub struct RenderArgs {
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Render only samples A..B (A inclusive, B exclusive, B ≤ --spp) of every pixel, for a
+    /// part of a frame on a farm; needs --part.
+    #[arg(long, value_name = "A..B", value_parser = parse_samples)]
+    pub samples: Option<(u32, u32)>,
+    /// Write the exact sums to this part file instead of an image (`brume merge` combines
+    /// parts bit-identically).
+    #[arg(long, value_name = "OUT.brpart")]
+    pub part: Option<PathBuf>,
+    /// The frame to render (recorded in a part file). Scenes without frame patterns are the
+    /// same in every frame; only a single frame number is accepted here.
+    #[arg(long, value_name = "F")]
+    pub frames: Option<i64>,
+}
+
+/// `A..B` as a sample range.
+fn parse_samples(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("expected A..B (e.g. 0..64), got `{s}`"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<u32>()
+            .map_err(|e| format!("`{t}` in `{s}`: {e}"))
+    };
+    let (a, b) = (num(a)?, num(b)?);
+    if a >= b {
+        return Err(format!("`{s}`: the range is empty (need A < B)"));
+    }
+    Ok((a, b))
 }
 
 fn parse_max_memory(s: &str) -> std::result::Result<u64, String> {
@@ -91,6 +120,21 @@ fn install_interrupt(flag: Arc<AtomicBool>) {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
+    let (scene, files) = brume::inputs::record(|| load_scene(&args));
+    let scene = scene?;
+    let inputs = brume::inputs::hash_files(&files).context("hashing the scene's input files")?;
+    run_scene(args, scene, inputs)
+}
+
+/// The image-changing options besides spp and seed, for the scene hash.
+fn settings(args: &RenderArgs) -> String {
+    format!(
+        "sanitize={} pbrt_lenient={}",
+        args.sanitize, args.pbrt_lenient
+    )
+}
+
+fn load_scene(args: &RenderArgs) -> Result<Scene> {
     let is_pbrt = args
         .scene
         .extension()
@@ -146,6 +190,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
         scene
     };
+    Ok(scene)
+}
+
+fn run_scene(args: RenderArgs, scene: Scene, inputs: Vec<brume::inputs::InputFile>) -> Result<()> {
     if let Some(t) = args.time_limit {
         anyhow::ensure!(
             t.is_finite() && t > 0.0,
@@ -181,10 +229,26 @@ pub fn run(args: RenderArgs) -> Result<()> {
             matches!(scene.integrator, brume::integrator::Integrator::Path(_)),
             "--aov needs integrator type = \"path\""
         );
+    }
+    if args.samples.is_some() || args.part.is_some() {
         anyhow::ensure!(
-            !args.resume,
-            "--aov cannot be combined with --resume (checkpoints hold no AOVs)"
+            args.part.is_some(),
+            "--samples renders a part of a frame: give --part OUT.brpart to write it"
         );
+        for (set, flag) in [
+            (args.adaptive, "--adaptive"),
+            (args.resume, "--resume"),
+            (args.checkpoint.is_some(), "--checkpoint"),
+            (args.target_error.is_some(), "--target-error"),
+            (args.output.is_some(), "-o"),
+            (args.preview.is_some(), "--preview"),
+        ] {
+            anyhow::ensure!(
+                !set,
+                "--part cannot be combined with {flag} (a part holds a fixed sample range; \
+                 `brume merge` writes the image)"
+            );
+        }
     }
 
     if let Some(c) = args.checkpoint {
@@ -193,30 +257,60 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "--checkpoint must be a number of seconds ≥ 0, got {c}"
         );
     }
-    let scene_text = std::fs::read(&args.scene).unwrap_or_default();
-    let scene_hash = scene_text.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
-    });
+    let scene_hash = brume::inputs::scene_hash(&inputs, &settings(&args));
     let mut ckpt_name = output.clone().into_os_string();
     ckpt_name.push(".checkpoint");
     let ckpt_path = PathBuf::from(ckpt_name);
     let spp = args.spp.unwrap_or(scene.spp);
     let seed = args.seed.unwrap_or(scene.seed);
+    let mut strata_spp = None;
     let resume = if args.resume {
         let (film, meta, lookups) = brume::film::read_checkpoint(&ckpt_path)
             .with_context(|| format!("--resume: reading {}", ckpt_path.display()))?;
+        meta.check_version(&ckpt_path)?;
+        if let Some(why) = brume::inputs::changed(&meta.inputs, &inputs) {
+            anyhow::bail!(
+                "{}: the checkpoint does not belong to this scene: {why}",
+                ckpt_path.display()
+            );
+        }
         anyhow::ensure!(
             meta.scene_hash == scene_hash,
-            "{}: the checkpoint was made from a different scene file",
-            ckpt_path.display()
+            "{}: the checkpoint was made with other options ({})",
+            ckpt_path.display(),
+            settings(&args)
         );
         anyhow::ensure!(
-            meta.total_spp == spp && meta.seed == seed,
-            "{}: the checkpoint is for --spp {} --seed {}, not --spp {spp} --seed {seed}",
+            meta.seed == seed,
+            "{}: the checkpoint is for --seed {}, not --seed {seed}",
             ckpt_path.display(),
-            meta.total_spp,
             meta.seed
         );
+        anyhow::ensure!(
+            meta.done <= spp,
+            "{}: the checkpoint already holds {} spp, more than --spp {spp}",
+            ckpt_path.display(),
+            meta.done
+        );
+        anyhow::ensure!(
+            meta.aovs == !args.aov.is_empty(),
+            "{}: the checkpoint was rendered {} AOVs: resume it {} --aov",
+            ckpt_path.display(),
+            if meta.aovs { "with" } else { "without" },
+            if meta.aovs {
+                "with the same"
+            } else {
+                "without"
+            }
+        );
+        if spp != meta.strata_spp && !args.quiet {
+            eprintln!(
+                "note: continuing a {}-spp render to {spp} spp: the samples keep its {}-sample \
+                 strata layout (a valid image, not bit-identical to a fresh --spp {spp} render)",
+                meta.strata_spp, meta.strata_spp
+            );
+        }
+        strata_spp = Some(meta.strata_spp);
         Some((film, meta.done, lookups))
     } else {
         None
@@ -231,13 +325,24 @@ pub fn run(args: RenderArgs) -> Result<()> {
         progress: !args.quiet && std::io::stderr().is_terminal(),
         stop: Some(stop),
         target_error: args.target_error,
-        checkpoint: args.checkpoint.map(|_| ckpt_path.clone()),
-        checkpoint_interval: args.checkpoint.unwrap_or(f64::INFINITY),
+        // Resuming keeps checkpointing to the same file (every minute unless told otherwise).
+        checkpoint: (args.checkpoint.is_some() || args.resume).then(|| ckpt_path.clone()),
+        checkpoint_interval: args.checkpoint.unwrap_or(if args.resume {
+            60.0
+        } else {
+            f64::INFINITY
+        }),
         scene_hash,
         resume,
         aovs: !args.aov.is_empty(),
         adaptive: args.adaptive,
+        samples: args.samples,
+        strata_spp,
+        inputs: inputs.clone(),
     };
+    if let Some(part) = &args.part {
+        return write_part(&args, &scene, &opts, inputs, part);
+    }
     // A checkpoint that does not fit the render (size, adaptive or not) is refused by `render`.
     let out = match render(&scene, &opts) {
         Err(e) if args.resume => {
@@ -247,13 +352,40 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
         r => r?,
     };
-    let (w, h) = (scene.width as usize, scene.height as usize);
-    let rgba = out.film.rgba_f32();
+    let scene_file = args
+        .scene
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let img = exr_image(
+        &out.film,
+        &args.aov,
+        out.spp,
+        opts.seed,
+        out.seconds,
+        scene_file,
+    );
+    write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
+    finish_render(&args, &scene, &out, spp, &output, preview, &ckpt_path)
+}
+
+/// The EXR of a film: mean RGBA, the error layer, the AOVs named in `aovs`, and the header
+/// attributes (`brume/spp` = `spp`). A merge of parts writes its image with this too.
+pub fn exr_image(
+    film: &brume::film::Film,
+    aovs: &[String],
+    spp: u32,
+    seed: u64,
+    seconds: f64,
+    scene_file: String,
+) -> ExrImage {
+    let (w, h) = (film.width as usize, film.height as usize);
+    let rgba = film.rgba_f32();
     let channel = |i: usize| rgba.iter().map(|p| p[i]).collect::<Vec<f32>>();
-    let [se_r, se_g, se_b] = out.film.std_error_planes();
-    let aov = out.film.aov_means();
+    let [se_r, se_g, se_b] = film.std_error_planes();
+    let aov = film.aov_means();
     let mut aov_channels: Vec<(String, Vec<f32>)> = Vec::new();
-    for a in &args.aov {
+    for a in aovs {
         match a.as_str() {
             "depth" => {
                 aov_channels.push(("depth.Z".into(), aov.iter().map(|v| v.0 as f32).collect()))
@@ -270,13 +402,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
             _ => {}
         }
     }
-    let err = out.film.error_summary();
-    let scene_file = args
-        .scene
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let img = ExrImage {
+    let err = film.error_summary();
+    ExrImage {
         width: w,
         height: h,
         channels: vec![
@@ -292,9 +419,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .chain(aov_channels)
         .collect(),
         attributes: vec![
-            ("brume/spp".into(), ExrMeta::Int(out.spp as i32)),
-            ("brume/seed".into(), ExrMeta::Text(opts.seed.to_string())),
-            ("brume/render_seconds".into(), ExrMeta::Float(out.seconds)),
+            ("brume/spp".into(), ExrMeta::Int(spp as i32)),
+            ("brume/seed".into(), ExrMeta::Text(seed.to_string())),
+            ("brume/render_seconds".into(), ExrMeta::Float(seconds)),
             (
                 "brume/version".into(),
                 ExrMeta::Text(env!("CARGO_PKG_VERSION").into()),
@@ -302,8 +429,84 @@ pub fn run(args: RenderArgs) -> Result<()> {
             ("brume/scene".into(), ExrMeta::Text(scene_file)),
             ("brume/rel_rmse".into(), ExrMeta::Float(err.rel_rmse)),
         ],
+    }
+}
+
+/// Render a part of a frame (samples `opts.samples`, default all) and write its exact sums.
+fn write_part(
+    args: &RenderArgs,
+    scene: &Scene,
+    opts: &RenderOptions,
+    inputs: Vec<brume::inputs::InputFile>,
+    part: &std::path::Path,
+) -> Result<()> {
+    let out = render(scene, opts)?;
+    let (a, b) = opts.samples.unwrap_or((0, opts.spp));
+    let end = a + out.spp;
+    let header = brume::film::FilmHeader {
+        kind: brume::film::FileKind::Part,
+        brume_version: env!("CARGO_PKG_VERSION").into(),
+        width: scene.width,
+        height: scene.height,
+        window: [0, 0, scene.width, scene.height],
+        seed: opts.seed,
+        strata_spp: opts.spp,
+        samples: [a, end],
+        done: out.spp,
+        scene_hash: opts.scene_hash,
+        inputs,
+        frame: args.frames,
+        scene_file: args
+            .scene
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        tone: Some(scene.tone),
+        aov_layers: args.aov.clone(),
+        seconds: out.seconds,
+        total_samples: 0,
+        aovs: opts.aovs,
+        adaptive: false,
     };
-    write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
+    brume::film::write_film_file(part, &header, &out.film, None)
+        .with_context(|| format!("writing {}", part.display()))?;
+    if end < b {
+        eprintln!(
+            "warning: stopped early: {} holds samples {a}..{end}, not {a}..{b}",
+            part.display()
+        );
+    }
+    if out.nonfinite > 0 {
+        eprintln!(
+            "warning: {} samples were NaN or infinite and were discarded",
+            out.nonfinite
+        );
+    }
+    if !args.quiet {
+        println!(
+            "{}: {}×{}, samples {a}..{end} of {}, {:.2} s → {}",
+            scene.name,
+            scene.width,
+            scene.height,
+            opts.spp,
+            out.seconds,
+            part.display()
+        );
+    }
+    Ok(())
+}
+
+fn finish_render(
+    args: &RenderArgs,
+    scene: &Scene,
+    out: &brume::render::RenderOutput,
+    spp: u32,
+    output: &std::path::Path,
+    preview: Option<PathBuf>,
+    ckpt_path: &std::path::Path,
+) -> Result<()> {
+    let (w, h) = (scene.width as usize, scene.height as usize);
+    let err = out.film.error_summary();
     if out.spp >= spp && (args.checkpoint.is_some() || args.resume) {
         // The image is complete: the checkpoint has done its job.
         let _ = std::fs::remove_file(&ckpt_path);

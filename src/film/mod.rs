@@ -1,20 +1,25 @@
-//! The film: per-pixel accumulation of radiance and alpha in double precision, and the writers
+//! The film: per-pixel accumulation of radiance and alpha in exact fixed-point sums
+//! ([`exact`]: order-independent, so threads, tiles and merged parts give the same bits), and the writers
 //! (linear EXR, tone-mapped PNG). Every output is written to a temporary file beside the target
 //! and renamed over it, so an interrupted write never leaves a half file or destroys the old one.
 
 mod checkpoint;
+pub mod exact;
 mod exr_out;
+pub mod filmfile;
 mod png_out;
 mod tonemap;
 
 pub use checkpoint::{read_checkpoint, write_checkpoint, CheckpointMeta};
 pub use exr_out::{read_exr, write_exr, ExrImage, ExrMeta};
+pub use filmfile::{read_film_file, write_film_file, FileKind, FilmHeader};
 pub use png_out::write_png;
 pub use tonemap::{ToneSettings, Tonemap};
 
 use crate::math::Rgb;
 
-/// One pixel's running sums (f64): radiance, alpha and the sample count.
+/// One pixel's running sums as f64 (a view of its exact sums, [`ExactPixel`]): radiance, alpha
+/// and the sample count.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelSum {
     pub rgb: Rgb,
@@ -66,14 +71,51 @@ pub struct Aov {
     pub transmittance: Rgb,
 }
 
-/// Per-pixel AOV sums.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// Per-pixel AOV sums (exact fixed point, [`exact`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AovSum {
-    pub depth: f64,
-    pub albedo: Rgb,
+    pub depth: i128,
+    pub albedo: [i128; 3],
     /// Samples that met an event (the denominator of depth and albedo).
     pub events: u32,
-    pub transmittance: Rgb,
+    pub transmittance: [i128; 3],
+}
+
+/// One pixel's exact sums (fixed point, [`exact`]): everything the film keeps of its samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ExactPixel {
+    /// Per batch, the RGB sum of that batch's samples (sample `s` goes to batch
+    /// `s mod BATCHES`); the pixel's radiance sum is the sum of its batches.
+    pub batches: [[i128; 3]; BATCHES],
+    /// Sum of squared radiance samples per channel.
+    pub rgb2: [i128; 3],
+    pub alpha: i128,
+    pub n: u32,
+}
+
+impl ExactPixel {
+    /// The f64 view of these sums.
+    pub fn view(&self) -> PixelSum {
+        let mut rgb = [0i128; 3];
+        for b in &self.batches {
+            for c in 0..3 {
+                rgb[c] = exact::add(rgb[c], b[c]).0;
+            }
+        }
+        let v = |a: [i128; 3]| {
+            Rgb::new(
+                exact::to_f64(a[0]),
+                exact::to_f64(a[1]),
+                exact::to_f64(a[2]),
+            )
+        };
+        PixelSum {
+            rgb: v(rgb),
+            rgb2: v(self.rgb2),
+            alpha: exact::to_f64(self.alpha),
+            n: self.n,
+        }
+    }
 }
 
 /// Number of interleaved sample batches per pixel for the error estimate (sample `s` of a pixel
@@ -85,12 +127,20 @@ pub const BATCHES: usize = 8;
 pub struct Film {
     pub width: u32,
     pub height: u32,
+    /// The f64 view of `exact`, kept up to date by every change.
     pixels: Vec<PixelSum>,
-    /// Per pixel, per batch, the RGB sum of that batch's samples (f32 to keep memory at 96 bytes
-    /// per pixel; each batch sum is small relative to f32 precision needs of an error estimate).
-    batches: Vec<[[f32; 3]; BATCHES]>,
+    /// The exact sums (what checkpoints and part files store).
+    exact: Vec<ExactPixel>,
     /// AOV sums, when requested ([`Film::with_aovs`]).
     aovs: Vec<AovSum>,
+    /// The global index of each pixel's first sample: pixel samples are
+    /// `first_sample .. first_sample + n` (a part of a frame starts past 0).
+    first_sample: u32,
+    /// Set for a merge of parts: every pixel holds exactly the samples of these disjoint,
+    /// sorted ranges (and `first_sample` is unused).
+    ranges: Option<Vec<(u32, u32)>>,
+    /// Additions that saturated the fixed-point range ([`exact`]).
+    saturated: u64,
 }
 
 /// The image-level error estimate (see [`Film::error_summary`]).
@@ -111,8 +161,144 @@ impl Film {
             width,
             height,
             pixels: vec![PixelSum::default(); n],
-            batches: vec![[[0.0; 3]; BATCHES]; n],
+            exact: vec![ExactPixel::default(); n],
             aovs: Vec::new(),
+            first_sample: 0,
+            ranges: None,
+            saturated: 0,
+        }
+    }
+
+    /// A film from exact sums (row-major, `width × height` of them; AOV sums empty or one per
+    /// pixel) whose pixels hold samples from `first_sample` on.
+    pub fn from_exact(
+        width: u32,
+        height: u32,
+        exact: Vec<ExactPixel>,
+        aovs: Vec<AovSum>,
+        first_sample: u32,
+    ) -> crate::Result<Self> {
+        let n = width as usize * height as usize;
+        if exact.len() != n || !(aovs.is_empty() || aovs.len() == n) {
+            return Err(crate::Error::Invalid(format!(
+                "{} pixel sums and {} AOV sums for a {width}×{height} film",
+                exact.len(),
+                aovs.len()
+            )));
+        }
+        Ok(Film {
+            width,
+            height,
+            pixels: exact.iter().map(ExactPixel::view).collect(),
+            exact,
+            aovs,
+            first_sample,
+            ranges: None,
+            saturated: 0,
+        })
+    }
+
+    /// Start the film's samples at global index `first` (a part of a frame: samples
+    /// `first ..`); only on an empty film.
+    pub fn starting_at(mut self, first: u32) -> Self {
+        debug_assert!(self.pixels.iter().all(|p| p.n == 0));
+        self.first_sample = first;
+        self
+    }
+
+    /// The global index of each pixel's first sample (0 for a whole render).
+    pub fn first_sample(&self) -> u32 {
+        self.first_sample
+    }
+
+    /// The index the next sample of pixel `(x, y)` takes.
+    #[inline]
+    pub fn next_sample(&self, x: u32, y: u32) -> u32 {
+        self.first_sample + self.sum(x, y).n
+    }
+
+    /// The exact sums, row-major.
+    pub fn exact(&self) -> &[ExactPixel] {
+        &self.exact
+    }
+
+    /// The exact AOV sums, row-major (empty without AOVs).
+    pub fn aov_sums(&self) -> &[AovSum] {
+        &self.aovs
+    }
+
+    /// How many additions saturated the fixed-point range (radiance beyond ~7·10¹⁹, or a
+    /// non-finite value given to [`Film::add`]).
+    pub fn saturated(&self) -> u64 {
+        self.saturated
+    }
+
+    /// For a merge of parts: the sample ranges every pixel holds (`None` otherwise).
+    pub fn ranges(&self) -> Option<&[(u32, u32)]> {
+        self.ranges.as_deref()
+    }
+
+    /// Add `other`'s sums to this film's, exactly (integer addition, so the order parts are
+    /// merged in does not matter). The caller records which samples the result holds
+    /// ([`Film::set_ranges`]).
+    pub fn merge(&mut self, other: &Film) -> crate::Result<()> {
+        if (self.width, self.height) != (other.width, other.height)
+            || self.has_aovs() != other.has_aovs()
+        {
+            return Err(crate::Error::Invalid(format!(
+                "cannot merge a {}×{} film{} into a {}×{} film{}",
+                other.width,
+                other.height,
+                if other.has_aovs() { " with AOVs" } else { "" },
+                self.width,
+                self.height,
+                if self.has_aovs() { " with AOVs" } else { "" }
+            )));
+        }
+        let mut acc = exact::Acc::default();
+        for (i, (a, b)) in self.exact.iter_mut().zip(&other.exact).enumerate() {
+            for (ab, bb) in a.batches.iter_mut().zip(&b.batches) {
+                for c in 0..3 {
+                    acc.add_fixed(&mut ab[c], bb[c]);
+                }
+            }
+            for c in 0..3 {
+                acc.add_fixed(&mut a.rgb2[c], b.rgb2[c]);
+            }
+            acc.add_fixed(&mut a.alpha, b.alpha);
+            a.n = a.n.checked_add(b.n).ok_or_else(|| {
+                crate::Error::Invalid("merged sample count exceeds 2³² per pixel".into())
+            })?;
+            self.pixels[i] = a.view();
+        }
+        for (a, b) in self.aovs.iter_mut().zip(&other.aovs) {
+            acc.add_fixed(&mut a.depth, b.depth);
+            for c in 0..3 {
+                acc.add_fixed(&mut a.albedo[c], b.albedo[c]);
+                acc.add_fixed(&mut a.transmittance[c], b.transmittance[c]);
+            }
+            a.events = a.events.saturating_add(b.events);
+        }
+        self.saturated += acc.saturated + other.saturated;
+        Ok(())
+    }
+
+    /// Record that every pixel holds exactly the samples of `ranges` (disjoint; sorted here).
+    pub fn set_ranges(&mut self, mut ranges: Vec<(u32, u32)>) {
+        ranges.sort_unstable();
+        self.ranges = Some(ranges);
+    }
+
+    /// How many of pixel `i`'s samples went to batch `b`.
+    fn batch_count(&self, i: usize, b: usize) -> u32 {
+        // Samples s < x with s mod BATCHES = b.
+        let below = |x: u32| (x as usize).saturating_sub(b).div_ceil(BATCHES) as u32;
+        match &self.ranges {
+            Some(r) => r.iter().map(|&(a, e)| below(e) - below(a)).sum(),
+            None => {
+                let a = self.first_sample;
+                below(a + self.pixels[i].n) - below(a)
+            }
         }
     }
 
@@ -136,36 +322,54 @@ impl Film {
             .map(|(a, p)| {
                 let e = a.events as f64;
                 let n = p.n.max(1) as f64;
+                let v = |s: [i128; 3]| {
+                    Rgb::new(
+                        exact::to_f64(s[0]),
+                        exact::to_f64(s[1]),
+                        exact::to_f64(s[2]),
+                    )
+                };
                 if a.events == 0 {
-                    (f64::NAN, Rgb::ZERO, a.transmittance / n)
+                    (f64::NAN, Rgb::ZERO, v(a.transmittance) / n)
                 } else {
-                    (a.depth / e, a.albedo / e, a.transmittance / n)
+                    (
+                        exact::to_f64(a.depth) / e,
+                        v(a.albedo) / e,
+                        v(a.transmittance) / n,
+                    )
                 }
             })
             .collect()
     }
 
-    /// Add a sample to pixel `(x, y)`.
+    /// Add a sample to pixel `(x, y)` (it is the pixel's sample [`Film::next_sample`]), each
+    /// value rounded to fixed point and summed exactly.
     #[inline]
     pub fn add(&mut self, x: u32, y: u32, v: SampleValue) {
         let i = (y * self.width + x) as usize;
+        let mut acc = exact::Acc::default();
         if let Some(a) = self.aovs.get_mut(i) {
             if let Some((d, al)) = v.aov.first_event {
-                a.depth += d;
-                a.albedo += al;
+                acc.add_f64(&mut a.depth, d);
+                for c in 0..3 {
+                    acc.add_f64(&mut a.albedo[c], al[c]);
+                }
                 a.events += 1;
             }
-            a.transmittance += v.aov.transmittance;
+            for c in 0..3 {
+                acc.add_f64(&mut a.transmittance[c], v.aov.transmittance[c]);
+            }
         }
-        let p = &mut self.pixels[i];
-        let b = &mut self.batches[i][p.n as usize % BATCHES];
-        b[0] += v.rgb.x as f32;
-        b[1] += v.rgb.y as f32;
-        b[2] += v.rgb.z as f32;
-        p.rgb += v.rgb;
-        p.rgb2 += v.rgb * v.rgb;
-        p.alpha += v.alpha;
+        let p = &mut self.exact[i];
+        let b = (self.first_sample as usize + p.n as usize) % BATCHES;
+        for c in 0..3 {
+            acc.add_f64(&mut p.batches[b][c], v.rgb[c]);
+            acc.add_f64(&mut p.rgb2[c], v.rgb[c] * v.rgb[c]);
+        }
+        acc.add_f64(&mut p.alpha, v.alpha);
         p.n += 1;
+        self.pixels[i] = p.view();
+        self.saturated += acc.saturated;
     }
 
     /// The running sums of pixel `(x, y)`.
@@ -176,11 +380,6 @@ impl Film {
     /// The sums in row-major order.
     pub fn pixels(&self) -> &[PixelSum] {
         &self.pixels
-    }
-
-    /// Mutable access to the sums in row-major order (used when merging tiles).
-    pub fn pixels_mut(&mut self) -> &mut [PixelSum] {
-        &mut self.pixels
     }
 
     /// The mean radiance and alpha of pixel `(x, y)` (zero when it has no samples).
@@ -217,9 +416,13 @@ impl Film {
         }
         let mut means = [Rgb::ZERO; BATCHES];
         for (b, m) in means.iter_mut().enumerate() {
-            let nb = (n - b).div_ceil(BATCHES) as f64;
-            let s = self.batches[i][b];
-            *m = Rgb::new(s[0] as f64, s[1] as f64, s[2] as f64) / nb;
+            let nb = self.batch_count(i, b).max(1) as f64;
+            let s = self.exact[i].batches[b];
+            *m = Rgb::new(
+                exact::to_f64(s[0]),
+                exact::to_f64(s[1]),
+                exact::to_f64(s[2]),
+            ) / nb;
         }
         let bar = means.iter().copied().sum::<Rgb>() / BATCHES as f64;
         let var = means.iter().map(|m| (*m - bar) * (*m - bar)).sum::<Rgb>()

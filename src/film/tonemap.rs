@@ -10,7 +10,7 @@ use crate::math::Rgb;
 use serde::Deserialize;
 
 /// The tone curve.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Tonemap {
     #[default]
@@ -19,7 +19,7 @@ pub enum Tonemap {
 }
 
 /// Exposure and tone curve.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, serde::Serialize)]
 pub struct ToneSettings {
     pub exposure: f64,
     pub tonemap: Tonemap,

@@ -216,7 +216,8 @@ pub fn brick_count(dims: [usize; 3]) -> u64 {
 /// their sums and layers too).
 pub fn film_bytes(width: u32, height: u32, aovs: bool) -> u64 {
     let n = width as u64 * height as u64;
-    let sums = std::mem::size_of::<crate::film::PixelSum>() as u64 + 8 * 12;
+    let sums = (std::mem::size_of::<crate::film::PixelSum>()
+        + std::mem::size_of::<crate::film::ExactPixel>()) as u64;
     // Output: RGBA f32, three error planes and the EXR encoder's copy of them.
     let out = 2 * (16 + 12);
     let aov = if aovs {

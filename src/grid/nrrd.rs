@@ -277,6 +277,7 @@ pub fn load_checked(
 ) -> Result<Loaded> {
     let what = format!("grid `{name}` ({})", path.display());
     budget.check(&what, file_len(path)?.saturating_add(GRID_FIXED_BYTES))?;
+    crate::inputs::note(path);
     let file = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let h = parse_header(path, &file)?;
     let err = |m: String| Error::format(path, m);
@@ -317,6 +318,7 @@ pub fn load_checked(
                     .saturating_add(held)
                     .saturating_add(GRID_FIXED_BYTES),
             )?;
+            crate::inputs::note(&p);
             let d = std::fs::read(&p).map_err(|e| Error::io(&p, e))?;
             (p, d)
         }

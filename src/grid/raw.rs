@@ -140,6 +140,7 @@ impl RawDesc {
                 self.dims, self.kind, self.header_bytes
             )));
         }
+        crate::inputs::note(path);
         let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         let payload = data
             .get(self.header_bytes as usize..)

@@ -282,6 +282,7 @@ impl EnvMap {
 
 /// `(width, height, texels)` of an EXR file's R, G, B channels (or Y as grey), top row first.
 pub fn read_rgb_exr(path: &Path) -> Result<(usize, usize, Vec<Rgb>)> {
+    crate::inputs::note(path);
     let img = crate::film::read_exr(path)?;
     let n = img.width * img.height;
     let get = |name: &str| img.channel(name).filter(|c| c.len() == n);

@@ -39,6 +39,7 @@ use std::path::Path;
 
 /// Parse the pbrt-v4 scene in `path`.
 pub fn parse_file(path: &Path, lenient: bool) -> Result<PbrtScene> {
+    crate::inputs::note(path);
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     parse_str(&text, path, lenient)
 }

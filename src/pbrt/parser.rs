@@ -311,6 +311,7 @@ impl Parser {
             )));
         }
         let path = self.resolve(loc, file);
+        crate::inputs::note(&path);
         let text = std::fs::read_to_string(&path).map_err(|e| {
             loc.error(format!(
                 "Include \"{file}\": cannot read {}: {e}",

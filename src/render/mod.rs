@@ -51,6 +51,14 @@ pub struct RenderOptions {
     /// error (same total budget spp × pixels). Per-pixel stopping decisions depend on each
     /// pixel's own samples, which biases the result slightly (documented in scene-format.md).
     pub adaptive: bool,
+    /// Render only samples `[A, B)` of every pixel (a part of a frame, `B ≤ spp`; uniform
+    /// renders only). `None`: samples `[0, spp)`.
+    pub samples: Option<(u32, u32)>,
+    /// The sample count the sub-pixel strata are laid out for (default `spp`); a render
+    /// resumed to a higher `spp` keeps its checkpoint's layout.
+    pub strata_spp: Option<u32>,
+    /// The files the scene read, with content hashes (recorded in checkpoints).
+    pub inputs: Vec<crate::inputs::InputFile>,
 }
 
 /// What a render produced.
@@ -170,7 +178,7 @@ fn run_pass(
             let mut v = Vec::with_capacity((TILE * TILE) as usize);
             for y in y0..(y0 + TILE).min(h) {
                 for x in x0..(x0 + TILE).min(w) {
-                    let s = current.sum(x, y).n;
+                    let s = current.next_sample(x, y);
                     let before = crate::stats::thread_lookups();
                     let value = pixel_sample(scene, seed, x, y, s, total);
                     v.push((value, crate::stats::thread_lookups() - before));
@@ -225,9 +233,19 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         .build()
         .map_err(|e| crate::Error::Invalid(format!("cannot start worker threads: {e}")))?;
     let total = opts.spp.max(1);
+    let strata = opts.strata_spp.unwrap_or(total).max(1);
+    let (first_sample, end_sample) = opts.samples.unwrap_or((0, total));
+    if first_sample >= end_sample || end_sample > total || (opts.adaptive && opts.samples.is_some())
+    {
+        return Err(crate::Error::Invalid(format!(
+            "samples {first_sample}..{end_sample}: need A < B ≤ spp ({total}), and a uniform render"
+        )));
+    }
+    // Passes of this render (one sample per pixel each).
+    let passes = end_sample - first_sample;
     let pixels = scene.width as u64 * scene.height as u64;
     let bar = if opts.progress {
-        let b = indicatif::ProgressBar::new(total as u64);
+        let b = indicatif::ProgressBar::new(passes as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} spp  {msg}  ETA {eta}",
@@ -269,8 +287,16 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             }
             (f.clone(), *d)
         }
-        None if opts.aovs => (Film::new(scene.width, scene.height).with_aovs(), 0),
-        None => (Film::new(scene.width, scene.height), 0),
+        None if opts.aovs => (
+            Film::new(scene.width, scene.height)
+                .with_aovs()
+                .starting_at(first_sample),
+            0,
+        ),
+        None => (
+            Film::new(scene.width, scene.height).starting_at(first_sample),
+            0,
+        ),
     };
     let mut nonfinite = 0;
     let mut done = first;
@@ -294,10 +320,25 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 path,
                 film,
                 &crate::film::CheckpointMeta {
-                    total_spp: total,
-                    done,
+                    kind: crate::film::FileKind::Checkpoint,
+                    brume_version: env!("CARGO_PKG_VERSION").into(),
+                    width: film.width,
+                    height: film.height,
+                    window: [0, 0, film.width, film.height],
                     seed: opts.seed,
+                    strata_spp: strata,
+                    samples: [first_sample, first_sample + done],
+                    done,
                     scene_hash: opts.scene_hash,
+                    inputs: opts.inputs.clone(),
+                    frame: None,
+                    scene_file: String::new(),
+                    tone: None,
+                    aov_layers: Vec::new(),
+                    seconds: 0.0,
+                    total_samples: 0,
+                    aovs: film.has_aovs(),
+                    adaptive: opts.adaptive,
                 },
                 opts.adaptive.then_some(cost),
             ),
@@ -322,7 +363,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     let mut interrupted = false;
     let mut reached_target = false;
     pool.install(|| {
-        for s in first..total {
+        for s in first..passes {
             if s > first {
                 let elapsed = start.elapsed().as_secs_f64();
                 let per_pass = elapsed / (s - first) as f64;
@@ -338,7 +379,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             nonfinite += run_pass(
                 scene,
                 opts.seed,
-                total,
+                strata,
                 &mut film,
                 opts.adaptive.then_some(&mut cost[..]),
             );
@@ -402,7 +443,8 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 interrupted = true;
                 break;
             }
-            nonfinite += adaptive::run_pass(scene, opts.seed, total, &mut film, &counts, &mut cost);
+            nonfinite +=
+                adaptive::run_pass(scene, opts.seed, strata, &mut film, &counts, &mut cost);
             taken += chosen;
             bar.set_position(taken / pixels.max(1));
             let secs = start.elapsed().as_secs_f64().max(1e-9);

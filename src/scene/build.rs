@@ -242,6 +242,7 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
 
 /// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
+    crate::inputs::note(path);
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     load_str_with(&text, path, opts)
 }

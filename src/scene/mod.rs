@@ -52,6 +52,7 @@ pub struct Scene {
 impl Scene {
     /// Read, validate and build the scene in `path`.
     pub fn load(path: &Path) -> Result<Scene> {
+        crate::inputs::note(path);
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Scene::from_str(&text, path)
     }

@@ -70,6 +70,7 @@ pub fn load(path: &Path) -> Result<TransferFunction> {
             ),
         ));
     }
+    crate::inputs::note(path);
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let rows = if path.extension().is_some_and(|e| e == "toml") {
         let t: TomlPoints =

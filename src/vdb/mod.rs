@@ -56,6 +56,7 @@ pub struct VdbFile {
 impl VdbFile {
     /// Opens `path` and reads its header, metadata and grid descriptors (no grid data).
     pub fn open(path: &Path) -> Result<VdbFile> {
+        crate::inputs::note(path);
         let len = std::fs::metadata(path)
             .map_err(|e| Error::io(path, e))?
             .len();

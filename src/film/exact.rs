@@ -1,0 +1,128 @@
+//! Exact, order-independent per-pixel sums: every value the film accumulates is rounded once to
+//! a fixed-point integer with [`FRAC_BITS`] fractional bits (2⁻⁶⁰ ≈ 8.7·10⁻¹⁹) and summed in
+//! `i128`. Integer addition is associative, so a pixel's sums do not depend on the order its
+//! samples arrive in — threads, tiles, or parts of a frame rendered on different machines and
+//! merged later ([`crate::film::Film::merge`]) all give the same bits.
+//!
+//! Range: sums are kept within 2¹²⁶ at 2⁻⁶⁰, magnitudes up to 2⁶⁶ ≈ 7.4·10¹⁹, far beyond any
+//! radiance a film sees (the squared sums reach it only for samples above ~10⁸ at 10⁴ spp). A
+//! value or a sum beyond the range saturates at the range's edge and is counted
+//! ([`crate::film::Film::saturated`]), so the CLI can warn; it never wraps.
+
+/// Fractional bits of the fixed-point sums.
+pub const FRAC_BITS: i32 = 60;
+
+/// The largest magnitude a sum holds, as the integer (2¹²⁶: sums saturate here, with headroom
+/// so adding two saturated values cannot wrap).
+const LIMIT: i128 = 1 << 126;
+
+/// 2⁶⁰ as f64.
+const SCALE: f64 = (1u64 << FRAC_BITS) as f64;
+
+/// `v` rounded to the nearest fixed-point integer, and whether it had to be clamped to the
+/// range (NaN becomes 0, ±∞ the range's edge, both flagged).
+#[inline]
+pub fn to_fixed(v: f64) -> (i128, bool) {
+    if v.is_nan() {
+        return (0, true);
+    }
+    let x = (v * SCALE).round();
+    if x.abs() >= LIMIT as f64 {
+        (if x > 0.0 { LIMIT } else { -LIMIT }, true)
+    } else {
+        (x as i128, false)
+    }
+}
+
+/// The value of a fixed-point integer (correctly rounded to f64).
+#[inline]
+pub fn to_f64(x: i128) -> f64 {
+    x as f64 / SCALE
+}
+
+/// `a + b`, saturated to the range; the flag says whether it saturated.
+#[inline]
+pub fn add(a: i128, b: i128) -> (i128, bool) {
+    let s = a.saturating_add(b);
+    if s > LIMIT {
+        (LIMIT, true)
+    } else if s < -LIMIT {
+        (-LIMIT, true)
+    } else {
+        (s, false)
+    }
+}
+
+/// Whether `x` lies in the range sums are kept in (a file holding more is corrupt).
+#[inline]
+pub fn in_range(x: i128) -> bool {
+    (-LIMIT..=LIMIT).contains(&x)
+}
+
+/// Adds values to fixed-point sums and counts the saturations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Acc {
+    /// How many additions saturated (or met a non-finite value).
+    pub saturated: u64,
+}
+
+impl Acc {
+    /// `*sum += v`, rounded to fixed point.
+    #[inline]
+    pub fn add_f64(&mut self, sum: &mut i128, v: f64) {
+        let (x, clamped) = to_fixed(v);
+        self.add_fixed(sum, x);
+        self.saturated += clamped as u64;
+    }
+
+    /// `*sum += x` for a fixed-point `x`.
+    #[inline]
+    pub fn add_fixed(&mut self, sum: &mut i128, x: i128) {
+        let (s, sat) = add(*sum, x);
+        *sum = s;
+        self.saturated += sat as u64;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_resolution() {
+        for v in [0.0, 1.0, -2.5, 1e-18, 3.25e19, 0.1] {
+            let (x, c) = to_fixed(v);
+            assert!(!c);
+            assert!((to_f64(x) - v).abs() <= 0.5 / SCALE * 1.000001 + v.abs() * 1e-16);
+        }
+        assert_eq!(to_fixed(f64::NAN), (0, true));
+        assert_eq!(to_fixed(f64::INFINITY), (LIMIT, true));
+        assert_eq!(to_fixed(-1e300), (-LIMIT, true));
+    }
+
+    #[test]
+    fn sums_are_order_independent_and_saturate() {
+        let values: Vec<f64> = (0..1000)
+            .map(|i| ((i * 7919) % 1013) as f64 * 1e-3 + 1e-9 * i as f64)
+            .collect();
+        let sum = |vals: &mut dyn Iterator<Item = &f64>| {
+            let mut acc = Acc::default();
+            let mut s = 0i128;
+            for v in vals {
+                acc.add_f64(&mut s, *v);
+            }
+            s
+        };
+        let forward = sum(&mut values.iter());
+        let backward = sum(&mut values.iter().rev());
+        assert_eq!(forward, backward);
+        // Two halves summed separately and added: the same integer.
+        let (a, b) = values.split_at(377);
+        assert_eq!(add(sum(&mut a.iter()), sum(&mut b.iter())).0, forward);
+        let mut acc = Acc::default();
+        let mut s = 0i128;
+        acc.add_f64(&mut s, 5e19);
+        acc.add_f64(&mut s, 5e19);
+        assert_eq!((s, acc.saturated), (LIMIT, 1));
+    }
+}
