@@ -26,8 +26,8 @@ pub enum Format {
 pub struct PlanArgs {
     /// The scene file (brume TOML or pbrt-v4).
     pub scene: PathBuf,
-    /// Frames: `7`, `1-240`, `1-240x4` (every 4th), comma-separated lists. Without it: the
-    /// scene's single image.
+    /// Frames: `7`, `1-240`, `1-240:2` (every 2nd), comma-separated lists (as `brume render
+    /// --frames`). Each render task gets `--frames F`. Without it: the scene's single image.
     #[arg(long, value_name = "SPEC")]
     pub frames: Option<String>,
     /// Parts per frame (each renders a share of the samples).
@@ -138,7 +138,8 @@ fn plan_cmd(args: PlanArgs) -> Result<()> {
         frames: args.frames.as_deref().map(frames_of).transpose()?,
         split: args.split,
         spp: args.spp.unwrap_or(scene.spp),
-        seed: args.seed,
+        // The seed is pinned in every command, so a plan says exactly what it renders.
+        seed: Some(args.seed.unwrap_or(scene.seed)),
         out_dir,
         brume,
         preview: args.preview,
