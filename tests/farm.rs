@@ -135,9 +135,13 @@ fn check_splits(name: &str, src: &str, extra: &[&str]) {
     for (k, split) in splits(21).into_iter().enumerate() {
         let parts: Vec<PathBuf> = split
             .iter()
-            .map(|&(a, b)| {
+            .enumerate()
+            .map(|(j, &(a, b))| {
                 let p = d.join(format!("s{k}-{a}-{b}.brpart"));
-                part(&scene, 21, (a, b), extra, &p);
+                // Parts on nodes with different core counts.
+                let threads = ["--threads", if j % 2 == 0 { "1" } else { "2" }];
+                let args: Vec<&str> = extra.iter().copied().chain(threads).collect();
+                part(&scene, 21, (a, b), &args, &p);
                 p
             })
             .collect();
@@ -283,6 +287,55 @@ fn part_renders_refuse_what_a_part_cannot_hold() {
             .unwrap();
         assert!(!o.status.success(), "{args:?}");
         assert!(stderr(&o).contains(expect), "{args:?}: {}", stderr(&o));
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn shell_and_json_plans_render_frames_bit_identical_to_local_renders() {
+    let d = tmpdir("plans");
+    let scene = tiny_scene(&d, "smoke", 9, 7);
+    let farm = d.join("farm");
+    let plan = |format: &str| {
+        run(brume()
+            .args(["farm", "plan"])
+            .arg(&scene)
+            .args(["--frames", "3-5:2", "--split", "3", "--spp", "7"])
+            .args(["--seed", "11", "--format", format, "--out-dir"])
+            .arg(&farm))
+        .stdout
+    };
+    // JSON: 2 frames × 3 renders and 2 merges, each merge depending on its frame's renders.
+    let json: serde_json::Value = serde_json::from_slice(&plan("json")).unwrap();
+    let tasks = json["tasks"].as_array().unwrap();
+    assert_eq!(tasks.len(), 8);
+    assert_eq!(json["frames"], serde_json::json!([3, 5]));
+    assert!(!json["assumptions"].as_array().unwrap().is_empty());
+    for t in tasks.iter().filter(|t| t["kind"] == "merge") {
+        let deps = t["depends_on"].as_array().unwrap();
+        assert_eq!(deps.len(), 3);
+        for dep in deps {
+            let r = tasks.iter().find(|r| &r["id"] == dep).unwrap();
+            assert_eq!(r["frame"], t["frame"]);
+            assert_eq!(
+                r["outputs"][0],
+                t["inputs"][deps.iter().position(|x| x == dep).unwrap()]
+            );
+        }
+        assert!(
+            t["command"][0].as_str().unwrap().starts_with('/'),
+            "absolute"
+        );
+    }
+    // Shell: run it, then compare each frame with a local render.
+    let script = d.join("plan.sh");
+    std::fs::write(&script, plan("shell")).unwrap();
+    run(Command::new("bash").arg(&script));
+    for f in [3, 5] {
+        let local = d.join(format!("local{f}.exr"));
+        render(&scene, 7, &["--frames", &f.to_string()], &local);
+        let merged = farm.join("frames").join(format!("smoke.{f:04}.exr"));
+        assert_eq!(content(&merged), content(&local), "frame {f}");
     }
     std::fs::remove_dir_all(&d).ok();
 }
