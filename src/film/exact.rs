@@ -21,8 +21,28 @@ const SCALE: f64 = (1u64 << FRAC_BITS) as f64;
 
 /// `v` rounded to the nearest fixed-point integer, and whether it had to be clamped to the
 /// range (NaN becomes 0, ±∞ the range's edge, both flagged).
+///
+/// Values below 2³ (2⁶³ at 2⁻⁶⁰, nearly every sample) take a fast path through 64-bit hardware
+/// conversions; it rounds exactly like the general path (half away from zero).
 #[inline]
 pub fn to_fixed(v: f64) -> (i128, bool) {
+    let x = v * SCALE;
+    if x.abs() < I64_EDGE {
+        // trunc(x) is exact in i64 and in f64, and x − trunc(x) is exact (Sterbenz).
+        let t = x as i64;
+        let frac = x - t as f64;
+        let t = t + (frac >= 0.5) as i64 - (frac <= -0.5) as i64;
+        return (t as i128, false);
+    }
+    to_fixed_wide(v)
+}
+
+/// 2⁶³ as f64: below it, a fixed-point value fits an `i64`.
+const I64_EDGE: f64 = 9_223_372_036_854_775_808.0;
+
+/// [`to_fixed`] for any `v` (NaN, infinities and magnitudes beyond 2³ included).
+#[inline(never)]
+fn to_fixed_wide(v: f64) -> (i128, bool) {
     if v.is_nan() {
         return (0, true);
     }
@@ -35,9 +55,15 @@ pub fn to_fixed(v: f64) -> (i128, bool) {
 }
 
 /// The value of a fixed-point integer (correctly rounded to f64).
+///
+/// Sums that fit an `i64` (below 8) convert in hardware; both conversions round to nearest,
+/// so the result is the same bits either way.
 #[inline]
 pub fn to_f64(x: i128) -> f64 {
-    x as f64 / SCALE
+    match i64::try_from(x) {
+        Ok(small) => small as f64 / SCALE,
+        Err(_) => x as f64 / SCALE,
+    }
 }
 
 /// `a + b`, saturated to the range; the flag says whether it saturated.
@@ -98,6 +124,30 @@ mod tests {
         assert_eq!(to_fixed(f64::NAN), (0, true));
         assert_eq!(to_fixed(f64::INFINITY), (LIMIT, true));
         assert_eq!(to_fixed(-1e300), (-LIMIT, true));
+    }
+
+    /// The fast paths give the general paths' bits.
+    #[test]
+    fn fast_paths_agree_with_the_general_ones() {
+        let mut vals = vec![0.0, -0.0, 0.5 / SCALE, -0.5 / SCALE, 1.5 / SCALE, 2.5 / SCALE];
+        vals.extend([7.999999999999999, 8.0, -8.0, 8.000000000000002, 1e-300, 0.1, -3.7]);
+        let mut r: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..200_000 {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            // Magnitudes from 2⁻⁷⁰ to 2¹⁰, either sign, and exact half-way points.
+            let m = f64::from_bits((r >> 12) | 0x3ff0_0000_0000_0000) - 1.0;
+            let e = (r % 80) as i32 - 70;
+            let v = m * 2f64.powi(e) * if r & 1 == 0 { 1.0 } else { -1.0 };
+            vals.push(v);
+            vals.push(((v * SCALE).trunc() + 0.5) / SCALE);
+        }
+        for v in vals {
+            let (a, b) = (to_fixed(v), to_fixed_wide(v));
+            assert_eq!(a, b, "to_fixed({v:e})");
+            assert_eq!(to_f64(a.0).to_bits(), (a.0 as f64 / SCALE).to_bits(), "{v:e}");
+        }
     }
 
     #[test]
