@@ -83,8 +83,11 @@ fn merge(parts: &[PathBuf], out: &Path) -> Output {
         .unwrap()
 }
 
+/// An image's channels (name, bits) and attributes (name, value).
+type Content = (Vec<(String, Vec<u32>)>, Vec<(String, String)>);
+
 /// Every channel's bits and every attribute but the render time.
-fn content(exr: &Path) -> (Vec<(String, Vec<u32>)>, Vec<(String, String)>) {
+fn content(exr: &Path) -> Content {
     let img = read_exr(exr).unwrap();
     let channels = img
         .channels

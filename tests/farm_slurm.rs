@@ -63,8 +63,11 @@ fn tiny_smoke(dir: &Path) -> PathBuf {
     path
 }
 
+/// An image's channels (name, bits) and attributes (name, value).
+type Content = (Vec<(String, Vec<u32>)>, Vec<(String, String)>);
+
 /// Every channel's bits and every attribute but the render time.
-fn content(exr: &Path) -> (Vec<(String, Vec<u32>)>, Vec<(String, String)>) {
+fn content(exr: &Path) -> Content {
     let img = brume::film::read_exr(exr).unwrap_or_else(|e| panic!("{}: {e}", exr.display()));
     let channels = img
         .channels

@@ -293,7 +293,7 @@ fn run_scene(args: RenderArgs, scene: Scene, inputs: Vec<brume::inputs::InputFil
             meta.done
         );
         anyhow::ensure!(
-            meta.aovs == !args.aov.is_empty(),
+            meta.aovs != args.aov.is_empty(),
             "{}: the checkpoint was rendered {} AOVs: resume it {} --aov",
             ckpt_path.display(),
             if meta.aovs { "with" } else { "without" },
@@ -509,7 +509,7 @@ fn finish_render(
     let err = out.film.error_summary();
     if out.spp >= spp && (args.checkpoint.is_some() || args.resume) {
         // The image is complete: the checkpoint has done its job.
-        let _ = std::fs::remove_file(&ckpt_path);
+        let _ = std::fs::remove_file(ckpt_path);
     }
     if let Some(p) = &preview {
         write_png(&out.film, &scene.tone, p).with_context(|| format!("writing {}", p.display()))?;
