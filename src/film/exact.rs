@@ -129,8 +129,23 @@ mod tests {
     /// The fast paths give the general paths' bits.
     #[test]
     fn fast_paths_agree_with_the_general_ones() {
-        let mut vals = vec![0.0, -0.0, 0.5 / SCALE, -0.5 / SCALE, 1.5 / SCALE, 2.5 / SCALE];
-        vals.extend([7.999999999999999, 8.0, -8.0, 8.000000000000002, 1e-300, 0.1, -3.7]);
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            0.5 / SCALE,
+            -0.5 / SCALE,
+            1.5 / SCALE,
+            2.5 / SCALE,
+        ];
+        vals.extend([
+            7.999999999999999,
+            8.0,
+            -8.0,
+            8.000000000000002,
+            1e-300,
+            0.1,
+            -3.7,
+        ]);
         let mut r: u64 = 0x9E37_79B9_7F4A_7C15;
         for _ in 0..200_000 {
             r ^= r << 13;
@@ -146,7 +161,11 @@ mod tests {
         for v in vals {
             let (a, b) = (to_fixed(v), to_fixed_wide(v));
             assert_eq!(a, b, "to_fixed({v:e})");
-            assert_eq!(to_f64(a.0).to_bits(), (a.0 as f64 / SCALE).to_bits(), "{v:e}");
+            assert_eq!(
+                to_f64(a.0).to_bits(),
+                (a.0 as f64 / SCALE).to_bits(),
+                "{v:e}"
+            );
         }
     }
 
