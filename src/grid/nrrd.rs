@@ -275,6 +275,7 @@ pub fn load_checked(
 ) -> Result<Loaded> {
     let what = format!("grid `{name}` ({})", path.display());
     budget.check(&what, file_len(path)?.saturating_add(GRID_FIXED_BYTES))?;
+    crate::inputs::note(path);
     let file = crate::input::read_regular(path, u64::MAX)?;
     let h = parse_header(path, &file)?;
     let err = |m: String| Error::format(path, m);
@@ -315,6 +316,7 @@ pub fn load_checked(
                     .saturating_add(held)
                     .saturating_add(GRID_FIXED_BYTES),
             )?;
+            crate::inputs::note(&p);
             let d = crate::input::read_regular(&p, u64::MAX)?;
             (p, d)
         }

@@ -39,6 +39,7 @@ use std::path::Path;
 
 /// Parse the pbrt-v4 scene in `path`.
 pub fn parse_file(path: &Path, lenient: bool) -> Result<PbrtScene> {
+    crate::inputs::note(path);
     let text = crate::input::read_regular_text(path, parser::MAX_TEXT_BYTES)?;
     parse_str(&text, path, lenient)
 }

@@ -341,6 +341,7 @@ impl Parser {
             )));
         }
         let path = self.resolve(loc, file);
+        crate::inputs::note(&path);
         let left = MAX_TEXT_BYTES.saturating_sub(self.text_bytes);
         let text = crate::input::read_regular_text(&path, left)
             .map_err(|e| loc.error(format!("Include \"{file}\": cannot read it: {e}")))?;

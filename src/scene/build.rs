@@ -262,6 +262,7 @@ pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
 
 /// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
+    crate::inputs::note(path);
     let text = crate::input::read_regular_text(path, super::MAX_SCENE_BYTES)?;
     load_str_with(&text, path, opts)
 }

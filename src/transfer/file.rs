@@ -67,6 +67,7 @@ pub fn load(path: &Path) -> Result<TransferFunction> {
             format!("{} bytes is more than a transfer function needs", len),
         ));
     }
+    crate::inputs::note(path);
     let text = crate::input::read_regular_text(path, MAX_BYTES)?;
     let rows = if path.extension().is_some_and(|e| e == "toml") {
         let t: TomlPoints =
