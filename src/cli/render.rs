@@ -218,7 +218,7 @@ fn load_scene(args: &RenderArgs) -> Result<(Scene, brume::grid::budget::MemoryBu
 fn run_scene(
     args: RenderArgs,
     scene: Scene,
-    mut budget: brume::grid::budget::MemoryBudget,
+    budget: brume::grid::budget::MemoryBudget,
     inputs: Vec<brume::inputs::InputFile>,
 ) -> Result<()> {
     for m in &scene.media {
