@@ -11,8 +11,8 @@ macro_rules! outln {
 pub mod bench;
 pub mod farm;
 pub mod info;
-pub mod outputs;
 pub mod merge;
+pub mod outputs;
 pub mod probe;
 pub mod render;
 pub mod slice;

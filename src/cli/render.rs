@@ -448,7 +448,7 @@ fn run_scene(
         scene_file,
     );
     write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
-    finish_render(&args, &scene, &out, spp, &output, preview, &ckpt_path, checkpointing)
+    finish_render(&args, &scene, &out, spp, &output, preview, &ckpt_path)
 }
 
 /// The EXR of a film: mean RGBA, the error layer, the AOVs named in `aovs`, and the header
@@ -542,8 +542,8 @@ fn finish_render(
     output: &std::path::Path,
     preview: Option<PathBuf>,
     ckpt_path: &std::path::Path,
-    checkpointing: bool,
 ) -> Result<()> {
+    let checkpointing = args.checkpoint.is_some() || args.resume;
     let (w, h) = (scene.width as usize, scene.height as usize);
     let err = out.film.error_summary();
     if out.spp >= spp && checkpointing && !args.quiet {

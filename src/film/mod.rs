@@ -6,8 +6,8 @@
 mod checkpoint;
 pub mod exact;
 mod exr_out;
-pub mod layers;
 pub mod filmfile;
+pub mod layers;
 mod png_out;
 mod tonemap;
 

@@ -500,7 +500,9 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 interrupted = true;
                 break;
             }
-            match adaptive::run_pass(scene, opts.seed, strata, &mut film, &counts, &mut cost, &cut) {
+            match adaptive::run_pass(
+                scene, opts.seed, strata, &mut film, &counts, &mut cost, &cut,
+            ) {
                 Some(n) => nonfinite += n,
                 None => {
                     interrupted = true;
