@@ -293,24 +293,20 @@ fn absurd_thread_counts_are_clamped() {
 // ---- Silent wrong results ----
 
 #[test]
-fn radiance_beyond_f32_is_warned_and_counted() {
+fn radiance_beyond_the_film_range_is_warned_and_counted() {
+    // The film's exact fixed-point sums hold up to ~7e19: a radiance of 1e39 saturates them
+    // (counted and warned); the EXR stays finite instead of silently holding +inf.
     let d = tmpdir("inf");
     std::fs::write(d.join("s.toml"), tiny_scene("1e39")).unwrap();
     let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
     assert!(o.status.success(), "{}", stderr(&o));
     let img = read_exr(&d.join("o.exr")).unwrap();
-    let inf = img
-        .channel("R")
-        .unwrap()
-        .iter()
-        .filter(|v| v.is_infinite())
-        .count();
-    assert!(inf > 0);
+    let r = img.channel("R").unwrap();
+    assert!(r.iter().all(|v| v.is_finite()));
+    assert!(r.iter().any(|v| *v > 1e19), "nothing near the range's edge");
     assert!(
-        stderr(&o).contains(&format!(
-            "warning: {inf} pixels have a radiance beyond the f32 range"
-        )),
-        "{inf}: {}",
+        stderr(&o).contains("sums saturated the film's range"),
+        "{}",
         stderr(&o)
     );
 }
@@ -717,11 +713,11 @@ fn resuming_keeps_checkpointing_and_a_finished_render_continues_to_more_samples(
     let f_ckpt = d.join("f.exr.checkpoint");
     assert_eq!(checkpoint_done(&f_ckpt), 4);
     let o = run(&["--spp", "2", "--resume"]);
-    assert_error(&o, "the checkpoint already has 4 spp, more than --spp 2");
+    assert_error(&o, "the checkpoint already holds 4 spp, more than --spp 2");
     let o = run(&["--spp", "8", "--resume"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("continuing a render for 4 spp (4 done) to --spp 8"),
+        stderr(&o).contains("continuing a 4-spp render to 8 spp"),
         "{}",
         stderr(&o)
     );

@@ -561,18 +561,13 @@ fn finish_render(
             "warning: stopped during the first pass, which was discarded: the image has no samples"
         );
     }
-    // f64 means beyond the f32 range become +inf in the EXR: say so (the image is still written).
-    let overflow = (0..out.film.height)
-        .flat_map(|y| (0..out.film.width).map(move |x| (x, y)))
-        .filter(|&(x, y)| {
-            let m = out.film.mean(x, y).0;
-            [m.x, m.y, m.z].iter().any(|c| (*c as f32).is_infinite())
-        })
-        .count();
-    if overflow > 0 {
+    // The film's exact sums hold magnitudes up to ~7e19 (far below f32's 3.4e38): beyond that a
+    // sum saturates at the edge of the range (counted), so the image is finite but clamped there.
+    if out.film.saturated() > 0 {
         eprintln!(
-            "warning: {overflow} pixels have a radiance beyond the f32 range (±3.4e38) and are stored \
-             as ±inf in {}; scale the emission or lights down",
+            "warning: {} sums saturated the film's range (radiance beyond ~7e19): those pixels are \
+             clamped in {}; scale the emission or lights down",
+            out.film.saturated(),
             output.display()
         );
     }
