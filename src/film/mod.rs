@@ -92,17 +92,27 @@ pub struct ExactPixel {
     pub rgb2: [i128; 3],
     pub alpha: i128,
     pub n: u32,
+    /// The RGB sum over all batches, kept so the per-sample view does not re-read the batches.
+    /// Derived: [`ExactPixel::refresh_total`] recomputes it from `batches` (files store only the
+    /// batches; [`Film::from_exact`] and merges refresh it).
+    pub total: [i128; 3],
 }
 
 impl ExactPixel {
-    /// The f64 view of these sums.
-    pub fn view(&self) -> PixelSum {
+    /// Recompute [`ExactPixel::total`] from the batches.
+    pub fn refresh_total(&mut self) {
         let mut rgb = [0i128; 3];
         for b in &self.batches {
             for c in 0..3 {
                 rgb[c] = exact::add(rgb[c], b[c]).0;
             }
         }
+        self.total = rgb;
+    }
+
+    /// The f64 view of these sums.
+    pub fn view(&self) -> PixelSum {
+        let rgb = self.total;
         let v = |a: [i128; 3]| {
             Rgb::new(
                 exact::to_f64(a[0]),
@@ -175,10 +185,13 @@ impl Film {
     pub fn from_exact(
         width: u32,
         height: u32,
-        exact: Vec<ExactPixel>,
+        mut exact: Vec<ExactPixel>,
         aovs: Vec<AovSum>,
         first_sample: u32,
     ) -> crate::Result<Self> {
+        for p in exact.iter_mut() {
+            p.refresh_total();
+        }
         let n = width as usize * height as usize;
         if exact.len() != n || !(aovs.is_empty() || aovs.len() == n) {
             return Err(crate::Error::Invalid(format!(
@@ -270,6 +283,7 @@ impl Film {
             a.n = a.n.checked_add(b.n).ok_or_else(|| {
                 crate::Error::Invalid("merged sample count exceeds 2³² per pixel".into())
             })?;
+            a.refresh_total();
             self.pixels[i] = a.view();
         }
         for (a, b) in self.aovs.iter_mut().zip(&other.aovs) {
@@ -364,7 +378,10 @@ impl Film {
         let p = &mut self.exact[i];
         let b = (self.first_sample as usize + p.n as usize) % BATCHES;
         for c in 0..3 {
-            acc.add_f64(&mut p.batches[b][c], v.rgb[c]);
+            let (x, clamped) = exact::to_fixed(v.rgb[c]);
+            acc.saturated += clamped as u64;
+            acc.add_fixed(&mut p.batches[b][c], x);
+            p.total[c] = exact::add(p.total[c], x).0;
             acc.add_f64(&mut p.rgb2[c], v.rgb[c] * v.rgb[c]);
         }
         acc.add_f64(&mut p.alpha, v.alpha);
