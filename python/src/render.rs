@@ -201,6 +201,7 @@ pub fn render(
             aovs: !aovs.is_empty(),
             adaptive,
             progress_spp: Some(done_spp.clone()),
+            ..Default::default()
         };
         let total = opts.spp;
         let (tx, rx) = mpsc::channel::<()>();
