@@ -1,9 +1,12 @@
 //! `brume render SCENE.toml|SCENE.pbrt [--pbrt-lenient] [-o OUT.exr] [--spp N] [--seed N] [--threads N]
-//! [--time-limit SECONDS] [--preview OUT.png] [--max-memory SIZE] [--sanitize] [--quiet]`
+//! [--time-limit SECONDS] [--preview OUT.png] [--max-memory SIZE] [--sanitize] [--quiet]
+//! [--frames LIST] [--skip-missing] [--skip-existing] [--set KEY=VALUE]... [--resolution WxH]
+//! [--crop x0,y0,x1,y1]`
 
 use anyhow::{Context, Result};
-use brume::film::{write_exr, write_png, ExrImage, ExrMeta};
+use brume::film::{write_exr_window, write_png, ExrImage, ExrMeta};
 use brume::render::{render, RenderOptions};
+use brume::scene::frames::{self, FrameSpec};
 use brume::scene::Scene;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -71,6 +74,29 @@ pub struct RenderArgs {
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Render a sequence: `1-240`, `1-240:2` (every second frame), `1,5,9-12`. Frame patterns in
+    /// the scene's file paths (`####`, `%04d`, `$F4`, `{frame:04}`) take each frame's number;
+    /// each frame is written to the output path's pattern (default `NAME.####.exr`).
+    #[arg(long, value_name = "LIST")]
+    pub frames: Option<String>,
+    /// Skip frames whose inputs are missing (listed at the end) instead of stopping.
+    #[arg(long)]
+    pub skip_missing: bool,
+    /// Skip frames whose output already exists (continue a stopped sequence).
+    #[arg(long)]
+    pub skip_existing: bool,
+    /// Override a scene value: `--set camera.fov=30`, `--set light[0].direction=[0,-1,0]`,
+    /// `--set integrator.type=path` (repeatable; checked like the file's own values).
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Image size `WxH` (same as `--set film.resolution=[W,H]`).
+    #[arg(long, value_name = "WxH")]
+    pub resolution: Option<String>,
+    /// Render only the window `x0,y0,x1,y1`: pixels (x1, y1 exclusive), or fractions of the
+    /// image when every number is ≤ 1. The EXR's data window places it in the full frame; its
+    /// pixels equal the full render's bit for bit (uniform sampling).
+    #[arg(long, value_name = "x0,y0,x1,y1")]
+    pub crop: Option<String>,
 }
 
 fn parse_max_memory(s: &str) -> std::result::Result<u64, String> {
@@ -91,41 +117,91 @@ fn install_interrupt(flag: Arc<AtomicBool>) {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
+    check_flags(&args)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    install_interrupt(stop.clone());
     let is_pbrt = args
         .scene
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"));
-    let scene = if is_pbrt {
-        // A pbrt-v4 file holds its grids inline, so its text bounds what parsing allocates:
-        // check the text first, then the built grids and the film, against one budget.
-        let mut budget = args.max_memory.map_or_else(
-            brume::grid::budget::MemoryBudget::system_default,
-            brume::grid::budget::MemoryBudget::new,
+    if is_pbrt {
+        anyhow::ensure!(
+            args.frames.is_none() && args.set.is_empty() && args.resolution.is_none(),
+            "--frames, --set and --resolution apply to brume TOML scenes, not pbrt-v4 files"
         );
-        let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
-        budget.check(&format!("{}: the scene text", args.scene.display()), text)?;
-        let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
-        for w in &loaded.warnings {
-            eprintln!("warning: {w}");
-        }
-        let scene = loaded.scene;
-        let grids = brume::bench::memory::data_bytes(&scene) as u64;
-        budget.check(
-            &format!("{}: the media's grids", args.scene.display()),
-            grids,
-        )?;
-        budget.commit(grids);
-        budget.check(
-            &format!("{}: the film", args.scene.display()),
-            brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty()),
-        )?;
-        scene
-    } else {
-        let opts = brume::scene::LoadOptions {
-            max_memory: args.max_memory,
-            sanitize: args.sanitize,
+        let scene = load_pbrt(&args)?;
+        let output = args
+            .output
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
+        let hash = fnv(&std::fs::read(&args.scene).unwrap_or_default());
+        let preview = args.preview.clone();
+        render_frame(&args, &scene, &output, preview.as_deref(), hash, stop)?;
+        return Ok(());
+    }
+    let mut template = brume::scene::SceneTemplate::load(&args.scene)?;
+    for s in &args.set {
+        template.set(s)?;
+    }
+    if let Some(r) = &args.resolution {
+        let (w, h) = parse_resolution(r)?;
+        template.set(&format!("film.resolution=[{w}, {h}]"))?;
+    }
+    let (name, scene_output, scene_preview) = template.outputs();
+    let default_frames = template.default_frames()?;
+    let sequence = args.frames.is_some() || default_frames.frames().len() > 1;
+    let frames = match &args.frames {
+        Some(f) => FrameSpec::parse(f)?.frames(),
+        None if sequence => default_frames.frames(),
+        None => vec![default_frames.frames()[0]],
+    };
+    // Output paths: with a sequence, one per frame (NAME.####.exr unless a pattern is given).
+    let out_pattern = args
+        .output
+        .clone()
+        .or(scene_output)
+        .unwrap_or_else(|| PathBuf::from(format!("{name}.exr")));
+    let preview_pattern = args.preview.clone().or(scene_preview);
+    let per_frame = |p: &std::path::Path, frame: i64| -> PathBuf {
+        let s = p.to_string_lossy();
+        let s = if sequence {
+            frames::sequence_output(&s)
+        } else {
+            s.into_owned()
         };
-        let (scene, report) = brume::scene::load_with(&args.scene, &opts)?;
+        PathBuf::from(frames::expand_pattern(&s, frame))
+    };
+    let opts = brume::scene::LoadOptions {
+        max_memory: args.max_memory,
+        sanitize: args.sanitize,
+    };
+    let mut cache = brume::scene::GridCache::default();
+    let mut missing: Vec<(i64, Vec<PathBuf>)> = Vec::new();
+    let mut existing: Vec<i64> = Vec::new();
+    let mut rendered = 0usize;
+    for &frame in &frames {
+        let output = per_frame(&out_pattern, frame);
+        if args.skip_existing && output.exists() {
+            existing.push(frame);
+            if !args.quiet {
+                println!("frame {frame}: {} exists, skipped", output.display());
+            }
+            continue;
+        }
+        let absent = template.missing_inputs(frame);
+        if args.skip_missing && !absent.is_empty() {
+            if !args.quiet {
+                for (key, p) in &absent {
+                    println!(
+                        "frame {frame}: skipped: {} (`{key}`) does not exist",
+                        p.display()
+                    );
+                }
+            }
+            missing.push((frame, absent.into_iter().map(|(_, p)| p).collect()));
+            continue;
+        }
+        let (scene, report) = template.build_at(frame, &opts, &mut cache)?;
         for g in &report.grids {
             if g.sanitized.total() > 0 {
                 eprintln!(
@@ -144,8 +220,109 @@ pub fn run(args: RenderArgs) -> Result<()> {
             b.commit(report.budget_used);
             b.check("the film's AOVs", extra)?;
         }
-        scene
+        let preview = preview_pattern.as_deref().map(|p| per_frame(p, frame));
+        let hash = fnv(template.text_at(frame, 0.0)?.as_bytes());
+        let r = render_frame(
+            &args,
+            &scene,
+            &output,
+            preview.as_deref(),
+            hash,
+            stop.clone(),
+        );
+        let interrupted = if sequence {
+            r.with_context(|| format!("frame {frame}"))?
+        } else {
+            r?
+        };
+        rendered += 1;
+        if interrupted && sequence {
+            eprintln!(
+                "stopped at frame {frame}; rerun with --skip-existing to continue the sequence"
+            );
+            break;
+        }
+    }
+    if sequence && !args.quiet {
+        println!(
+            "{rendered} of {} frames rendered{}{}",
+            frames.len(),
+            if existing.is_empty() {
+                String::new()
+            } else {
+                format!(", {} already written", existing.len())
+            },
+            if missing.is_empty() {
+                String::new()
+            } else {
+                format!(", {} skipped for missing inputs", missing.len())
+            }
+        );
+    }
+    if !missing.is_empty() {
+        eprintln!("skipped frames (missing inputs):");
+        for (f, paths) in &missing {
+            let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+            eprintln!("  {f}: {}", list.join(", "));
+        }
+    }
+    Ok(())
+}
+
+/// FNV-1a of the scene text (recorded in checkpoints).
+fn fnv(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// `WxH`, e.g. `640x480`.
+fn parse_resolution(r: &str) -> Result<(u32, u32)> {
+    let bad = || anyhow::anyhow!("--resolution `{r}`: expected WIDTHxHEIGHT, e.g. 640x480");
+    let (w, h) = r.split_once(['x', 'X', '×']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    anyhow::ensure!(
+        w > 0 && h > 0,
+        "--resolution `{r}`: width and height must be ≥ 1"
+    );
+    Ok((w, h))
+}
+
+/// `--crop x0,y0,x1,y1`: pixels (x1, y1 exclusive), or fractions of the image when every number
+/// is at most 1 (pbrt's `--cropwindow`: pixels ⌈x0·W⌉ .. ⌈x1·W⌉).
+fn parse_crop(c: &str, width: u32, height: u32) -> Result<[u32; 4]> {
+    let v: Vec<f64> = c
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("--crop `{c}`: expected four numbers x0,y0,x1,y1"))?;
+    anyhow::ensure!(
+        v.len() == 4 && v.iter().all(|x| x.is_finite() && *x >= 0.0),
+        "--crop `{c}`: expected four numbers ≥ 0: x0,y0,x1,y1"
+    );
+    let px = if v.iter().all(|&x| x <= 1.0) {
+        let (w, h) = (width as f64, height as f64);
+        [
+            (v[0] * w).ceil(),
+            (v[1] * h).ceil(),
+            (v[2] * w).ceil(),
+            (v[3] * h).ceil(),
+        ]
+    } else {
+        anyhow::ensure!(
+            v.iter().all(|x| x.fract() == 0.0),
+            "--crop `{c}`: pixel bounds must be whole numbers (or give fractions, all ≤ 1)"
+        );
+        [v[0], v[1], v[2], v[3]]
     };
+    let px = px.map(|x| x as u32);
+    brume::render::crop_window(Some(px), width, height).with_context(|| format!("--crop `{c}`"))
+}
+
+fn check_flags(args: &RenderArgs) -> Result<()> {
     if let Some(t) = args.time_limit {
         anyhow::ensure!(
             t.is_finite() && t > 0.0,
@@ -164,18 +341,59 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(0) = args.threads {
         anyhow::bail!("--threads must be ≥ 1");
     }
-    let output = args
-        .output
-        .clone()
-        .or_else(|| scene.output.clone())
-        .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
-    let preview = args.preview.clone().or_else(|| scene.preview.clone());
     for a in &args.aov {
         anyhow::ensure!(
             ["depth", "albedo", "transmittance"].contains(&a.as_str()),
             "--aov: unknown AOV `{a}` (expected depth, albedo, transmittance)"
         );
     }
+    if let Some(c) = args.checkpoint {
+        anyhow::ensure!(
+            c.is_finite() && c >= 0.0,
+            "--checkpoint must be a number of seconds ≥ 0, got {c}"
+        );
+    }
+    Ok(())
+}
+
+fn load_pbrt(args: &RenderArgs) -> Result<Scene> {
+    // A pbrt-v4 file holds its grids inline, so its text bounds what parsing allocates:
+    // check the text first, then the built grids and the film, against one budget.
+    let mut budget = args.max_memory.map_or_else(
+        brume::grid::budget::MemoryBudget::system_default,
+        brume::grid::budget::MemoryBudget::new,
+    );
+    let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
+    budget.check(&format!("{}: the scene text", args.scene.display()), text)?;
+    let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let scene = loaded.scene;
+    let grids = brume::bench::memory::data_bytes(&scene) as u64;
+    budget.check(
+        &format!("{}: the media's grids", args.scene.display()),
+        grids,
+    )?;
+    budget.commit(grids);
+    budget.check(
+        &format!("{}: the film", args.scene.display()),
+        brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty()),
+    )?;
+    Ok(scene)
+}
+
+/// Render one frame of `scene` to `output` (and `preview`); returns whether it stopped early.
+fn render_frame(
+    args: &RenderArgs,
+    scene: &Scene,
+    output: &std::path::Path,
+    preview: Option<&std::path::Path>,
+    scene_hash: u64,
+    stop: Arc<AtomicBool>,
+) -> Result<bool> {
+    let output = output.to_path_buf();
+    let preview = preview.map(|p| p.to_path_buf());
     if !args.aov.is_empty() {
         anyhow::ensure!(
             matches!(scene.integrator, brume::integrator::Integrator::Path(_)),
@@ -186,17 +404,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "--aov cannot be combined with --resume (checkpoints hold no AOVs)"
         );
     }
-
-    if let Some(c) = args.checkpoint {
-        anyhow::ensure!(
-            c.is_finite() && c >= 0.0,
-            "--checkpoint must be a number of seconds ≥ 0, got {c}"
-        );
-    }
-    let scene_text = std::fs::read(&args.scene).unwrap_or_default();
-    let scene_hash = scene_text.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
-    });
+    let crop = match &args.crop {
+        Some(c) => Some(parse_crop(c, scene.width, scene.height)?),
+        None => None,
+    };
     let mut ckpt_name = output.clone().into_os_string();
     ckpt_name.push(".checkpoint");
     let ckpt_path = PathBuf::from(ckpt_name);
@@ -221,8 +432,6 @@ pub fn run(args: RenderArgs) -> Result<()> {
     } else {
         None
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    install_interrupt(stop.clone());
     let opts = RenderOptions {
         spp,
         seed,
@@ -237,6 +446,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         resume,
         aovs: !args.aov.is_empty(),
         adaptive: args.adaptive,
+        crop,
     };
     // A checkpoint that does not fit the render (size, adaptive or not) is refused by `render`.
     let out = match render(&scene, &opts) {
@@ -247,7 +457,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
         r => r?,
     };
-    let (w, h) = (scene.width as usize, scene.height as usize);
+    let (w, h) = (out.film.width as usize, out.film.height as usize);
     let rgba = out.film.rgba_f32();
     let channel = |i: usize| rgba.iter().map(|p| p[i]).collect::<Vec<f32>>();
     let [se_r, se_g, se_b] = out.film.std_error_planes();
@@ -301,9 +511,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
             ),
             ("brume/scene".into(), ExrMeta::Text(scene_file)),
             ("brume/rel_rmse".into(), ExrMeta::Float(err.rel_rmse)),
+            ("brume/frame".into(), ExrMeta::Int(scene.frame as i32)),
         ],
     };
-    write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
+    let window = crop.map(|c| brume::film::ExrWindow {
+        origin: (c[0] as i32, c[1] as i32),
+        display: (scene.width as usize, scene.height as usize),
+    });
+    write_exr_window(&img, window, &output)
+        .with_context(|| format!("writing {}", output.display()))?;
     if out.spp >= spp && (args.checkpoint.is_some() || args.resume) {
         // The image is complete: the checkpoint has done its job.
         let _ = std::fs::remove_file(&ckpt_path);
@@ -395,5 +611,5 @@ pub fn run(args: RenderArgs) -> Result<()> {
             );
         }
     }
-    Ok(())
+    Ok(out.interrupted)
 }

@@ -41,8 +41,26 @@ impl ExrImage {
     }
 }
 
+/// Where an image's pixels sit in a larger frame: the EXR data window starts at `origin` inside
+/// a display window of `display` pixels at (0, 0) (a crop of a `display`-sized render).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ExrWindow {
+    pub origin: (i32, i32),
+    pub display: (usize, usize),
+}
+
 /// Write `img` to `path` (atomically), ZIP-compressed (lossless).
 pub fn write_exr(img: &ExrImage, path: &Path) -> crate::Result<()> {
+    write_exr_window(img, None, path)
+}
+
+/// [`write_exr`] with the data window at `window.origin` inside the display window (default:
+/// both windows are the image).
+pub fn write_exr_window(
+    img: &ExrImage,
+    window: Option<ExrWindow>,
+    path: &Path,
+) -> crate::Result<()> {
     let err = |e: exr::error::Error| crate::Error::Image {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -71,18 +89,29 @@ pub fn write_exr(img: &ExrImage, path: &Path) -> crate::Result<()> {
         };
         attrs.other.insert(Text::from(k.as_str()), value);
     }
+    let w = window.unwrap_or(ExrWindow {
+        origin: (0, 0),
+        display: (img.width, img.height),
+    });
+    attrs.layer_position = Vec2(w.origin.0, w.origin.1);
     let layer = Layer::new(
         (img.width, img.height),
         attrs,
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(channels.into()),
     );
-    let image = Image::from_layer(layer);
+    let display = IntegerBounds::new(Vec2(0, 0), Vec2(w.display.0, w.display.1));
+    let image = Image::new(ImageAttributes::new(display), layer);
     write_atomically(path, |tmp| image.write().to_file(tmp).map_err(err))
 }
 
 /// Read every float channel and the custom attributes of the first layer of an EXR file.
 pub fn read_exr(path: &Path) -> crate::Result<ExrImage> {
+    Ok(read_exr_window(path)?.0)
+}
+
+/// [`read_exr`], with where the data window sits in the display window.
+pub fn read_exr_window(path: &Path) -> crate::Result<(ExrImage, ExrWindow)> {
     let err = |e: exr::error::Error| crate::Error::Image {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -116,5 +145,11 @@ pub fn read_exr(path: &Path) -> crate::Result<ExrImage> {
         out.attributes.push((k.to_string(), value));
     }
     out.attributes.sort_by(|a, b| a.0.cmp(&b.0));
-    Ok(out)
+    let pos = layer.attributes.layer_position;
+    let disp = image.attributes.display_window;
+    let window = ExrWindow {
+        origin: (pos.0 - disp.position.0, pos.1 - disp.position.1),
+        display: (disp.size.0, disp.size.1),
+    };
+    Ok((out, window))
 }

@@ -8,7 +8,9 @@ mod png_out;
 mod tonemap;
 
 pub use checkpoint::{read_checkpoint, write_checkpoint, CheckpointMeta};
-pub use exr_out::{read_exr, write_exr, ExrImage, ExrMeta};
+pub use exr_out::{
+    read_exr, read_exr_window, write_exr, write_exr_window, ExrImage, ExrMeta, ExrWindow,
+};
 pub use png_out::write_png;
 pub use tonemap::{ToneSettings, Tonemap};
 

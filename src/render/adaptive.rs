@@ -129,8 +129,9 @@ pub fn run_pass(
     film: &mut Film,
     counts: &[u32],
     lookups: &mut [u64],
+    origin: (u32, u32),
 ) -> u64 {
-    let w = scene.width;
+    let w = film.width;
     let work: Vec<(u32, u32, u32)> = counts
         .iter()
         .enumerate()
@@ -143,7 +144,7 @@ pub fn run_pass(
             let (x, y) = (i % w, i / w);
             let before = crate::stats::thread_lookups();
             let values = (n..n + k)
-                .map(|s| pixel_sample(scene, seed, x, y, s, total))
+                .map(|s| pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total))
                 .collect();
             (values, crate::stats::thread_lookups() - before)
         })

@@ -51,6 +51,22 @@ pub struct RenderOptions {
     /// error (same total budget spp × pixels). Per-pixel stopping decisions depend on each
     /// pixel's own samples, which biases the result slightly (documented in scene-format.md).
     pub adaptive: bool,
+    /// Render only the pixels `[x0, x1) × [y0, y1)` of the image (`--crop`): the film is the
+    /// window's size, and each pixel gets exactly the samples it gets in the full render.
+    pub crop: Option<[u32; 4]>,
+}
+
+/// The pixel window `[x0, x1) × [y0, y1)` that `crop` asks of a `width × height` image.
+pub fn crop_window(crop: Option<[u32; 4]>, width: u32, height: u32) -> crate::Result<[u32; 4]> {
+    match crop {
+        None => Ok([0, 0, width, height]),
+        Some([x0, y0, x1, y1]) if x0 < x1 && y0 < y1 && x1 <= width && y1 <= height => {
+            Ok([x0, y0, x1, y1])
+        }
+        Some(c) => Err(crate::Error::Invalid(format!(
+            "crop window {c:?} (x0, y0, x1, y1) is empty or not inside the {width}×{height} image"
+        ))),
+    }
 }
 
 /// What a render produced.
@@ -151,15 +167,16 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
 /// One uniform pass: one more sample in every pixel, tiles in parallel. A pixel's next sample
 /// index is the number of samples it already has, so uniform passes use index = pass. With
 /// `cost`, each pixel's medium lookups are added to it (the adaptive allocation's cost per
-/// sample).
+/// sample). Film pixel `(x, y)` is image pixel `(x, y) + origin`.
 fn run_pass(
     scene: &Scene,
     seed: u64,
     total: u32,
     film: &mut Film,
     mut cost: Option<&mut [u64]>,
+    origin: (u32, u32),
 ) -> u64 {
-    let (w, h) = (scene.width, scene.height);
+    let (w, h) = (film.width, film.height);
     let tiles_x = w.div_ceil(TILE);
     let tiles_y = h.div_ceil(TILE);
     let current: &Film = film;
@@ -172,7 +189,7 @@ fn run_pass(
                 for x in x0..(x0 + TILE).min(w) {
                     let s = current.sum(x, y).n;
                     let before = crate::stats::thread_lookups();
-                    let value = pixel_sample(scene, seed, x, y, s, total);
+                    let value = pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total);
                     v.push((value, crate::stats::thread_lookups() - before));
                 }
             }
@@ -225,7 +242,9 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         .build()
         .map_err(|e| crate::Error::Invalid(format!("cannot start worker threads: {e}")))?;
     let total = opts.spp.max(1);
-    let pixels = scene.width as u64 * scene.height as u64;
+    let [cx0, cy0, cx1, cy1] = crop_window(opts.crop, scene.width, scene.height)?;
+    let (fw, fh, origin) = (cx1 - cx0, cy1 - cy0, (cx0, cy0));
+    let pixels = fw as u64 * fh as u64;
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(total as u64);
         b.set_style(
@@ -261,16 +280,16 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                     "the checkpoint's lookup counts do not match its film".into(),
                 ));
             }
-            if f.width != scene.width || f.height != scene.height {
+            if f.width != fw || f.height != fh {
                 return Err(crate::Error::Invalid(format!(
-                    "the checkpoint is {}×{} but the scene is {}×{}",
-                    f.width, f.height, scene.width, scene.height
+                    "the checkpoint is {}×{} but the render is {fw}×{fh}",
+                    f.width, f.height
                 )));
             }
             (f.clone(), *d)
         }
-        None if opts.aovs => (Film::new(scene.width, scene.height).with_aovs(), 0),
-        None => (Film::new(scene.width, scene.height), 0),
+        None if opts.aovs => (Film::new(fw, fh).with_aovs(), 0),
+        None => (Film::new(fw, fh), 0),
     };
     let mut nonfinite = 0;
     let mut done = first;
@@ -341,6 +360,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 total,
                 &mut film,
                 opts.adaptive.then_some(&mut cost[..]),
+                origin,
             );
             taken += pixels;
             done = s + 1;
@@ -402,7 +422,9 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 interrupted = true;
                 break;
             }
-            nonfinite += adaptive::run_pass(scene, opts.seed, total, &mut film, &counts, &mut cost);
+            nonfinite += adaptive::run_pass(
+                scene, opts.seed, total, &mut film, &counts, &mut cost, origin,
+            );
             taken += chosen;
             bar.set_position(taken / pixels.max(1));
             let secs = start.elapsed().as_secs_f64().max(1e-9);

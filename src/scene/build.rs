@@ -235,11 +235,6 @@ pub fn resolve(scene_file: &Path, p: &Path) -> std::path::PathBuf {
     }
 }
 
-/// Builds with the default [`LoadOptions`].
-pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
-    Ok(build_with(d, file, &LoadOptions::default())?.0)
-}
-
 /// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
@@ -247,20 +242,56 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)>
 }
 
 /// [`load_with`] for TOML `text` as if it were the file `path`.
+/// (`[[animate]]` values and frame patterns take the first frame of `render.frames`, else 1.)
 pub fn load_str_with(text: &str, path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
-    let desc: SceneDesc = super::parse_toml(path, text)?;
-    super::validate::validate(&desc).map_err(|p| Error::Scene {
-        file: path.to_path_buf(),
-        line: super::line_of_key(text, &p.key),
-        key: p.key,
-        message: p.message,
-    })?;
-    build_with(desc, path, opts)
+    super::SceneTemplate::from_str(text, path)?.build_still(opts, &mut GridCache::default())
+}
+
+/// Grids kept from one build to the next (a sequence's frames): a grid whose source is the same
+/// (same file after frame-pattern expansion, same settings) is not loaded again. After each
+/// build only the grids that build used are kept, so a sequence holds one frame's grids.
+#[derive(Debug, Default)]
+pub struct GridCache {
+    grids: HashMap<String, (Arc<Grid>, GridReport)>,
+    used: std::collections::HashSet<String>,
+    /// Grids loaded (not taken from the cache) so far.
+    pub loads: usize,
+    /// Grids taken from the cache so far.
+    pub hits: usize,
+}
+
+impl GridCache {
+    fn key(name: &str, src: &GridSourceDesc, req: Requirement, sanitize: bool) -> String {
+        format!("{name}\u{0}{src:?}\u{0}{req:?}\u{0}{sanitize}")
+    }
+
+    /// Forget the grids the last build did not use.
+    fn prune(&mut self) {
+        let used = std::mem::take(&mut self.used);
+        self.grids.retain(|k, _| used.contains(k));
+    }
 }
 
 /// Builds the scene: grids are checked against the policy of their use and, with the film,
-/// against one memory budget.
-pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
+/// against one memory budget; unchanged grids are taken from `cache`, and this build's grids
+/// are left in it.
+pub fn build_cached(
+    d: SceneDesc,
+    file: &Path,
+    opts: &LoadOptions,
+    cache: &mut GridCache,
+) -> Result<(Scene, LoadReport)> {
+    let out = build_inner(d, file, opts, cache);
+    cache.prune();
+    out
+}
+
+fn build_inner(
+    d: SceneDesc,
+    file: &Path,
+    opts: &LoadOptions,
+    cache: &mut GridCache,
+) -> Result<(Scene, LoadReport)> {
     let limit = match opts.max_memory {
         Some(b) => Some(b),
         None => match &d.render.max_memory {
@@ -361,18 +392,36 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             .get(name)
             .cloned()
             .unwrap_or((Requirement::Any, "data".to_string()));
+        let cache_key = GridCache::key(name, src, req, opts.sanitize);
+        if let Some((g, report)) = cache.grids.get(&cache_key) {
+            // Kept from the previous frame: it still counts against this frame's budget.
+            budget
+                .check(&format!("grid `{name}`"), report.bytes)
+                .map_err(|e| scene_err(format!("grids.{name}"), e.to_string()))?;
+            budget.commit(report.bytes);
+            let g = g.clone();
+            reports.push(report.clone());
+            cache.used.insert(cache_key);
+            cache.hits += 1;
+            grids.insert(name.to_string(), g.clone());
+            return Ok(g);
+        }
         let loaded = load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
             .map_err(|e| match e {
                 e @ (Error::Io { .. } | Error::Format { .. }) => e,
                 e => scene_err(format!("grids.{name}"), e.to_string()),
             })?;
-        reports.push(GridReport {
+        let report = GridReport {
             name: name.to_string(),
             bytes: loaded.grid.memory_bytes() as u64,
             estimate: loaded.estimate,
             sanitized: loaded.sanitized,
-        });
+        };
+        reports.push(report.clone());
         let g = Arc::new(loaded.grid);
+        cache.loads += 1;
+        cache.grids.insert(cache_key.clone(), (g.clone(), report));
+        cache.used.insert(cache_key);
         grids.insert(name.to_string(), g.clone());
         Ok(g)
     };
@@ -585,6 +634,7 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             exposure: d.film.exposure,
             tonemap: d.film.tonemap,
         },
+        frame: 1,
     };
     Ok((scene, report))
 }

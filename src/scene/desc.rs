@@ -79,6 +79,40 @@ pub struct SceneDesc {
     pub surfaces: Vec<SurfaceDesc>,
     /// `[volume]`: data for the visualisation integrators.
     pub volume: Option<VolumeDesc>,
+    /// `[[animate]]` tables: keyframed values (evaluated per frame by
+    /// [`crate::scene::SceneTemplate`] before the rest is read).
+    #[serde(default)]
+    pub animate: Vec<AnimateDesc>,
+}
+
+/// `[[animate]]`: one scene value keyframed over frames.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AnimateDesc {
+    /// Key path of the value, e.g. `camera.position`, `light[0].direction`, `medium[0].scale`.
+    pub key: String,
+    /// `[[frame, value], ...]`, frames increasing; a value is a number or an array of numbers.
+    pub keys: Vec<(f64, AnimValue)>,
+    #[serde(default)]
+    pub interpolation: Interpolation,
+}
+
+/// A keyframe's value: a number or an array of numbers (a vector, an RGB triple).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum AnimValue {
+    Number(f64),
+    Array(Vec<f64>),
+}
+
+/// How `[[animate]]` interpolates between keys (values are constant outside the keys).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    #[default]
+    Linear,
+    /// Catmull–Rom through the keys.
+    Smooth,
 }
 
 /// `[render]`: sampling and output settings (CLI flags override them).
@@ -96,6 +130,9 @@ pub struct RenderDesc {
     /// Memory budget for all grids and the film: bytes, or a string like `"512M"`, `"2G"`
     /// (`--max-memory` overrides). Default: the machine's RAM.
     pub max_memory: Option<SizeDesc>,
+    /// The frames `brume render` renders when `--frames` is not given (same syntax, e.g.
+    /// `"1-24"`); a still render of an animated scene shows the first.
+    pub frames: Option<String>,
 }
 
 /// A size in bytes: an integer, or a string with a binary suffix (`"512M"`, `"2G"`).
@@ -129,6 +166,7 @@ impl Default for RenderDesc {
             output: None,
             preview: None,
             max_memory: None,
+            frames: None,
         }
     }
 }

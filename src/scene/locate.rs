@@ -5,12 +5,12 @@ use std::path::Path;
 
 /// A key path such as `medium[1].sigma_a`, parsed into segments.
 #[derive(Clone, Debug, PartialEq)]
-enum Seg {
+pub(super) enum Seg {
     Key(String),
     Index(usize),
 }
 
-fn parse_path(path: &str) -> Vec<Seg> {
+pub(super) fn parse_path(path: &str) -> Vec<Seg> {
     let mut out = Vec::new();
     for part in path.split('.') {
         let mut rest = part;

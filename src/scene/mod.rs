@@ -4,19 +4,26 @@
 //! - [`validate`]: ranges and consistency, each problem reported with its key path and line;
 //! - [`pbrt`]: pbrt-v4 scene files translated to the same [`Scene`];
 //! - [`build`]: the immutable [`Scene`] the renderer reads (paths resolved against the scene
-//!   file's folder, data loaded once).
+//!   file's folder, data loaded once);
+//! - [`SceneTemplate`]: a scene file built at any frame (`--set`, `[[animate]]`, frame
+//!   patterns, see [`frames`]).
 
+mod animate;
 mod build;
 pub mod desc;
+pub mod frames;
 mod locate;
+pub mod overrides;
 pub mod pbrt;
+mod sequence;
 mod validate;
 
 pub use build::{
-    load_env_map, load_grid, load_grid_checked, load_str_with, load_with, GridReport, LoadOptions,
-    LoadReport,
+    load_env_map, load_grid, load_grid_checked, load_str_with, load_with, GridCache, GridReport,
+    LoadOptions, LoadReport,
 };
 pub use locate::{line_of_key, parse_toml};
+pub use sequence::SceneTemplate;
 
 use crate::camera::Camera;
 use crate::film::ToneSettings;
@@ -47,6 +54,8 @@ pub struct Scene {
     pub surfaces: Vec<crate::surface::Surface>,
     pub background: Rgb,
     pub tone: ToneSettings,
+    /// The frame this scene shows (1 unless built for another frame by [`SceneTemplate`]).
+    pub frame: i64,
 }
 
 impl Scene {
@@ -58,15 +67,13 @@ impl Scene {
 
     /// Build a scene from TOML `text` as if it were the file `path` (relative paths resolve
     /// against `path`'s folder).
+    /// `[[animate]]` values and frame patterns take the first frame of `render.frames` (else 1).
     pub fn from_str(text: &str, path: &Path) -> Result<Scene> {
-        let desc: desc::SceneDesc = parse_toml(path, text)?;
-        validate::validate(&desc).map_err(|p| Error::Scene {
-            file: path.to_path_buf(),
-            line: line_of_key(text, &p.key),
-            key: p.key,
-            message: p.message,
-        })?;
-        build::build(desc, path)
+        let t = SceneTemplate::from_str(text, path)?;
+        Ok(
+            t.build_still(&LoadOptions::default(), &mut GridCache::default())?
+                .0,
+        )
     }
 
     /// Read a pbrt-v4 scene file and translate it (see [`pbrt`]); `lenient` turns unsupported

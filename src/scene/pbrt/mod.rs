@@ -156,6 +156,7 @@ pub fn translate(ir: &PbrtScene, file: &Path, lenient: bool) -> Result<PbrtLoade
         surfaces,
         background: Rgb::ZERO,
         tone: ToneSettings::default(),
+        frame: 1,
     };
     Ok(PbrtLoaded {
         scene,
