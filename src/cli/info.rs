@@ -1,6 +1,7 @@
 //! `brume info FILE [--json]`: what a volume file holds, in the spirit of OpenVDB's
 //! `vdb_print -l` — per grid its name, value type, class, background, transform, voxel size,
-//! index and world bounding boxes, active voxel count, brick and tile counts, value range and
+//! index and world bounding boxes (`world_bbox_active`: the active voxels' centres, for framing
+//! a camera; the brume `world bbox`: the stored bricks with the trilinear apron), active voxel count, brick and tile counts, value range and
 //! memory once loaded into brume.
 
 use anyhow::{Context, Result};
@@ -48,6 +49,24 @@ fn vdb_info(path: &std::path::Path) -> Result<serde_json::Value> {
             m.matrix3.z_axis.length(),
         ];
         let bbox = g.index_bbox().map(|(a, b)| [a.to_array(), b.to_array()]);
+        // The world box of the active voxels' centres (not padded to leaves or bricks): frame a
+        // camera from it.
+        let world_active = g.index_bbox().map(|(a, b)| {
+            let (a, b) = (a.as_dvec3(), b.as_dvec3());
+            let mut lo = glam::DVec3::splat(f64::INFINITY);
+            let mut hi = -lo;
+            for i in 0..8 {
+                let c = glam::DVec3::new(
+                    if i & 4 != 0 { b.x } else { a.x },
+                    if i & 2 != 0 { b.y } else { a.y },
+                    if i & 1 != 0 { b.z } else { a.z },
+                );
+                let w = m.transform_point3(c);
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+            [lo.to_array(), hi.to_array()]
+        });
         let mut entry = json!({
             "name": name,
             "value_type": g.value_type.to_string(),
@@ -58,6 +77,7 @@ fn vdb_info(path: &std::path::Path) -> Result<serde_json::Value> {
             "index_to_world": [m.matrix3.x_axis.to_array(), m.matrix3.y_axis.to_array(), m.matrix3.z_axis.to_array(), m.translation.to_array()],
             "voxel_size": voxel,
             "index_bbox": bbox,
+            "world_bbox_active": world_active,
             "active_voxels": g.active_voxel_count(),
             "leaves": g.leaf_count(),
             "instance_of": g.instance_of,
@@ -117,6 +137,7 @@ fn print_text(v: &serde_json::Value) {
             "map",
             "voxel_size",
             "index_bbox",
+            "world_bbox_active",
             "active_voxels",
             "leaves",
             "instance_of",

@@ -35,6 +35,15 @@ fn affine_is_finite(a: &DAffine3) -> bool {
         && a.translation.is_finite()
 }
 
+impl super::Grid {
+    /// Move the grid in the world: its index→world map becomes `world ∘ index_to_world` (a
+    /// scene's `up_axis`, `scale`, `rotate`, `translate`). An error when the result is singular.
+    pub fn place(&mut self, world: DAffine3) -> Result<()> {
+        self.transform = Transform::from_affine(world * self.transform.index_to_world)?;
+        Ok(())
+    }
+}
+
 impl Transform {
     /// A transform from an index→world affine map; an error when it is singular or not finite.
     pub fn from_affine(index_to_world: DAffine3) -> Result<Transform> {

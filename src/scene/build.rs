@@ -113,11 +113,28 @@ pub fn load_grid_checked(
     budget: &mut MemoryBudget,
 ) -> Result<Loaded> {
     let policy = |own: bool| ValuePolicy::new(requirement, sanitize || own);
+    let mut loaded = load_source(name, src, scene_file, policy, purpose, budget)?;
+    let place = src.placement();
+    if !place.is_identity() {
+        loaded.grid.place(place.affine())?;
+    }
+    Ok(loaded)
+}
+
+fn load_source(
+    name: &str,
+    src: &GridSourceDesc,
+    scene_file: &Path,
+    policy: impl Fn(bool) -> ValuePolicy,
+    purpose: &str,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
     match src {
         GridSourceDesc::Procedural {
             field,
             bake,
             sanitize,
+            ..
         } => crate::grid::procedural::bake_checked(
             name,
             field,
@@ -136,6 +153,7 @@ pub fn load_grid_checked(
             header_bytes,
             storage,
             sanitize,
+            ..
         } => crate::grid::raw::RawDesc {
             path: resolve(scene_file, file),
             dims: *dims,
@@ -150,6 +168,7 @@ pub fn load_grid_checked(
             file,
             storage,
             sanitize,
+            ..
         } => crate::grid::nrrd::load_checked(
             &resolve(scene_file, file),
             name,
@@ -163,6 +182,7 @@ pub fn load_grid_checked(
             grid,
             storage,
             sanitize,
+            ..
         } => crate::vdb::load_grid_checked(
             &resolve(scene_file, file),
             grid.as_deref().unwrap_or(name),

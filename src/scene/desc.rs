@@ -538,6 +538,16 @@ pub enum GridSourceDesc {
         /// Replace NaN, ±Inf and (where the use forbids them) negative values by 0.
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after the file's own transform): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
     /// A raw scan: `file`, `dims`, `kind` (u8, u16, i16, f32), `endian`, `spacing`, `origin`.
     Raw {
@@ -556,6 +566,16 @@ pub enum GridSourceDesc {
         storage: crate::grid::Storage,
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after the file's own transform): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
     /// An NRRD file (`.nrrd` or `.nhdr`).
     Nrrd {
@@ -564,6 +584,16 @@ pub enum GridSourceDesc {
         storage: crate::grid::Storage,
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after the file's own transform): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
     /// A grid of an OpenVDB file (`grid` defaults to the table's name).
     Vdb {
@@ -573,7 +603,120 @@ pub enum GridSourceDesc {
         storage: crate::grid::Storage,
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after the file's own transform): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
+}
+
+impl GridSourceDesc {
+    /// Where the grid goes in the world: `p_world = translate + R·(scale ⊙ U·p)` for a point
+    /// `p` of the file's own world space, with `U` the `up_axis` conversion (`"z"`: a Z-up file,
+    /// as Blender writes, turned Y-up: (x, y, z) ↦ (x, z, −y)) and `R` the rotation by
+    /// `rotate[0]` degrees about x, then `rotate[1]` about y, then `rotate[2]` about z.
+    /// Identity by default.
+    pub fn placement(&self) -> Placement {
+        let (GridSourceDesc::Procedural {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }
+        | GridSourceDesc::Raw {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }
+        | GridSourceDesc::Nrrd {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }
+        | GridSourceDesc::Vdb {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }) = self;
+        Placement {
+            up_axis: *up_axis,
+            scale: scale.0,
+            rotate: *rotate,
+            translate: *translate,
+        }
+    }
+}
+
+/// A grid source's placement in the world (see [`GridSourceDesc::placement`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    pub up_axis: UpAxis,
+    pub scale: [f64; 3],
+    pub rotate: [f64; 3],
+    pub translate: [f64; 3],
+}
+
+impl Placement {
+    /// Whether it changes nothing.
+    pub fn is_identity(&self) -> bool {
+        self.up_axis == UpAxis::Y
+            && self.scale == [1.0; 3]
+            && self.rotate == [0.0; 3]
+            && self.translate == [0.0; 3]
+    }
+
+    /// The world→world map.
+    pub fn affine(&self) -> glam::DAffine3 {
+        use glam::{DAffine3, DMat3, DVec3};
+        let up = match self.up_axis {
+            UpAxis::Y => DMat3::IDENTITY,
+            // Columns: the images of x, y, z: x ↦ x, y ↦ −z, z ↦ y.
+            UpAxis::Z => DMat3::from_cols(DVec3::X, -DVec3::Z, DVec3::Y),
+        };
+        let [rx, ry, rz] = self.rotate.map(f64::to_radians);
+        let r =
+            DMat3::from_rotation_z(rz) * DMat3::from_rotation_y(ry) * DMat3::from_rotation_x(rx);
+        let s = DMat3::from_diagonal(DVec3::from_array(self.scale));
+        DAffine3::from_mat3_translation(r * s * up, DVec3::from_array(self.translate))
+    }
+}
+
+/// The up axis of a grid file: `"y"` (brume's convention, the default) or `"z"` (Blender).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum UpAxis {
+    #[default]
+    Y,
+    Z,
+}
+
+/// A scale: one number (uniform) or `[sx, sy, sz]`; default 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScaleDesc(pub [f64; 3]);
+
+impl Default for ScaleDesc {
+    fn default() -> Self {
+        ScaleDesc([1.0; 3])
+    }
+}
+
+impl<'de> Deserialize<'de> for ScaleDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        RgbDesc::deserialize(d).map(|c| ScaleDesc(c.0))
+    }
 }
 
 fn ones3() -> [f64; 3] {

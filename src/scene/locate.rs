@@ -135,6 +135,10 @@ fn with_suggestion(message: &str) -> String {
 /// What kind of value a serde "invalid type/value/length" message complains about.
 fn value_matches(message: &str, v: &toml_edit::Value) -> Option<bool> {
     use toml_edit::Value as V;
+    if let Some(rest) = message.strip_prefix("unknown variant `") {
+        let lit = &rest[..rest.find('`')?];
+        return Some(matches!(v, V::String(s) if s.value() == lit));
+    }
     if let Some(rest) = message.strip_prefix("invalid length ") {
         let n: usize = rest
             .split(|c: char| !c.is_ascii_digit())

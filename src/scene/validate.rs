@@ -154,6 +154,23 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
     if !d.film.exposure.is_finite() {
         return Err(problem("film.exposure", "must be finite"));
     }
+    for (name, g) in &d.grids {
+        let p = g.placement();
+        let key = |k: &str| format!("grids.{name}.{k}");
+        if p.scale.iter().any(|s| !s.is_finite() || *s == 0.0) {
+            return Err(problem(
+                key("scale"),
+                format!("must be finite and non-zero, got {:?}", p.scale),
+            ));
+        }
+        finite3(&key("rotate"), &p.rotate)?;
+        finite3(&key("translate"), &p.translate)?;
+    }
+    if let Some(r) = &d.render.frames {
+        if let Err(e) = super::frames::FrameSpec::parse(r) {
+            return Err(problem("render.frames", e.to_string()));
+        }
+    }
     let frame = match &d.camera {
         CameraDesc::Perspective {
             position,
