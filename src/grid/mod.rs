@@ -17,6 +17,7 @@ pub mod raw;
 mod topology;
 mod transform;
 mod trilinear;
+pub mod velocity;
 
 pub use builder::GridBuilder;
 pub use topology::BrickMap;

@@ -128,6 +128,8 @@ pub struct GridMedium {
     /// [`RangeGrid::verify`]).
     pub ranges_widened: usize,
     bounds: Aabb,
+    /// Motion blur (velocity, keyframed placement) within the shutter; `None` for a still medium.
+    pub motion: Option<Arc<crate::grid::velocity::Motion>>,
 }
 
 impl GridMedium {
@@ -151,6 +153,34 @@ impl GridMedium {
             emission,
             phase,
             bounds,
+            motion: None,
+        }
+    }
+
+    /// Make the medium move within the shutter: lookups read the data at
+    /// [`Motion::source_point`](crate::grid::velocity::Motion::source_point), the majorants come
+    /// from `dilated` (a bound on the displaced density, [`crate::grid::velocity::dilate`]), and
+    /// their minima are dropped.
+    pub fn with_motion(
+        mut self,
+        motion: crate::grid::velocity::Motion,
+        dilated: &Grid,
+        range_params: RangeParams,
+    ) -> Self {
+        let mut ranges = RangeGrid::build(dilated, range_params);
+        self.ranges_widened += ranges.verify(dilated);
+        self.ranges = Arc::new(ranges);
+        self.bounds = self.bounds.union(&dilated.world_bbox());
+        self.motion = Some(Arc::new(motion));
+        self
+    }
+
+    /// Where the data are read for a lookup at `p` (`p` itself unless the medium moves).
+    #[inline(always)]
+    fn source(&self, p: Vec3) -> Vec3 {
+        match &self.motion {
+            None => p,
+            Some(m) => m.source_point(p),
         }
     }
 
@@ -187,6 +217,7 @@ impl GridMedium {
 
     #[inline]
     pub fn properties(&self, p: Vec3) -> PointProperties {
+        let p = self.source(p);
         let d = (self.density.sample_world(p) as f64).max(0.0);
         let sigma_a = self.sigma_a * d;
         let source = if d > 0.0 && self.emits() {
@@ -210,6 +241,7 @@ impl GridMedium {
     /// σt at `p` (no emission lookup).
     #[inline]
     pub fn sigma_t(&self, p: Vec3) -> Rgb {
+        let p = self.source(p);
         let d = (self.density.sample_world(p) as f64).max(0.0);
         (self.sigma_a + self.sigma_s) * d
     }
@@ -223,7 +255,12 @@ impl GridMedium {
         let mut last: Option<Segment> = None;
         for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
             let hi = (s.max as f64).max(0.0);
-            let lo = (s.min as f64).max(0.0);
+            // A moving medium's ranges bound the displaced density from above only.
+            let lo = if self.motion.is_some() {
+                0.0
+            } else {
+                (s.min as f64).max(0.0)
+            };
             let seg = Segment {
                 t0: s.t0,
                 t1: s.t1,

@@ -148,6 +148,23 @@ pub fn subpixel(
     ((cx as f64 + u) / nx as f64, (cy as f64 + v) / ny as f64)
 }
 
+/// The shutter position in `[0, 1)` of sample `s` of `total` in pixel `(x, y)`: a jittered
+/// stratum, strata permuted per pixel, from a stream of its own (the other numbers of the
+/// sample do not change with a shutter).
+#[inline]
+fn shutter_u(seed: u64, x: u32, y: u32, s: u32, total: u32) -> f64 {
+    let total = total.max(1);
+    let key = mix64(seed ^ 0x5851_f42d_4c95_7f2d) ^ ((y as u64) << 32 | x as u64);
+    let cycle = (s / total) as u64;
+    let cell = permute(
+        s % total,
+        total,
+        key ^ cycle.wrapping_mul(0x9e37_79b9_7f4a_7c15),
+    );
+    let jitter = Sampler::for_pixel(seed ^ 0x2545_f491_4f6c_dd1d, x, y, s).next_f64();
+    (cell as f64 + jitter) / total as f64
+}
+
 /// One camera sample of pixel `(x, y)`.
 #[inline]
 pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32) -> SampleValue {
@@ -158,9 +175,15 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
             .irradiance(scene, position, normal, &mut sampler);
     }
     let (u, v) = subpixel(seed, x, y, s, total, &mut sampler);
-    let ray = scene
-        .camera
-        .ray(x as f64 + u, y as f64 + v, scene.width, scene.height);
+    let (fx, fy) = (x as f64 + u, y as f64 + v);
+    let ray = match &scene.shutter {
+        None => scene.camera.ray(fx, fy, scene.width, scene.height),
+        Some(sh) => {
+            let t = sh.time(shutter_u(seed, x, y, s, total));
+            crate::grid::velocity::set_time(t);
+            sh.ray(t, fx, fy, scene.width, scene.height)
+        }
+    };
     scene.integrator.radiance(scene, &ray, &mut sampler)
 }
 

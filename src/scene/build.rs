@@ -295,19 +295,61 @@ impl GridCache {
 /// Builds the scene: grids are checked against the policy of their use and, with the film,
 /// against one memory budget; unchanged grids are taken from `cache`, and this build's grids
 /// are left in it.
-pub fn build_cached(
+/// `at_times`: the scene at the shutter's tabulated times (keyframed motion within
+/// the shutter, see [`super::motion`]; empty when nothing is keyframed).
+pub fn build_cached_at(
     d: SceneDesc,
+    at_times: &[(f64, SceneDesc)],
     file: &Path,
     opts: &LoadOptions,
     cache: &mut GridCache,
 ) -> Result<(Scene, LoadReport)> {
-    let out = build_inner(d, file, opts, cache);
+    let out = build_inner(d, at_times, file, opts, cache);
     cache.prune();
     out
 }
 
+/// The camera of a description.
+pub(crate) fn build_camera(c: &CameraDesc, file: &Path) -> Result<Camera> {
+    let frame = |position: &[f64; 3], look_at: &[f64; 3], up: &[f64; 3]| {
+        LookAt::new(v3(*position), v3(*look_at), v3(*up)).ok_or_else(|| Error::Scene {
+            file: file.to_path_buf(),
+            line: None,
+            key: "camera".into(),
+            message: "degenerate camera frame".into(),
+        })
+    };
+    Ok(match c {
+        CameraDesc::Perspective {
+            position,
+            look_at,
+            up,
+            fov,
+            ..
+        } => Camera::Perspective(Perspective::new(frame(position, look_at, up)?, *fov)),
+        CameraDesc::Orthographic {
+            position,
+            look_at,
+            up,
+            width,
+            ..
+        } => Camera::Orthographic(Orthographic::new(frame(position, look_at, up)?, *width)),
+        CameraDesc::RadianceMeter {
+            position,
+            direction,
+        } => Camera::RadianceMeter {
+            ray: crate::math::Ray::new(v3(*position), v3(*direction)),
+        },
+        CameraDesc::IrradianceMeter { position, normal } => Camera::IrradianceMeter {
+            position: v3(*position),
+            normal: v3(*normal).normalize(),
+        },
+    })
+}
+
 fn build_inner(
     d: SceneDesc,
+    at_times: &[(f64, SceneDesc)],
     file: &Path,
     opts: &LoadOptions,
     cache: &mut GridCache,
@@ -327,38 +369,7 @@ fn build_inner(
     let mut budget = limit.map_or_else(MemoryBudget::system_default, MemoryBudget::new);
     let uses = grid_uses(&d);
     let mut reports: Vec<GridReport> = Vec::new();
-    let frame = |position: &[f64; 3], look_at: &[f64; 3], up: &[f64; 3]| {
-        LookAt::new(v3(*position), v3(*look_at), v3(*up)).ok_or_else(|| Error::Scene {
-            file: file.to_path_buf(),
-            line: None,
-            key: "camera".into(),
-            message: "degenerate camera frame".into(),
-        })
-    };
-    let camera = match &d.camera {
-        CameraDesc::Perspective {
-            position,
-            look_at,
-            up,
-            fov,
-        } => Camera::Perspective(Perspective::new(frame(position, look_at, up)?, *fov)),
-        CameraDesc::Orthographic {
-            position,
-            look_at,
-            up,
-            width,
-        } => Camera::Orthographic(Orthographic::new(frame(position, look_at, up)?, *width)),
-        CameraDesc::RadianceMeter {
-            position,
-            direction,
-        } => Camera::RadianceMeter {
-            ray: crate::math::Ray::new(v3(*position), v3(*direction)),
-        },
-        CameraDesc::IrradianceMeter { position, normal } => Camera::IrradianceMeter {
-            position: v3(*position),
-            normal: v3(*normal).normalize(),
-        },
-    };
+    let camera = build_camera(&d.camera, file)?;
     let meter = matches!(
         camera,
         Camera::RadianceMeter { .. } | Camera::IrradianceMeter { .. }
@@ -474,6 +485,7 @@ fn build_inner(
                 phase: p,
                 emission,
                 majorant,
+                ..
             } => {
                 let grid = get_grid(density, format!("medium[{i}].density"))?;
                 let emission = match emission {
@@ -531,6 +543,7 @@ fn build_inner(
             }
         });
     }
+    let shutter = super::motion::attach(&d, at_times, &camera, &mut media, &mut get_grid, file)?;
     let integrator = build_viz(&d, viz_desc, integrator, &media, file, &mut get_grid)?;
     let (width, height) = if meter {
         (1, 1)
@@ -655,6 +668,7 @@ fn build_inner(
             tonemap: d.film.tonemap,
         },
         frame: 1,
+        shutter,
     };
     Ok((scene, report))
 }

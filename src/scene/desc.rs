@@ -344,6 +344,12 @@ pub enum CameraDesc {
         /// Vertical field of view, degrees.
         #[serde(default = "default_fov")]
         fov: f64,
+        /// Shutter `[open, close]`, frames relative to the frame (motion blur, default none).
+        #[serde(default)]
+        shutter: Option<[f64; 2]>,
+        /// Frames per second (for velocities in units per second).
+        #[serde(default = "default_fps")]
+        fps: f64,
     },
     Orthographic {
         position: [f64; 3],
@@ -352,6 +358,12 @@ pub enum CameraDesc {
         up: [f64; 3],
         /// Horizontal extent of the view, world units.
         width: f64,
+        /// Shutter `[open, close]`, frames relative to the frame (motion blur, default none).
+        #[serde(default)]
+        shutter: Option<[f64; 2]>,
+        /// Frames per second (for velocities in units per second).
+        #[serde(default = "default_fps")]
+        fps: f64,
     },
     /// Radiance along one ray; the film is 1×1.
     RadianceMeter {
@@ -457,6 +469,12 @@ pub enum MediumDesc {
         emission: Option<EmissionDesc>,
         #[serde(default)]
         majorant: crate::majorant::RangeParams,
+        /// Velocity for motion blur (see `scene::motion`).
+        velocity: Option<VelocityDesc>,
+        #[serde(default = "one")]
+        velocity_scale: f64,
+        #[serde(default)]
+        velocity_units: VelocityUnits,
     },
     HeightFog {
         #[serde(default = "one")]
@@ -717,6 +735,29 @@ impl<'de> Deserialize<'de> for ScaleDesc {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         RgbDesc::deserialize(d).map(|c| ScaleDesc(c.0))
     }
+}
+
+/// A grid medium's velocity: one vector grid table, or three scalar component tables.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum VelocityDesc {
+    One(String),
+    Split([String; 3]),
+}
+
+/// Units of a velocity grid's values.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityUnits {
+    /// World units per second (Houdini, Blender, EmberGen); needs `[camera] fps`.
+    #[default]
+    Second,
+    /// World units per frame.
+    Frame,
+}
+
+fn default_fps() -> f64 {
+    24.0
 }
 
 fn ones3() -> [f64; 3] {

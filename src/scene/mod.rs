@@ -13,6 +13,7 @@ mod build;
 pub mod desc;
 pub mod frames;
 mod locate;
+pub mod motion;
 pub mod overrides;
 pub mod pbrt;
 mod sequence;
@@ -56,6 +57,8 @@ pub struct Scene {
     pub tone: ToneSettings,
     /// The frame this scene shows (1 unless built for another frame by [`SceneTemplate`]).
     pub frame: i64,
+    /// The camera shutter (motion blur), `None` without one.
+    pub shutter: Option<motion::Shutter>,
 }
 
 impl Scene {

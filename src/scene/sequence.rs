@@ -20,7 +20,7 @@
 //! ```
 
 use super::animate::{numeric_shape, Animation};
-use super::build::{build_cached, GridCache, LoadOptions, LoadReport};
+use super::build::{build_cached_at, GridCache, LoadOptions, LoadReport};
 use super::desc::SceneDesc;
 use super::frames::{expand_pattern, has_pattern, FrameSpec};
 use super::overrides::{self, concerns, Override};
@@ -305,10 +305,31 @@ impl SceneTemplate {
                 edited,
             )
         })?;
-        let (mut scene, report) =
-            build_cached(desc, &self.path, opts, cache).map_err(|e| self.attribute(e, edited))?;
+        let at_times = self.at_shutter_times(frame, &desc)?;
+        let (mut scene, report) = build_cached_at(desc, &at_times, &self.path, opts, cache)
+            .map_err(|e| self.attribute(e, edited))?;
         scene.frame = frame;
         Ok((scene, report))
+    }
+
+    /// With a shutter and keyframes: the scene description at each of the shutter's tabulated
+    /// times (see [`super::motion`]); otherwise empty.
+    fn at_shutter_times(&self, frame: i64, desc: &SceneDesc) -> Result<Vec<(f64, SceneDesc)>> {
+        let Some((s, _)) = super::motion::shutter_of(&desc.camera) else {
+            return Ok(Vec::new());
+        };
+        if self.animations.is_empty() {
+            return Ok(Vec::new());
+        }
+        super::motion::shutter_times(s)
+            .into_iter()
+            .map(|t| {
+                let text = self.text_at(frame, t)?;
+                let d: SceneDesc =
+                    parse_toml(&self.path, &text).map_err(|e| self.attribute(e, true))?;
+                Ok((t, d))
+            })
+            .collect()
     }
 
     /// Build the scene for a still render: the first of [`SceneTemplate::default_frames`].

@@ -171,12 +171,27 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
             return Err(problem("render.frames", e.to_string()));
         }
     }
+    if let Some(([open, close], fps)) = super::motion::shutter_of(&d.camera) {
+        if !(open.is_finite() && close.is_finite() && open <= close) {
+            return Err(problem(
+                "camera.shutter",
+                format!("must be [open, close] with open ≤ close, got [{open}, {close}]"),
+            ));
+        }
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(problem(
+                "camera.fps",
+                format!("must be finite and > 0, got {fps}"),
+            ));
+        }
+    }
     let frame = match &d.camera {
         CameraDesc::Perspective {
             position,
             look_at,
             up,
             fov,
+            ..
         } => {
             if !(fov.is_finite() && *fov > 0.0 && *fov < 180.0) {
                 return Err(problem(
@@ -191,6 +206,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
             look_at,
             up,
             width,
+            ..
         } => {
             if !(width.is_finite() && *width > 0.0) {
                 return Err(problem(
@@ -259,8 +275,26 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 phase,
                 emission,
                 majorant,
+                velocity,
+                velocity_scale,
+                ..
             } => {
                 grid_name(d, &format!("{k}.density"), density)?;
+                match velocity {
+                    None => {}
+                    Some(VelocityDesc::One(v)) => grid_name(d, &format!("{k}.velocity"), v)?,
+                    Some(VelocityDesc::Split(vs)) => {
+                        for (c, v) in vs.iter().enumerate() {
+                            grid_name(d, &format!("{k}.velocity[{c}]"), v)?;
+                        }
+                    }
+                }
+                if !velocity_scale.is_finite() {
+                    return Err(problem(
+                        format!("{k}.velocity_scale"),
+                        format!("must be finite, got {velocity_scale}"),
+                    ));
+                }
                 non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
                 if !(scale.is_finite() && *scale >= 0.0) {

@@ -93,6 +93,7 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
         look_at,
         up,
         fov,
+        ..
     } = &d.camera
     else {
         return Err(unsupported(file, "camera", "needs a perspective camera"));

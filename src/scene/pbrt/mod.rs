@@ -157,6 +157,7 @@ pub fn translate(ir: &PbrtScene, file: &Path, lenient: bool) -> Result<PbrtLoade
         background: Rgb::ZERO,
         tone: ToneSettings::default(),
         frame: 1,
+        shutter: None,
     };
     Ok(PbrtLoaded {
         scene,

@@ -1,0 +1,309 @@
+//! Eulerian motion blur for grid media: a velocity field, the shutter time of the current camera
+//! sample, and a conservative source for the majorants of the moving density.
+//!
+//! A lookup at world point `p` and shutter time `t` (frames, relative to the frame the grids
+//! belong to) reads the frame's data at the source point
+//! `q = M(t)·p − k·v(M(t)·p)·t`, where `M(t)` undoes keyframed grid placement over the shutter
+//! (identity without it), `v` is the velocity field and `k` converts its values to world units
+//! per frame (`velocity_scale / fps` for units per second, `velocity_scale` for units per frame).
+//!
+//! Bias: this is one backward Euler step (first-order semi-Lagrangian advection), as production
+//! renderers do for VDB volumes. It is exact for a uniform velocity; for a varying one the source
+//! point is off by `½·t²·k²·|(v·∇)v|` + O(t³) (a curved path is replaced by its tangent) — for a
+//! rotation at ω radians per frame, a relative error of `½(ωt)²` of the radius
+//! (`grid::velocity::tests::rotation_bias_is_second_order` measures it).
+//!
+//! Velocity data: three scalar component grids, each with its own transform, so a plain Vec3
+//! grid (split on load), Houdini's `vel.x`, `vel.y`, `vel.z` grids and Blender's staggered (MAC)
+//! grid (component `c` stored on the low face of the voxel: index offset `−½` along axis `c`,
+//! applied to that component's transform) are all one case. `linear` turns the stored vectors
+//! into world vectors (the grid placement's linear part: `up_axis`, `rotate`, `scale`).
+//!
+//! Majorants: with `R` a bound on the displacement `|q − p|` per world axis over the shutter
+//! ([`Motion::displacement_bound`]), [`dilate`] builds a grid of constant bricks, each holding
+//! the largest value of the density within `r = R + 1` voxels (in the density's index space) of
+//! any point of its box, so the range hierarchy built from it bounds the moving density; its
+//! minima are not bounds and are not used (`sigma_min = 0` for moving media).
+//!
+//! The shutter time lives in a per-thread cell ([`set_time`]), written once per camera sample by
+//! the render loop, so the medium interface keeps its signature.
+
+use super::{BrickKind, Grid, GridBuilder, Storage, Transform};
+use crate::math::Aabb;
+use glam::{DAffine3, DMat3, DVec3, IVec3};
+use std::cell::Cell;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+thread_local! {
+    static TIME: Cell<f64> = const { Cell::new(0.0) };
+}
+
+/// Set the shutter time (frames, relative to the frame) of this thread's current camera sample.
+#[inline]
+pub fn set_time(t: f64) {
+    TIME.with(|c| c.set(t));
+}
+
+/// The shutter time of this thread's current camera sample (0 when none was set).
+#[inline]
+pub fn time() -> f64 {
+    TIME.with(|c| c.get())
+}
+
+/// A velocity field: three scalar component grids and the map of stored vectors to world vectors.
+#[derive(Clone, Debug)]
+pub struct Velocity {
+    pub components: [Arc<Grid>; 3],
+    pub linear: DMat3,
+}
+
+impl Velocity {
+    /// The velocity at world point `p` (stored units, world directions).
+    #[inline]
+    pub fn sample(&self, p: DVec3) -> DVec3 {
+        let [x, y, z] = &self.components;
+        self.linear
+            * DVec3::new(
+                x.sample_world(p) as f64,
+                y.sample_world(p) as f64,
+                z.sample_world(p) as f64,
+            )
+    }
+
+    /// A bound on `|v|` per world axis (from the component value ranges).
+    pub fn max_abs(&self) -> DVec3 {
+        let m = DVec3::from_array(self.components.each_ref().map(|g| {
+            let (lo, hi) = g.value_range();
+            (lo.abs().max(hi.abs())) as f64
+        }));
+        let a = self.linear;
+        let abs = DMat3::from_cols(a.x_axis.abs(), a.y_axis.abs(), a.z_axis.abs());
+        abs * m
+    }
+
+    /// The index offset of a staggered (MAC) grid's component `c`: `−½` along axis `c`.
+    pub fn staggered_offset(c: usize) -> DVec3 {
+        let mut o = DVec3::ZERO;
+        o[c] = -0.5;
+        o
+    }
+
+    /// Shift a component grid's samples by `offset` index units (a staggered grid's faces).
+    pub fn offset_component(g: &mut Grid, offset: DVec3) -> crate::Result<()> {
+        let m = *g.transform.index_to_world() * DAffine3::from_translation(offset);
+        g.transform = Transform::from_affine(m)?;
+        Ok(())
+    }
+}
+
+/// How a grid medium moves within the shutter.
+#[derive(Clone, Debug)]
+pub struct Motion {
+    pub velocity: Option<Velocity>,
+    /// World units per frame per unit of stored velocity.
+    pub per_frame: f64,
+    /// Keyframed placement over the shutter: `(time, M(time))`, times increasing; empty when the
+    /// placement does not change.
+    pub transforms: Vec<(f64, DAffine3)>,
+}
+
+impl Motion {
+    /// `M(t)`: piecewise linear between the table's times, constant outside.
+    fn transform_at(&self, t: f64) -> DAffine3 {
+        let tr = &self.transforms;
+        let i = tr.partition_point(|(ti, _)| *ti <= t);
+        if i == 0 {
+            return tr[0].1;
+        }
+        if i == tr.len() {
+            return tr[i - 1].1;
+        }
+        let ((t0, a), (t1, b)) = (tr[i - 1], tr[i]);
+        let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+        DAffine3 {
+            matrix3: a.matrix3 * (1.0 - f) + b.matrix3 * f,
+            translation: a.translation.lerp(b.translation, f),
+        }
+    }
+
+    /// Where the frame's data are read for world point `p` at shutter time `t`.
+    #[inline]
+    pub fn source_point_at(&self, p: DVec3, t: f64) -> DVec3 {
+        let q = if self.transforms.is_empty() {
+            p
+        } else {
+            self.transform_at(t).transform_point3(p)
+        };
+        match &self.velocity {
+            None => q,
+            Some(v) => q - v.sample(q) * (self.per_frame * t),
+        }
+    }
+
+    /// [`Motion::source_point_at`] at this thread's shutter time.
+    #[inline]
+    pub fn source_point(&self, p: DVec3) -> DVec3 {
+        self.source_point_at(p, time())
+    }
+
+    /// A bound on `|source_point(p) − p|` per world axis for `t` in `shutter`, over the points
+    /// whose source point lands in `data` (the density's world box).
+    pub fn displacement_bound(&self, shutter: [f64; 2], data: &Aabb) -> DVec3 {
+        let tmax = shutter[0].abs().max(shutter[1].abs());
+        let r = match &self.velocity {
+            Some(v) => v.max_abs() * (self.per_frame.abs() * tmax),
+            None => DVec3::ZERO,
+        };
+        if self.transforms.is_empty() || data.is_empty() {
+            return r;
+        }
+        // p = M⁻¹·m with m = M·p within r of the data; p − m is affine in m, so it is largest at
+        // the corners of the grown box.
+        let (lo, hi) = (data.min - r, data.max + r);
+        let mut m = DVec3::ZERO;
+        for (_, a) in &self.transforms {
+            let inv = a.inverse();
+            for i in 0..8 {
+                let c = DVec3::new(
+                    if i & 4 != 0 { hi.x } else { lo.x },
+                    if i & 2 != 0 { hi.y } else { lo.y },
+                    if i & 1 != 0 { hi.z } else { lo.z },
+                );
+                m = m.max((inv.transform_point3(c) - c).abs());
+            }
+        }
+        r + m
+    }
+
+    /// Whether nothing moves (a zero bound): the medium is then left static.
+    pub fn is_still(bound: DVec3) -> bool {
+        bound == DVec3::ZERO
+    }
+}
+
+/// A grid of constant bricks bounding `density` displaced by up to `bound` (world units per
+/// axis): brick `b` holds the largest value within `ceil((R + 1)/8) + 1` bricks of it, `R` the
+/// bound in index units, together with the tile or background value beneath it.
+pub fn dilate(density: &Grid, bound: DVec3) -> Grid {
+    // World displacement → index displacement: |W⁻¹ d| ≤ |W⁻¹|·bound per axis.
+    let w = density.transform.world_to_index_matrix();
+    let abs = DMat3::from_cols(w.x_axis.abs(), w.y_axis.abs(), w.z_axis.abs());
+    let r_index = (abs * bound).max_element();
+    let k = ((r_index + 1.0) / 8.0).ceil() as i32 + 1;
+    let mut maxima: Vec<(IVec3, f32)> = Vec::new();
+    density.map.for_each(|b, _| {
+        let m = match density.brick_kind(b) {
+            BrickKind::Const(c) => c,
+            BrickKind::Leaf(i) => (0..512)
+                .map(|o| density.values.get(i * 512 + o))
+                .fold(f32::NEG_INFINITY, f32::max),
+        };
+        maxima.push((b, m));
+    });
+    // Large tiles: their value reaches k bricks beyond their 16³ bricks.
+    for (n, v) in density.tiles.iter() {
+        for x in 0..16 {
+            for y in 0..16 {
+                for z in 0..16 {
+                    maxima.push((*n * 16 + IVec3::new(x, y, z), *v));
+                }
+            }
+        }
+    }
+    let mut out: HashMap<IVec3, f32> = HashMap::new();
+    for (b, m) in &maxima {
+        for x in -k..=k {
+            for y in -k..=k {
+                for z in -k..=k {
+                    let c = *b + IVec3::new(x, y, z);
+                    let e = out.entry(c).or_insert_with(|| density.node_value(c >> 4));
+                    *e = e.max(*m);
+                }
+            }
+        }
+    }
+    let mut builder = GridBuilder::new(
+        &format!("{} (dilated)", density.name),
+        density.background,
+        density.transform,
+    );
+    for (n, v) in density.tiles.iter() {
+        builder.fill_tile(*n * super::NODE, super::NODE, *v);
+    }
+    for (b, v) in out {
+        builder.fill_tile(b * super::BRICK, super::BRICK, v);
+    }
+    builder.build(Storage::F32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn uniform(name: &str, n: i32, f: impl Fn(DVec3) -> f32) -> Grid {
+        let t = Transform::uniform(0.1, DVec3::ZERO);
+        let mut b = GridBuilder::new(name, 0.0, t);
+        for x in 0..n {
+            for y in 0..n {
+                for z in 0..n {
+                    let p = t.index_to_world_point(DVec3::new(x as f64, y as f64, z as f64));
+                    b.set_voxel(IVec3::new(x, y, z), f(p));
+                }
+            }
+        }
+        b.build(Storage::F32)
+    }
+
+    #[test]
+    fn rotation_bias_is_second_order() {
+        // v = ω × (p − c) about z, ω = 0.05 rad/frame; compare the first-order source point with
+        // the exact backward rotation.
+        let c = DVec3::new(1.6, 1.6, 1.0);
+        let w = 0.05;
+        let comp = |i: usize| {
+            Arc::new(uniform("v", 33, move |p| {
+                let d = p - c;
+                [-w * d.y, w * d.x, 0.0][i] as f32
+            }))
+        };
+        let m = Motion {
+            velocity: Some(Velocity {
+                components: [comp(0), comp(1), comp(2)],
+                linear: DMat3::IDENTITY,
+            }),
+            per_frame: 1.0,
+            transforms: Vec::new(),
+        };
+        let p = DVec3::new(2.6, 1.6, 1.0);
+        for t in [0.5, 1.0, 2.0] {
+            let q = m.source_point_at(p, t);
+            let exact = c + DMat3::from_rotation_z(-w * t) * (p - c);
+            let err = (q - exact).length() / (p - c).length();
+            let predicted = 0.5 * (w * t) * (w * t);
+            // Second order: within 10% of ½(ωt)² (trilinear is exact for a linear field).
+            assert!(
+                (err - predicted).abs() < 0.1 * predicted,
+                "{t}: {err} vs {predicted}"
+            );
+        }
+    }
+
+    #[test]
+    fn dilated_bricks_bound_the_displaced_density() {
+        let d = uniform("d", 24, |p| {
+            (-(p - DVec3::splat(1.2)).length_squared() * 8.0).exp() as f32
+        });
+        let bound = DVec3::new(0.35, 0.0, 0.1);
+        let big = dilate(&d, bound);
+        for i in 0..4000 {
+            let h = |k: u64| (crate::sampler::mix64(i * 7 + k) >> 11) as f64 / (1u64 << 53) as f64;
+            let p = DVec3::new(h(1), h(2), h(3)) * 3.2 - 0.4;
+            let disp = DVec3::new(h(4) - 0.5, h(5) - 0.5, h(6) - 0.5) * 2.0 * bound;
+            let moved = d.sample_world(p + disp);
+            // The brick holding p carries the bound (its range in the hierarchy includes it).
+            let idx = big.transform().world_to_index_point(p).floor().as_ivec3();
+            assert!(big.value(idx) >= moved, "{p} {disp}");
+        }
+    }
+}

@@ -1,0 +1,317 @@
+//! Motion blur: a box of absorbing medium moving at a uniform velocity, blurred over the shutter,
+//! against the average of still renders of the box translated by v·t (for a uniform velocity the
+//! first-order advection is exact, so any difference is noise); zero velocity gives the unblurred
+//! image bit-identically; no majorant violations; keyframed placement and camera move within the
+//! shutter; velocity grids from VDB (Vec3s, staggered MAC, Houdini split grids).
+
+mod common;
+
+use brume::medium::Medium;
+use brume::render::{render, RenderOptions};
+use glam::DVec3;
+use std::path::Path;
+use std::sync::Mutex;
+
+/// Renders reset the global work counters: one at a time in this binary.
+static STATS: Mutex<()> = Mutex::new(());
+
+const W: u32 = 12;
+const H: u32 = 2;
+const V: f64 = 0.8;
+
+/// An orthographic view down −z of an absorbing box (half size 0.3) over a white background.
+/// `extra_camera` and `extra` add keys to `[camera]` and the end of the file; `translate` moves
+/// the density grid.
+fn text(translate: f64, extra_camera: &str, extra: &str) -> String {
+    format!(
+        r#"[render]
+seed = 3
+[integrator]
+type = "path"
+[camera]
+type = "orthographic"
+position = [0.4, 0, 5]
+look_at = [0.4, 0, 0]
+width = 2.4
+{extra_camera}
+[film]
+resolution = [{W}, {H}]
+[background]
+color = [1, 1, 1]
+[grids.d]
+type = "procedural"
+field = {{ type = "sdf_fog", shapes = [{{ type = "box", centre = [0, 0, 0], half_size = [0.3, 0.3, 0.3] }}], edge = 0.1 }}
+bake = {{ min = [-1, -1, -1], max = [1, 1, 1], resolution = [41, 41, 41] }}
+translate = [{translate:?}, 0.0, 0.0]
+[grids.vx]
+type = "procedural"
+field = {{ type = "sdf_fog", shapes = [{{ type = "box", centre = [0, 0, 0], half_size = [9, 9, 9] }}], edge = 0, density = {V} }}
+bake = {{ min = [-3, -3, -3], max = [3, 3, 3], resolution = [4, 4, 4] }}
+[grids.zero]
+type = "procedural"
+field = {{ type = "sdf_fog", shapes = [{{ type = "box", centre = [0, 0, 0], half_size = [9, 9, 9] }}], edge = 0, density = 0 }}
+bake = {{ min = [-3, -3, -3], max = [3, 3, 3], resolution = [4, 4, 4] }}
+[[medium]]
+type = "grid"
+density = "d"
+sigma_a = 2.5
+sigma_s = 0
+{extra}
+"#
+    )
+}
+
+fn film(text: &str, spp: u32) -> (brume::film::Film, brume::stats::Totals) {
+    let s = common::scenes::scene(text);
+    let out = render(
+        &s,
+        &RenderOptions {
+            spp,
+            seed: 11,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    (out.film, out.stats)
+}
+
+fn means(f: &brume::film::Film) -> Vec<(f64, f64)> {
+    (0..H)
+        .flat_map(|y| (0..W).map(move |x| (x, y)))
+        .map(|(x, y)| (f.mean(x, y).0.x, f.std_error(x, y).x))
+        .collect()
+}
+
+/// The time average over the shutter [0, 1] of still renders at 16 shifted positions.
+fn reference() -> Vec<(f64, f64)> {
+    let n = 16;
+    let mut acc = vec![(0.0, 0.0); (W * H) as usize];
+    for j in 0..n {
+        let t = (j as f64 + 0.5) / n as f64;
+        let (f, _) = film(&text(V * t, "", ""), 48);
+        for (a, (m, se)) in acc.iter_mut().zip(means(&f)) {
+            a.0 += m / n as f64;
+            a.1 += se * se / (n * n) as f64;
+        }
+    }
+    acc.into_iter().map(|(m, v)| (m, v.sqrt())).collect()
+}
+
+fn assert_matches(what: &str, got: &[(f64, f64)], want: &[(f64, f64)]) {
+    for (i, ((a, sa), (b, sb))) in got.iter().zip(want).enumerate() {
+        let z = (a - b) / (sa * sa + sb * sb).sqrt().max(1e-9);
+        // 4.5σ per pixel, and a small allowance for the 16-point quadrature of the reference.
+        assert!(
+            z.abs() < 4.5 || (a - b).abs() < 2e-3,
+            "{what}: pixel {i}: {a} ± {sa} vs {b} ± {sb} ({z:.2}σ)"
+        );
+    }
+}
+
+#[test]
+fn uniform_velocity_blur_is_the_average_of_shifted_stills() {
+    let _g = STATS.lock().unwrap_or_else(|e| e.into_inner());
+    let want = reference();
+    let blurred = text(
+        0.0,
+        "shutter = [0, 1]",
+        "velocity = [\"vx\", \"zero\", \"zero\"]\nvelocity_units = \"frame\"",
+    );
+    let (f, stats) = film(&blurred, 768);
+    let got = means(&f);
+    assert_matches("velocity blur", &got, &want);
+    assert_eq!(stats.violations, 0, "majorant violations: {stats:?}");
+    // The blur is visible: the still box at the shutter's middle differs by far more than noise.
+    let (still, _) = film(&text(V * 0.5, "", ""), 768);
+    let worst = means(&still)
+        .iter()
+        .zip(&got)
+        .map(|((a, sa), (b, sb))| (a - b).abs() / (sa * sa + sb * sb).sqrt().max(1e-9))
+        .fold(0.0, f64::max);
+    assert!(worst > 10.0, "blur not visible: {worst:.1}σ");
+    // Per second: the same motion at velocity_scale = fps.
+    let per_second = text(
+        0.0,
+        "shutter = [0, 1]\nfps = 12",
+        "velocity = [\"vx\", \"zero\", \"zero\"]\nvelocity_scale = 12",
+    );
+    assert_matches("per second", &means(&film(&per_second, 768).0), &want);
+    // Keyframed placement moving within the shutter: the same motion again.
+    let keyed = text(
+        0.0,
+        "shutter = [0, 1]",
+        &format!(
+            "[[animate]]\nkey = \"grids.d.translate\"\nkeys = [[1, [0, 0, 0]], [2, [{V}, 0, 0]]]"
+        ),
+    );
+    let (f, stats) = film(&keyed, 768);
+    assert_matches("keyframed translate", &means(&f), &want);
+    assert_eq!(stats.violations, 0);
+}
+
+#[test]
+fn zero_velocity_gives_the_unblurred_image_bit_identically() {
+    let _g = STATS.lock().unwrap_or_else(|e| e.into_inner());
+    let still = film(&text(0.0, "", ""), 16).0;
+    let zero = text(
+        0.0,
+        "shutter = [-0.5, 0.5]",
+        "velocity = [\"zero\", \"zero\", \"zero\"]",
+    );
+    let blurred = film(&zero, 16).0;
+    assert_eq!(still.pixels(), blurred.pixels());
+    let s = common::scenes::scene(&zero);
+    let Medium::Grid(g) = &s.media[0] else {
+        panic!()
+    };
+    assert!(g.motion.is_none(), "a still medium gets no motion");
+}
+
+#[test]
+fn keyframed_camera_moves_within_the_shutter() {
+    let t = text(
+        0.0,
+        "shutter = [0, 1]",
+        "[[animate]]\nkey = \"camera.position\"\nkeys = [[1, [0.4, 0, 5]], [2, [1.4, 0, 5]]]\n\
+         [[animate]]\nkey = \"camera.look_at\"\nkeys = [[1, [0.4, 0, 0]], [2, [1.4, 0, 0]]]",
+    );
+    let s = common::scenes::scene(&t);
+    let sh = s.shutter.as_ref().unwrap();
+    assert_eq!(sh.cameras.len(), brume::scene::motion::SHUTTER_STEPS);
+    for (tt, x) in [(0.0, 0.4), (0.3, 0.7), (1.0, 1.4)] {
+        let r = sh.ray(tt, 6.0, 1.0, W, H);
+        let still = common::scenes::scene(&text(0.0, "", "").replace(
+            "position = [0.4, 0, 5]\nlook_at = [0.4, 0, 0]",
+            &format!("position = [{x}, 0, 5]\nlook_at = [{x}, 0, 0]"),
+        ));
+        let want = still.camera.ray(6.0, 1.0, W, H);
+        assert!(
+            (r.o - want.o).length() < 1e-9 && (r.d - want.d).length() < 1e-9,
+            "{tt}: {r:?} {want:?}"
+        );
+    }
+    // Without keyframes the camera is one entry (no interpolation).
+    let s = common::scenes::scene(&text(0.0, "shutter = [0, 1]", ""));
+    assert_eq!(s.shutter.unwrap().cameras.len(), 1);
+}
+
+#[test]
+fn bad_shutters_and_velocities_are_errors() {
+    for (cam, extra, key) in [
+        ("shutter = [1, 0]", "", "camera.shutter"),
+        ("shutter = [0, 1]\nfps = 0", "", "camera.fps"),
+        ("", "velocity = \"nope\"", "medium[0].velocity"),
+        ("", "velocity = \"d\"", "medium[0].velocity"),
+    ] {
+        let e = brume::scene::Scene::from_str(&text(0.0, cam, extra), Path::new("m.toml"))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key), "{cam} {extra}: {e}");
+    }
+}
+
+/// A scene whose medium takes its velocity from the VDB fixture.
+fn vdb_velocity(velocity: &str, grids: &str) -> brume::grid::velocity::Motion {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vdb");
+    let t = text(
+        0.0,
+        "shutter = [0, 1]",
+        &format!("velocity = {velocity}\nvelocity_units = \"frame\"\n{grids}"),
+    );
+    let s = brume::scene::Scene::from_str(&t, &dir.join("m.toml")).unwrap();
+    let Medium::Grid(g) = &s.media[0] else {
+        panic!()
+    };
+    (**g.motion.as_ref().expect("moving")).clone()
+}
+
+#[test]
+fn velocity_grids_from_vdb_vec3_staggered_and_split() {
+    let vel = |m: &brume::grid::velocity::Motion, p: DVec3| m.velocity.as_ref().unwrap().sample(p);
+    // Voxel (1, 2, 1) sits at world (0.5, 1, 0.5): the stored vector there is (1, 4, −1).
+    let p = DVec3::new(0.5, 1.0, 0.5);
+    let plain = vdb_velocity(
+        "\"vel\"",
+        "[grids.vel]\ntype = \"vdb\"\nfile = \"velocity_fields.vdb\"",
+    );
+    assert!(
+        (vel(&plain, p) - DVec3::new(1.0, 4.0, -1.0)).length() < 1e-6,
+        "{}",
+        vel(&plain, p)
+    );
+    // Source point at t = 0.5 frames: p − v·t.
+    assert!((plain.source_point_at(p, 0.5) - (p - DVec3::new(0.5, 2.0, -0.5))).length() < 1e-6);
+    // Houdini's split grids, found from the base name.
+    let split = vdb_velocity(
+        "\"hv\"",
+        "[grids.hv]\ntype = \"vdb\"\nfile = \"velocity_fields.vdb\"",
+    );
+    assert!((vel(&split, p) - vel(&plain, p)).length() < 1e-6);
+    // A staggered grid's component c sits half a voxel lower along c: at the voxel centre it
+    // reads the mean of two faces, (i + ½, 2(j + ½), −(k + ½)).
+    let mac = vdb_velocity(
+        "\"mac\"",
+        "[grids.mac]\ntype = \"vdb\"\nfile = \"velocity_fields.vdb\"",
+    );
+    assert!(
+        (vel(&mac, p) - DVec3::new(1.5, 5.0, -1.5)).length() < 1e-6,
+        "{}",
+        vel(&mac, p)
+    );
+    // The velocity table's placement turns the vectors (Z-up: (x, y, z) ↦ (x, z, −y)).
+    let turned = vdb_velocity(
+        "\"vel\"",
+        "[grids.vel]\ntype = \"vdb\"\nfile = \"velocity_fields.vdb\"\nup_axis = \"z\"",
+    );
+    let q = DVec3::new(0.5, 0.5, -1.0); // where voxel (1, 2, 1) lands
+    assert!(
+        (vel(&turned, q) - DVec3::new(1.0, -1.0, -4.0)).length() < 1e-6,
+        "{}",
+        vel(&turned, q)
+    );
+}
+
+#[test]
+fn the_bundled_vdb_sequence_renders_with_motion_blur_and_frames_differ() {
+    let dir = common::files::temp_dir("plume_sequence");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/plume_sequence.toml");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_brume"))
+        .arg("render")
+        .arg(&scene)
+        .args([
+            "--frames",
+            "1-3",
+            "--resolution",
+            "12x16",
+            "--spp",
+            "2",
+            "--quiet",
+            "-o",
+        ])
+        .arg(dir.join("p.####.exr"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let frames: Vec<Vec<f32>> = (1..=3)
+        .map(|f| {
+            let p = dir.join(format!("p.{f:04}.exr"));
+            brume::film::read_exr(&p)
+                .unwrap()
+                .channel("R")
+                .unwrap()
+                .to_vec()
+        })
+        .collect();
+    assert_ne!(frames[0], frames[1]);
+    assert_ne!(frames[1], frames[2]);
+    let s = brume::scene::Scene::load(&scene).unwrap();
+    let Medium::Grid(g) = &s.media[0] else {
+        panic!()
+    };
+    assert!(g.motion.is_some() && s.shutter.is_some());
+}
