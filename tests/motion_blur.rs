@@ -201,7 +201,7 @@ fn bad_shutters_and_velocities_are_errors() {
         ("shutter = [1, 0]", "", "camera.shutter"),
         ("shutter = [0, 1]\nfps = 0", "", "camera.fps"),
         ("", "velocity = \"nope\"", "medium[0].velocity"),
-        ("", "velocity = \"d\"", "medium[0].velocity"),
+        ("shutter = [0, 1]", "velocity = \"d\"", "medium[0].velocity"),
     ] {
         let e = brume::scene::Scene::from_str(&text(0.0, cam, extra), Path::new("m.toml"))
             .map(|_| ())
