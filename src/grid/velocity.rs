@@ -20,9 +20,10 @@
 //! into world vectors (the grid placement's linear part: `up_axis`, `rotate`, `scale`).
 //!
 //! Majorants: with `R` a bound on the displacement `|q − p|` per world axis over the shutter
-//! ([`Motion::displacement_bound`]), [`dilate`] builds a grid of constant bricks, each holding
-//! the largest value of the density within `r = R + 1` voxels (in the density's index space) of
-//! any point of its box, so the range hierarchy built from it bounds the moving density; its
+//! ([`Motion::displacement_bound`]), [`dilate`] builds a grid holding, at each voxel, the largest
+//! value of the density within `ceil(R) + 2` voxels (in the density's index space; constant
+//! bricks and whole-brick neighbourhoods for grids with large tiles or too big for a dense
+//! pass), so the range hierarchy built from it bounds the moving density; its
 //! minima are not bounds and are not used (`sigma_min = 0` for moving media).
 //!
 //! The shutter time lives in a per-thread cell ([`set_time`]), written once per camera sample by
@@ -182,14 +183,19 @@ impl Motion {
     }
 }
 
-/// A grid of constant bricks bounding `density` displaced by up to `bound` (world units per
-/// axis): brick `b` holds the largest value within `ceil((R + 1)/8) + 1` bricks of it, `R` the
-/// bound in index units, together with the tile or background value beneath it.
+/// A grid bounding `density` displaced by up to `bound` (world units per axis). With `R` the bound
+/// in index units: where the grid is small enough (no large tiles, at most 2²⁶ voxels in its
+/// padded box), voxel `v` holds the largest value within `ceil(R) + 2` voxels of it (a separable
+/// max filter); otherwise brick `b` is a constant brick holding the largest value within
+/// `ceil((R + 1)/8) + 1` bricks of it, together with the tile or background value beneath it.
 pub fn dilate(density: &Grid, bound: DVec3) -> Grid {
     // World displacement → index displacement: |W⁻¹ d| ≤ |W⁻¹|·bound per axis.
     let w = density.transform.world_to_index_matrix();
     let abs = DMat3::from_cols(w.x_axis.abs(), w.y_axis.abs(), w.z_axis.abs());
     let r_index = (abs * bound).max_element();
+    if let Some(g) = dilate_voxels(density, r_index) {
+        return g;
+    }
     let k = ((r_index + 1.0) / 8.0).ceil() as i32 + 1;
     let mut maxima: Vec<(IVec3, f32)> = Vec::new();
     density.map.for_each(|b, _| {
@@ -235,6 +241,77 @@ pub fn dilate(density: &Grid, bound: DVec3) -> Grid {
         builder.fill_tile(b * super::BRICK, super::BRICK, v);
     }
     builder.build(Storage::F32)
+}
+
+/// The voxel-level max filter of [`dilate`]; `None` when the grid has large tiles or is too big.
+fn dilate_voxels(density: &Grid, r_index: f64) -> Option<Grid> {
+    let (lo, hi) = density.bbox?;
+    if !density.tiles.is_empty() || !(r_index < 1.0e6) {
+        return None;
+    }
+    let r = r_index.ceil() as i32 + 2;
+    let (lo, hi) = (lo - IVec3::splat(r + 1), hi + IVec3::splat(r + 1));
+    let n = (hi - lo + IVec3::ONE).as_i64vec3();
+    if n.x * n.y * n.z > 1 << 26 {
+        return None;
+    }
+    let (nx, ny, nz) = (n.x as usize, n.y as usize, n.z as usize);
+    let at = |x: usize, y: usize, z: usize| (x * ny + y) * nz + z;
+    let mut a = vec![0f32; nx * ny * nz];
+    for x in 0..nx {
+        for y in 0..ny {
+            for z in 0..nz {
+                a[at(x, y, z)] = density.value(lo + IVec3::new(x as i32, y as i32, z as i32));
+            }
+        }
+    }
+    // Separable max filter of radius r along each axis (clamped at the padded box, which holds
+    // the background beyond the data).
+    let r = r as usize;
+    for axis in 0..3 {
+        let len = [nx, ny, nz][axis];
+        let mut line = vec![0f32; len];
+        let (o1, o2) = match axis {
+            0 => (ny, nz),
+            1 => (nx, nz),
+            _ => (nx, ny),
+        };
+        for i in 0..o1 {
+            for j in 0..o2 {
+                let idx = |t: usize| match axis {
+                    0 => at(t, i, j),
+                    1 => at(i, t, j),
+                    _ => at(i, j, t),
+                };
+                for (t, l) in line.iter_mut().enumerate() {
+                    *l = a[idx(t)];
+                }
+                for t in 0..len {
+                    let (s, e) = (t.saturating_sub(r), (t + r).min(len - 1));
+                    a[idx(t)] = line[s..=e]
+                        .iter()
+                        .copied()
+                        .fold(f32::NEG_INFINITY, f32::max);
+                }
+            }
+        }
+    }
+    let mut builder = GridBuilder::new(
+        &format!("{} (dilated)", density.name),
+        density.background,
+        density.transform,
+    );
+    for x in 0..nx {
+        for y in 0..ny {
+            for z in 0..nz {
+                let v = a[at(x, y, z)];
+                if v.to_bits() != density.background.to_bits() {
+                    builder.set_voxel(lo + IVec3::new(x as i32, y as i32, z as i32), v);
+                }
+            }
+        }
+    }
+    Some(builder.build(Storage::F32))
 }
 
 #[cfg(test)]
@@ -301,9 +378,14 @@ mod tests {
             let p = DVec3::new(h(1), h(2), h(3)) * 3.2 - 0.4;
             let disp = DVec3::new(h(4) - 0.5, h(5) - 0.5, h(6) - 0.5) * 2.0 * bound;
             let moved = d.sample_world(p + disp);
-            // The brick holding p carries the bound (its range in the hierarchy includes it).
+            // The corners of the cell holding p carry the bound (so do the ranges over it).
             let idx = big.transform().world_to_index_point(p).floor().as_ivec3();
-            assert!(big.value(idx) >= moved, "{p} {disp}");
+            let lo = big
+                .corners(idx)
+                .iter()
+                .copied()
+                .fold(f32::INFINITY, f32::min);
+            assert!(lo >= moved, "{p} {disp}");
         }
     }
 }
