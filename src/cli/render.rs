@@ -449,7 +449,7 @@ fn render_frame(
         crop,
     };
     // A checkpoint that does not fit the render (size, adaptive or not) is refused by `render`.
-    let out = match render(&scene, &opts) {
+    let out = match render(scene, &opts) {
         Err(e) if args.resume => {
             return Err(
                 anyhow::Error::new(e).context(format!("--resume from {}", ckpt_path.display()))

@@ -246,7 +246,7 @@ pub fn dilate(density: &Grid, bound: DVec3) -> Grid {
 /// The voxel-level max filter of [`dilate`]; `None` when the grid has large tiles or is too big.
 fn dilate_voxels(density: &Grid, r_index: f64) -> Option<Grid> {
     let (lo, hi) = density.bbox?;
-    if !density.tiles.is_empty() || !(r_index < 1.0e6) {
+    if !density.tiles.is_empty() || r_index.is_nan() || r_index >= 1.0e6 {
         return None;
     }
     let r = r_index.ceil() as i32 + 2;
