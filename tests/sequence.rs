@@ -324,6 +324,28 @@ fn a_keyframed_camera_equals_a_still_scene_with_the_interpolated_values() {
     assert!((p.x - 0.5).abs() < 1e-12 && (p.z - 4.5).abs() < 1e-12);
 }
 
+/// Values written with integers (`position = [0, 0, 4]`) are animated as floats; only keys that
+/// are integers by type (`render.spp`) are rounded.
+#[test]
+fn animated_integer_written_values_interpolate_as_floats() {
+    let base = PATH_SCENE.replace("position = [0, 0.5, 4]", "position = [0, 0, 4]");
+    let animated = format!(
+        "{base}\n[[animate]]\nkey = \"camera.position\"\nkeys = [[1, [0, 0, 4]], [3, [1, 0, 5]]]\n\
+         [[animate]]\nkey = \"render.spp\"\nkeys = [[1, 4], [3, 7]]\n"
+    );
+    let t = SceneTemplate::from_str(&animated, Path::new("anim.toml")).unwrap();
+    let (at2, _) = t
+        .build_at(2, &LoadOptions::default(), &mut GridCache::default())
+        .unwrap();
+    let p = at2.camera.position();
+    assert!(
+        (p.x - 0.5).abs() < 1e-12 && p.y == 0.0 && (p.z - 4.5).abs() < 1e-12,
+        "{p:?}"
+    );
+    // 5.5 rounds to 6 (and is accepted as the integer spp).
+    assert_eq!(at2.spp, 6);
+}
+
 fn template_error(text: &str) -> String {
     match SceneTemplate::from_str(text, Path::new("anim.toml"))
         .and_then(|t| t.build_at(1, &LoadOptions::default(), &mut GridCache::default()))

@@ -1,13 +1,13 @@
 //! `brume render SCENE.toml|SCENE.pbrt [--pbrt-lenient] [-o OUT.exr] [--spp N] [--seed N] [--threads N]
 //! [--time-limit SECONDS] [--preview OUT.png] [--max-memory SIZE] [--sanitize] [--quiet]
 //! [--frames LIST] [--skip-missing] [--skip-existing] [--set KEY=VALUE]... [--resolution WxH]
-//! [--crop x0,y0,x1,y1]`
+//! [--crop x0,y0,x1,y1] [--samples A..B --part OUT.brpart]`
 
 use anyhow::{Context, Result};
 use brume::film::{write_exr_window, write_png, ExrImage, ExrMeta};
 use brume::render::{render, RenderOptions};
 use brume::scene::frames::{self, FrameSpec};
-use brume::scene::Scene;
+use brume::scene::{Scene, SceneTemplate};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -33,23 +33,27 @@ pub struct RenderArgs {
     /// Worker threads (default: all cores). The image does not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Stop at a whole-pass boundary before this many seconds have passed; the EXR header
-    /// records the spp reached.
+    /// Stop before this many seconds have passed: at a pass boundary when the next pass would
+    /// not fit, else within one tile (that unfinished pass is discarded). The EXR header records
+    /// the spp reached.
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
     /// Also write a tone-mapped PNG preview here (overrides `render.preview`).
     #[arg(long, value_name = "OUT.png")]
     pub preview: Option<PathBuf>,
-    /// Render until the estimated relative RMSE of the image is at most E (e.g. 0.01), or
-    /// until --spp / --time-limit, whichever comes first.
+    /// Render until the estimated relative RMSE over the pixels that see a medium or surface is
+    /// at most E (e.g. 0.01), or until --spp / --time-limit, whichever comes first. Without
+    /// --spp there is no sample cap (the scene's spp is not used).
     #[arg(long, value_name = "E")]
     pub target_error: Option<f64>,
     /// Every SECONDS, write the accumulated state to OUT.exr.checkpoint (atomically, at a pass
-    /// boundary); it is also written when the render stops early and removed when it completes.
+    /// boundary); it is also written when the render stops or completes (and kept, so a
+    /// finished render can be continued with `--resume --spp N`).
     #[arg(long, value_name = "SECONDS")]
     pub checkpoint: Option<f64>,
-    /// Continue from OUT.exr.checkpoint: the result is bit-identical to an uninterrupted render
-    /// with the same scene, --spp and --seed.
+    /// Continue from OUT.exr.checkpoint (and keep checkpointing to it): the result is
+    /// bit-identical to an uninterrupted render with the same scene, --spp and --seed; a higher
+    /// --spp continues it to more samples.
     #[arg(long)]
     pub resume: bool,
     /// Compositing AOVs to add as EXR layers, comma-separated: depth (first scattering event or
@@ -74,9 +78,18 @@ pub struct RenderArgs {
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Render only samples A..B (A inclusive, B exclusive, B ≤ --spp) of every pixel, for a
+    /// part of a frame on a farm; needs --part.
+    #[arg(long, value_name = "A..B", value_parser = parse_samples)]
+    pub samples: Option<(u32, u32)>,
+    /// Write the exact sums to this part file instead of an image (`brume merge` combines
+    /// parts bit-identically).
+    #[arg(long, value_name = "OUT.brpart")]
+    pub part: Option<PathBuf>,
     /// Render a sequence: `1-240`, `1-240:2` (every second frame), `1,5,9-12`. Frame patterns in
     /// the scene's file paths (`####`, `%04d`, `$F4`, `{frame:04}`) take each frame's number;
-    /// each frame is written to the output path's pattern (default `NAME.####.exr`).
+    /// each frame is written to the output path's pattern (default `NAME.####.exr`). With
+    /// --part: exactly one frame, recorded in the part file.
     #[arg(long, value_name = "LIST")]
     pub frames: Option<String>,
     /// Skip frames whose inputs are missing (listed at the end) instead of stopping.
@@ -99,6 +112,41 @@ pub struct RenderArgs {
     pub crop: Option<String>,
 }
 
+/// What one frame of a render writes, and what identifies it.
+struct Shot {
+    /// The frame number when a frame was asked for (`--frames`, a sequence); `None` otherwise.
+    frame: Option<i64>,
+    output: PathBuf,
+    preview: Option<PathBuf>,
+    /// A hash of the frame's scene document (after `--set`, `[[animate]]` and frame patterns),
+    /// part of the render's identity beside its input files.
+    document: u64,
+}
+
+/// `A..B` as a sample range.
+fn parse_samples(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("expected A..B (e.g. 0..64), got `{s}`"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<u32>()
+            .map_err(|e| format!("`{t}` in `{s}`: {e}"))
+    };
+    let (a, b) = (num(a)?, num(b)?);
+    if a >= b {
+        return Err(format!("`{s}`: the range is empty (need A < B)"));
+    }
+    Ok((a, b))
+}
+
+/// The checkpoint interval when resuming without --checkpoint.
+const RESUME_CHECKPOINT_SECONDS: f64 = 300.0;
+
+/// Peak bytes the pbrt parser holds per byte of scene text (measured ~26 for 4-byte numbers,
+/// ~50 for 2-byte ones).
+const PBRT_PARSE_FACTOR: u64 = 60;
+
 fn parse_max_memory(s: &str) -> std::result::Result<u64, String> {
     brume::grid::budget::parse_size(s)
 }
@@ -108,7 +156,7 @@ fn install_interrupt(flag: Arc<AtomicBool>) {
     let presses = AtomicU32::new(0);
     let _ = ctrlc::set_handler(move || {
         if presses.fetch_add(1, Ordering::SeqCst) == 0 {
-            eprintln!("\ninterrupted: finishing the current pass and writing the image (press again to abort)");
+            eprintln!("\ninterrupted: stopping within a tile, discarding the unfinished pass and writing the image (press again to abort)");
             flag.store(true, Ordering::SeqCst);
         } else {
             std::process::exit(130);
@@ -117,7 +165,6 @@ fn install_interrupt(flag: Arc<AtomicBool>) {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
-    check_flags(&args)?;
     let stop = Arc::new(AtomicBool::new(false));
     install_interrupt(stop.clone());
     let is_pbrt = args
@@ -129,24 +176,42 @@ pub fn run(args: RenderArgs) -> Result<()> {
             args.frames.is_none() && args.set.is_empty() && args.resolution.is_none(),
             "--frames, --set and --resolution apply to brume TOML scenes, not pbrt-v4 files"
         );
-        let scene = load_pbrt(&args)?;
+        let (loaded, files) = brume::inputs::record(|| load_pbrt(&args));
+        let (scene, budget) = loaded?;
+        let inputs =
+            brume::inputs::hash_files(&files).context("hashing the scene's input files")?;
         let output = args
             .output
             .clone()
+            .or_else(|| scene.output.clone())
             .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
-        let hash = fnv(&std::fs::read(&args.scene).unwrap_or_default());
-        let preview = args.preview.clone();
-        render_frame(&args, &scene, &output, preview.as_deref(), hash, stop)?;
+        // With -o, the scene's preview is written only when --preview asks for one.
+        let preview = match (&args.preview, &args.output) {
+            (Some(p), _) => Some(p.clone()),
+            (None, Some(_)) => None,
+            (None, None) => scene.preview.clone(),
+        };
+        let shot = Shot {
+            frame: None,
+            output,
+            preview,
+            document: 0,
+        };
+        run_scene(&args, scene, budget, inputs, shot, stop)?;
         return Ok(());
     }
-    let mut template = brume::scene::SceneTemplate::load(&args.scene)?;
-    for s in &args.set {
-        template.set(s)?;
-    }
-    if let Some(r) = &args.resolution {
-        let (w, h) = parse_resolution(r)?;
-        template.set(&format!("film.resolution=[{w}, {h}]"))?;
-    }
+    let (template, scene_files) = brume::inputs::record(|| -> Result<SceneTemplate> {
+        let mut template = SceneTemplate::load(&args.scene)?;
+        for s in &args.set {
+            template.set(s)?;
+        }
+        if let Some(r) = &args.resolution {
+            let (w, h) = parse_resolution(r)?;
+            template.set(&format!("film.resolution=[{w}, {h}]"))?;
+        }
+        Ok(template)
+    });
+    let template = template?;
     let (name, scene_output, scene_preview) = template.outputs();
     let default_frames = template.default_frames()?;
     let sequence = args.frames.is_some() || default_frames.frames().len() > 1;
@@ -155,16 +220,30 @@ pub fn run(args: RenderArgs) -> Result<()> {
         None if sequence => default_frames.frames(),
         None => vec![default_frames.frames()[0]],
     };
-    // Output paths: with a sequence, one per frame (NAME.####.exr unless a pattern is given).
+    if args.part.is_some() {
+        anyhow::ensure!(
+            frames.len() == 1,
+            "--part holds one frame: give --frames F (one frame), not {} frames",
+            frames.len()
+        );
+    }
+    // Output paths: with several frames, one per frame (NAME.####.exr unless a pattern is
+    // given); frame patterns in a path take the frame's number.
     let out_pattern = args
         .output
         .clone()
         .or(scene_output)
         .unwrap_or_else(|| PathBuf::from(format!("{name}.exr")));
-    let preview_pattern = args.preview.clone().or(scene_preview);
+    // With -o, the scene's preview is written only when --preview asks for one.
+    let preview_pattern = match (&args.preview, &args.output) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(_)) => None,
+        (None, None) => scene_preview,
+    };
     let per_frame = |p: &std::path::Path, frame: i64| -> PathBuf {
         let s = p.to_string_lossy();
-        let s = if sequence {
+        // One frame (`--frames F`, a farm task) is written to the path as given.
+        let s = if frames.len() > 1 {
             frames::sequence_output(&s)
         } else {
             s.into_owned()
@@ -184,7 +263,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         if args.skip_existing && output.exists() {
             existing.push(frame);
             if !args.quiet {
-                println!("frame {frame}: {} exists, skipped", output.display());
+                outln!("frame {frame}: {} exists, skipped", output.display());
             }
             continue;
         }
@@ -192,7 +271,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         if args.skip_missing && !absent.is_empty() {
             if !args.quiet {
                 for (key, p) in &absent {
-                    println!(
+                    outln!(
                         "frame {frame}: skipped: {} (`{key}`) does not exist",
                         p.display()
                     );
@@ -201,35 +280,24 @@ pub fn run(args: RenderArgs) -> Result<()> {
             missing.push((frame, absent.into_iter().map(|(_, p)| p).collect()));
             continue;
         }
-        let (scene, report) = template.build_at(frame, &opts, &mut cache)?;
-        for g in &report.grids {
-            if g.sanitized.total() > 0 {
-                eprintln!(
-                    "note: grid `{}`: sanitised {} values to 0: {}",
-                    g.name,
-                    g.sanitized.total(),
-                    g.sanitized.describe()
-                );
-            }
-        }
-        if !args.aov.is_empty() {
-            // The film was budgeted without AOVs; add what they need.
-            let extra = brume::grid::budget::film_bytes(scene.width, scene.height, true)
-                - brume::grid::budget::film_bytes(scene.width, scene.height, false);
-            let mut b = brume::grid::budget::MemoryBudget::new(report.budget_limit);
-            b.commit(report.budget_used);
-            b.check("the film's AOVs", extra)?;
-        }
-        let preview = preview_pattern.as_deref().map(|p| per_frame(p, frame));
-        let hash = fnv(template.text_at(frame, 0.0)?.as_bytes());
-        let r = render_frame(
-            &args,
-            &scene,
-            &output,
-            preview.as_deref(),
-            hash,
-            stop.clone(),
-        );
+        let r = (|| -> Result<bool> {
+            let (built, files) =
+                brume::inputs::record(|| template.build_at(frame, &opts, &mut cache));
+            let (scene, report) = built?;
+            let budget = toml_budget(&args, &scene, &report)?;
+            let mut all = scene_files.clone();
+            all.extend(files.into_iter().filter(|f| !scene_files.contains(f)));
+            let inputs =
+                brume::inputs::hash_files(&all).context("hashing the scene's input files")?;
+            let text = template.text_at(frame, 0.0)?;
+            let shot = Shot {
+                frame: (sequence || args.frames.is_some()).then_some(frame),
+                output,
+                preview: preview_pattern.as_deref().map(|p| per_frame(p, frame)),
+                document: fnv(text.as_bytes()),
+            };
+            run_scene(&args, scene, budget, inputs, shot, stop.clone())
+        })();
         let interrupted = if sequence {
             r.with_context(|| format!("frame {frame}"))?
         } else {
@@ -244,7 +312,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
     }
     if sequence && !args.quiet {
-        println!(
+        outln!(
             "{rendered} of {} frames rendered{}{}",
             frames.len(),
             if existing.is_empty() {
@@ -269,7 +337,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     Ok(())
 }
 
-/// FNV-1a of the scene text (recorded in checkpoints).
+/// FNV-1a of `bytes` (the frame's scene document, part of the scene hash).
 fn fnv(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
         (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
@@ -318,11 +386,117 @@ fn parse_crop(c: &str, width: u32, height: u32) -> Result<[u32; 4]> {
         );
         [v[0], v[1], v[2], v[3]]
     };
-    let px = px.map(|x| x as u32);
+    let px = px.map(|x| x.min(u32::MAX as f64) as u32);
     brume::render::crop_window(Some(px), width, height).with_context(|| format!("--crop `{c}`"))
 }
 
-fn check_flags(args: &RenderArgs) -> Result<()> {
+/// The image-changing options besides spp and seed, for the scene hash.
+fn settings(args: &RenderArgs) -> String {
+    format!(
+        "sanitize={} pbrt_lenient={}",
+        args.sanitize, args.pbrt_lenient
+    )
+}
+
+fn load_pbrt(args: &RenderArgs) -> Result<(Scene, brume::grid::budget::MemoryBudget)> {
+    // A pbrt-v4 file holds its grids inline, so its text bounds what parsing allocates:
+    // check the text first, then the built grids and the film, against one budget.
+    let mut budget = args.max_memory.map_or_else(
+        brume::grid::budget::MemoryBudget::system_default,
+        brume::grid::budget::MemoryBudget::new,
+    );
+    // Parsing holds tokens and parameter lists: measured at up to ~50 bytes per byte of
+    // text (a number of two characters becomes a token and an f64), so budget 60.
+    let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
+    budget.check(
+        &format!(
+            "{}: the scene text (parsing holds ~{PBRT_PARSE_FACTOR} bytes per byte of text)",
+            args.scene.display()
+        ),
+        text.saturating_mul(PBRT_PARSE_FACTOR),
+    )?;
+    let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let scene = loaded.scene;
+    let grids = brume::bench::memory::data_bytes(&scene) as u64;
+    budget.check(
+        &format!("{}: the media's grids", args.scene.display()),
+        grids,
+    )?;
+    budget.commit(grids);
+    let film = brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty());
+    budget.check(&format!("{}: the film", args.scene.display()), film)?;
+    budget.commit(film);
+    Ok((scene, budget))
+}
+
+/// The warnings of a TOML scene's build, and the memory budget it leaves (with the AOVs' film).
+fn toml_budget(
+    args: &RenderArgs,
+    scene: &Scene,
+    report: &brume::scene::LoadReport,
+) -> Result<brume::grid::budget::MemoryBudget> {
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    for g in &report.grids {
+        if g.sanitized.total() > 0 {
+            eprintln!(
+                "note: grid `{}`: sanitised {} values to 0: {}",
+                g.name,
+                g.sanitized.total(),
+                g.sanitized.describe()
+            );
+        }
+    }
+    let mut b = brume::grid::budget::MemoryBudget::new(report.budget_limit);
+    b.commit(report.budget_used);
+    if !args.aov.is_empty() {
+        // The film was budgeted without AOVs; add what they need.
+        let extra = brume::grid::budget::film_bytes(scene.width, scene.height, true)
+            - brume::grid::budget::film_bytes(scene.width, scene.height, false);
+        b.check("the film's AOVs", extra)?;
+        b.commit(extra);
+    }
+    Ok(b)
+}
+
+/// Render one frame; returns whether it stopped early.
+fn run_scene(
+    args: &RenderArgs,
+    scene: Scene,
+    budget: brume::grid::budget::MemoryBudget,
+    inputs: Vec<brume::inputs::InputFile>,
+    shot: Shot,
+    stop: Arc<AtomicBool>,
+) -> Result<bool> {
+    for m in &scene.media {
+        if let brume::medium::Medium::Grid(g) = m {
+            if let Some(l) = g.loose {
+                eprintln!(
+                    "warning: grid `{}`: the majorant is loose in {} bricks even at 2-voxel cells \
+                     (worst: the brick at index {:?}, up to {:.3e} null collisions per crossing): \
+                     tracking will be slow there, and walks beyond {} tentative collisions are cut",
+                    g.density.name(),
+                    l.count,
+                    l.worst_brick.to_array(),
+                    l.worst,
+                    brume::tracking::MAX_TENTATIVE
+                );
+            }
+        }
+    }
+    // Checkpoints (written with --checkpoint, and when resuming) hold a serialised copy of the
+    // film's sums while they are written or read.
+    let checkpointing = args.checkpoint.is_some() || args.resume;
+    if checkpointing {
+        budget.check(
+            "the checkpoint buffer",
+            brume::grid::budget::checkpoint_bytes(scene.width, scene.height),
+        )?;
+    }
     if let Some(t) = args.time_limit {
         anyhow::ensure!(
             t.is_finite() && t > 0.0,
@@ -341,93 +515,137 @@ fn check_flags(args: &RenderArgs) -> Result<()> {
     if let Some(0) = args.threads {
         anyhow::bail!("--threads must be ≥ 1");
     }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = args.threads.map(|t| {
+        if t > cores {
+            eprintln!(
+                "note: --threads {t}: using {cores}, the cores available (more cannot go faster; \
+                 the image does not depend on it)"
+            );
+        }
+        t.min(cores)
+    });
+    let Shot {
+        frame,
+        output,
+        preview,
+        document,
+    } = shot;
+    let crop = match &args.crop {
+        Some(c) => Some(parse_crop(c, scene.width, scene.height)?),
+        None => None,
+    };
+    {
+        let mut outs: Vec<(&str, &std::path::Path, &str)> = vec![("the output", &output, "exr")];
+        if let Some(p) = &preview {
+            outs.push(("the preview", p, "png"));
+        }
+        super::outputs::check(&args.scene, &outs)?;
+    }
     for a in &args.aov {
         anyhow::ensure!(
-            ["depth", "albedo", "transmittance"].contains(&a.as_str()),
+            brume::film::layers::AOV_NAMES.contains(&a.as_str()),
             "--aov: unknown AOV `{a}` (expected depth, albedo, transmittance)"
         );
     }
+    if !args.aov.is_empty() {
+        anyhow::ensure!(
+            matches!(scene.integrator, brume::integrator::Integrator::Path(_)),
+            "--aov needs integrator type = \"path\""
+        );
+    }
+    if args.samples.is_some() || args.part.is_some() {
+        anyhow::ensure!(
+            args.part.is_some(),
+            "--samples renders a part of a frame: give --part OUT.brpart to write it"
+        );
+        for (set, flag) in [
+            (args.adaptive, "--adaptive"),
+            (args.resume, "--resume"),
+            (args.checkpoint.is_some(), "--checkpoint"),
+            (args.target_error.is_some(), "--target-error"),
+            (args.output.is_some(), "-o"),
+            (args.preview.is_some(), "--preview"),
+            (args.crop.is_some(), "--crop"),
+            (args.skip_existing, "--skip-existing"),
+        ] {
+            anyhow::ensure!(
+                !set,
+                "--part cannot be combined with {flag} (a part holds a fixed sample range; \
+                 `brume merge` writes the image)"
+            );
+        }
+    }
+
     if let Some(c) = args.checkpoint {
         anyhow::ensure!(
             c.is_finite() && c >= 0.0,
             "--checkpoint must be a number of seconds ≥ 0, got {c}"
         );
     }
-    Ok(())
-}
-
-fn load_pbrt(args: &RenderArgs) -> Result<Scene> {
-    // A pbrt-v4 file holds its grids inline, so its text bounds what parsing allocates:
-    // check the text first, then the built grids and the film, against one budget.
-    let mut budget = args.max_memory.map_or_else(
-        brume::grid::budget::MemoryBudget::system_default,
-        brume::grid::budget::MemoryBudget::new,
+    let scene_hash = brume::inputs::scene_hash(
+        &inputs,
+        &format!("{} document={document:016x}", settings(args)),
     );
-    let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
-    budget.check(&format!("{}: the scene text", args.scene.display()), text)?;
-    let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
-    for w in &loaded.warnings {
-        eprintln!("warning: {w}");
-    }
-    let scene = loaded.scene;
-    let grids = brume::bench::memory::data_bytes(&scene) as u64;
-    budget.check(
-        &format!("{}: the media's grids", args.scene.display()),
-        grids,
-    )?;
-    budget.commit(grids);
-    budget.check(
-        &format!("{}: the film", args.scene.display()),
-        brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty()),
-    )?;
-    Ok(scene)
-}
-
-/// Render one frame of `scene` to `output` (and `preview`); returns whether it stopped early.
-fn render_frame(
-    args: &RenderArgs,
-    scene: &Scene,
-    output: &std::path::Path,
-    preview: Option<&std::path::Path>,
-    scene_hash: u64,
-    stop: Arc<AtomicBool>,
-) -> Result<bool> {
-    let output = output.to_path_buf();
-    let preview = preview.map(|p| p.to_path_buf());
-    if !args.aov.is_empty() {
-        anyhow::ensure!(
-            matches!(scene.integrator, brume::integrator::Integrator::Path(_)),
-            "--aov needs integrator type = \"path\""
-        );
-        anyhow::ensure!(
-            !args.resume,
-            "--aov cannot be combined with --resume (checkpoints hold no AOVs)"
-        );
-    }
-    let crop = match &args.crop {
-        Some(c) => Some(parse_crop(c, scene.width, scene.height)?),
-        None => None,
-    };
     let mut ckpt_name = output.clone().into_os_string();
     ckpt_name.push(".checkpoint");
     let ckpt_path = PathBuf::from(ckpt_name);
-    let spp = args.spp.unwrap_or(scene.spp);
+    // With --target-error, the sample count is a cap only when the user gives one: the scene's
+    // default spp is not a target's limit (--time-limit and Ctrl-C still are).
+    let spp = match (args.spp, args.target_error) {
+        (Some(n), _) => n,
+        (None, Some(_)) => u32::MAX,
+        (None, None) => scene.spp,
+    };
     let seed = args.seed.unwrap_or(scene.seed);
+    let mut strata_spp = None;
     let resume = if args.resume {
         let (film, meta, lookups) = brume::film::read_checkpoint(&ckpt_path)
             .with_context(|| format!("--resume: reading {}", ckpt_path.display()))?;
+        meta.check_version(&ckpt_path)?;
+        if let Some(why) = brume::inputs::changed(&meta.inputs, &inputs) {
+            anyhow::bail!(
+                "{}: the checkpoint does not belong to this scene: {why}",
+                ckpt_path.display()
+            );
+        }
         anyhow::ensure!(
             meta.scene_hash == scene_hash,
-            "{}: the checkpoint was made from a different scene file",
-            ckpt_path.display()
+            "{}: the checkpoint was made with other options ({})",
+            ckpt_path.display(),
+            settings(args)
         );
         anyhow::ensure!(
-            meta.total_spp == spp && meta.seed == seed,
-            "{}: the checkpoint is for --spp {} --seed {}, not --spp {spp} --seed {seed}",
+            meta.seed == seed,
+            "{}: the checkpoint is for --seed {}, not --seed {seed}",
             ckpt_path.display(),
-            meta.total_spp,
             meta.seed
         );
+        anyhow::ensure!(
+            meta.done <= spp,
+            "{}: the checkpoint already holds {} spp, more than --spp {spp}",
+            ckpt_path.display(),
+            meta.done
+        );
+        anyhow::ensure!(
+            meta.aovs != args.aov.is_empty(),
+            "{}: the checkpoint was rendered {} AOVs: resume it {} --aov",
+            ckpt_path.display(),
+            if meta.aovs { "with" } else { "without" },
+            if meta.aovs {
+                "with the same"
+            } else {
+                "without"
+            }
+        );
+        if spp != meta.strata_spp && !args.quiet {
+            eprintln!(
+                "note: continuing a {}-spp render to {spp} spp: the samples keep its {}-sample \
+                 strata layout (a valid image, not bit-identical to a fresh --spp {spp} render)",
+                meta.strata_spp, meta.strata_spp
+            );
+        }
+        strata_spp = Some(meta.strata_spp);
         Some((film, meta.done, lookups))
     } else {
         None
@@ -435,21 +653,34 @@ fn render_frame(
     let opts = RenderOptions {
         spp,
         seed,
-        threads: args.threads,
+        threads,
         time_limit: args.time_limit,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         stop: Some(stop),
         target_error: args.target_error,
-        checkpoint: args.checkpoint.map(|_| ckpt_path.clone()),
-        checkpoint_interval: args.checkpoint.unwrap_or(f64::INFINITY),
+        // Resuming keeps checkpointing to the same file (when stopped again, and every
+        // RESUME_CHECKPOINT_SECONDS unless --checkpoint says otherwise).
+        checkpoint: checkpointing.then(|| ckpt_path.clone()),
+        checkpoint_interval: args.checkpoint.unwrap_or(if args.resume {
+            RESUME_CHECKPOINT_SECONDS
+        } else {
+            f64::INFINITY
+        }),
         scene_hash,
         resume,
         aovs: !args.aov.is_empty(),
         adaptive: args.adaptive,
         crop,
+        progress_spp: None,
+        samples: args.samples,
+        strata_spp,
+        inputs: inputs.clone(),
     };
+    if let Some(part) = &args.part {
+        return write_part(args, &scene, &opts, inputs, part, frame);
+    }
     // A checkpoint that does not fit the render (size, adaptive or not) is refused by `render`.
-    let out = match render(scene, &opts) {
+    let out = match render(&scene, &opts) {
         Err(e) if args.resume => {
             return Err(
                 anyhow::Error::new(e).context(format!("--resume from {}", ckpt_path.display()))
@@ -457,75 +688,160 @@ fn render_frame(
         }
         r => r?,
     };
-    let (w, h) = (out.film.width as usize, out.film.height as usize);
-    let rgba = out.film.rgba_f32();
-    let channel = |i: usize| rgba.iter().map(|p| p[i]).collect::<Vec<f32>>();
-    let [se_r, se_g, se_b] = out.film.std_error_planes();
-    let aov = out.film.aov_means();
-    let mut aov_channels: Vec<(String, Vec<f32>)> = Vec::new();
-    for a in &args.aov {
-        match a.as_str() {
-            "depth" => {
-                aov_channels.push(("depth.Z".into(), aov.iter().map(|v| v.0 as f32).collect()))
-            }
-            "albedo" | "transmittance" => {
-                for (k, c) in ["R", "G", "B"].iter().enumerate() {
-                    let data = aov
-                        .iter()
-                        .map(|v| (if a == "albedo" { v.1 } else { v.2 })[k] as f32)
-                        .collect();
-                    aov_channels.push((format!("{a}.{c}"), data));
-                }
-            }
-            _ => {}
-        }
-    }
-    let err = out.film.error_summary();
     let scene_file = args
         .scene
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let img = ExrImage {
-        width: w,
-        height: h,
-        channels: vec![
-            ("R".into(), channel(0)),
-            ("G".into(), channel(1)),
-            ("B".into(), channel(2)),
-            ("A".into(), channel(3)),
-            ("stderr.R".into(), se_r),
-            ("stderr.G".into(), se_g),
-            ("stderr.B".into(), se_b),
-        ]
-        .into_iter()
-        .chain(aov_channels)
-        .collect(),
-        attributes: vec![
-            ("brume/spp".into(), ExrMeta::Int(out.spp as i32)),
-            ("brume/seed".into(), ExrMeta::Text(opts.seed.to_string())),
-            ("brume/render_seconds".into(), ExrMeta::Float(out.seconds)),
-            (
-                "brume/version".into(),
-                ExrMeta::Text(env!("CARGO_PKG_VERSION").into()),
-            ),
-            ("brume/scene".into(), ExrMeta::Text(scene_file)),
-            ("brume/rel_rmse".into(), ExrMeta::Float(err.rel_rmse)),
-            ("brume/frame".into(), ExrMeta::Int(scene.frame as i32)),
-        ],
-    };
+    let mut img = exr_image(
+        &out.film,
+        &args.aov,
+        out.spp,
+        opts.seed,
+        out.seconds,
+        scene_file,
+    );
+    // The frame number, when a frame was asked for (a merge of its parts writes the same).
+    if let Some(f) = frame {
+        img.attributes
+            .push(("brume/frame".into(), ExrMeta::Int(f as i32)));
+    }
+    // A crop is written with the EXR data window that places it in the full frame.
     let window = crop.map(|c| brume::film::ExrWindow {
         origin: (c[0] as i32, c[1] as i32),
         display: (scene.width as usize, scene.height as usize),
     });
     write_exr_window(&img, window, &output)
         .with_context(|| format!("writing {}", output.display()))?;
-    if out.spp >= spp && (args.checkpoint.is_some() || args.resume) {
-        // The image is complete: the checkpoint has done its job.
-        let _ = std::fs::remove_file(&ckpt_path);
+    finish_render(args, &scene, &out, spp, &output, preview, &ckpt_path)?;
+    Ok(out.interrupted)
+}
+
+/// The EXR of a film: mean RGBA, the error layer, the AOVs named in `aovs`, and the header
+/// attributes (`brume/spp` = `spp`). A merge of parts writes its image with this too.
+pub fn exr_image(
+    film: &brume::film::Film,
+    aovs: &[String],
+    spp: u32,
+    seed: u64,
+    seconds: f64,
+    scene_file: String,
+) -> ExrImage {
+    let meta = brume::film::layers::ImageMeta {
+        spp,
+        seed,
+        seconds,
+        scene: scene_file,
+    };
+    brume::film::layers::to_exr(film, aovs, &meta)
+}
+
+/// Render a part of a frame (samples `opts.samples`, default all) and write its exact sums.
+fn write_part(
+    args: &RenderArgs,
+    scene: &Scene,
+    opts: &RenderOptions,
+    inputs: Vec<brume::inputs::InputFile>,
+    part: &std::path::Path,
+    frame: Option<i64>,
+) -> Result<bool> {
+    let out = render(scene, opts)?;
+    let (a, b) = opts.samples.unwrap_or((0, opts.spp));
+    let end = a + out.spp;
+    let header = brume::film::FilmHeader {
+        kind: brume::film::FileKind::Part,
+        brume_version: env!("CARGO_PKG_VERSION").into(),
+        width: scene.width,
+        height: scene.height,
+        window: [0, 0, scene.width, scene.height],
+        seed: opts.seed,
+        strata_spp: opts.spp,
+        samples: [a, end],
+        done: out.spp,
+        scene_hash: opts.scene_hash,
+        inputs,
+        frame,
+        scene_file: args
+            .scene
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        tone: Some(scene.tone),
+        aov_layers: args.aov.clone(),
+        seconds: out.seconds,
+        total_samples: 0,
+        aovs: opts.aovs,
+        adaptive: false,
+    };
+    brume::film::write_film_file(part, &header, &out.film, None)
+        .with_context(|| format!("writing {}", part.display()))?;
+    if end < b {
+        eprintln!(
+            "warning: stopped early: {} holds samples {a}..{end}, not {a}..{b}",
+            part.display()
+        );
+    }
+    if out.nonfinite > 0 {
+        eprintln!(
+            "warning: {} samples were NaN or infinite and were discarded",
+            out.nonfinite
+        );
+    }
+    if !args.quiet {
+        println!(
+            "{}: {}×{}, samples {a}..{end} of {}, {:.2} s → {}",
+            scene.name,
+            scene.width,
+            scene.height,
+            opts.spp,
+            out.seconds,
+            part.display()
+        );
+    }
+    Ok(out.interrupted)
+}
+
+fn finish_render(
+    args: &RenderArgs,
+    scene: &Scene,
+    out: &brume::render::RenderOutput,
+    spp: u32,
+    output: &std::path::Path,
+    preview: Option<PathBuf>,
+    ckpt_path: &std::path::Path,
+) -> Result<()> {
+    let checkpointing = args.checkpoint.is_some() || args.resume;
+    let (w, h) = (out.film.width as usize, out.film.height as usize);
+    let err = out.film.error_summary();
+    if out.spp >= spp && checkpointing && !args.quiet {
+        // The image is complete; its checkpoint is kept so it can be continued.
+        eprintln!(
+            "note: {} kept: `--resume --spp N` continues this render to N spp; delete it when done",
+            ckpt_path.display()
+        );
     }
     if let Some(p) = &preview {
         write_png(&out.film, &scene.tone, p).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if out.interrupted && out.spp == 0 {
+        eprintln!(
+            "warning: stopped during the first pass, which was discarded: the image has no samples"
+        );
+    }
+    // f64 means beyond the f32 range become +inf in the EXR: say so (the image is still written).
+    let overflow = (0..out.film.height)
+        .flat_map(|y| (0..out.film.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let m = out.film.mean(x, y).0;
+            [m.x, m.y, m.z].iter().any(|c| (*c as f32).is_infinite())
+        })
+        .count();
+    if overflow > 0 {
+        eprintln!(
+            "warning: {overflow} pixels have a radiance beyond the f32 range (±3.4e38) and are stored \
+             as ±inf in {}; scale the emission or lights down",
+            output.display()
+        );
     }
     if out.nonfinite > 0 {
         eprintln!(
@@ -538,6 +854,15 @@ fn render_frame(
             "warning: density above the majorant at {} tentative collisions (worst σt/σmaj = {:.4}); \
              handled without bias, but the bound is wrong",
             out.stats.violations, out.stats.worst_violation
+        );
+    }
+    if out.stats.cut_walks > 0 {
+        eprintln!(
+            "warning: {} free flights or transmittance estimates were cut at {} tentative collisions \
+             and ended as if absorbed (the image is darker there): the majorant is far too loose \
+             for the distance (see the build warnings)",
+            out.stats.cut_walks,
+            brume::tracking::MAX_TENTATIVE
         );
     }
     for m in &scene.media {
@@ -562,7 +887,7 @@ fn render_frame(
         } else {
             "radiance"
         };
-        println!(
+        outln!(
             "{what}: R {:.6} ± {:.6}  G {:.6} ± {:.6}  B {:.6} ± {:.6}  (± one standard error, {} samples)",
             m.x, se.x, m.y, se.y, m.z, se.z, out.spp
         );
@@ -573,7 +898,7 @@ fn render_frame(
         } else {
             ""
         };
-        println!(
+        outln!(
             "{}: {}×{}, {} spp{}, {:.2} s, {:.2} Msamples/s → {}{}",
             scene.name,
             w,
@@ -588,22 +913,28 @@ fn render_frame(
                 .unwrap_or_default()
         );
         if err.rel_rmse.is_nan() {
-            println!("  estimated relative RMSE: n/a (needs at least 2 spp)");
+            outln!("  estimated relative RMSE: n/a (needs at least 2 spp)");
         } else {
-            println!(
+            outln!(
                 "  estimated relative RMSE {:.4} over the image, {:.4} over the {} pixels that see a medium or surface{}",
                 err.rel_rmse,
                 err.rel_rmse_medium,
                 err.medium_pixels,
                 match args.target_error {
+                    Some(t) if out.reached_target && err.medium_pixels > 0 => {
+                        format!(" (target {t} reached over those pixels)")
+                    }
                     Some(t) if out.reached_target => format!(" (target {t} reached)"),
+                    Some(t) if err.medium_pixels > 0 => {
+                        format!(" (target {t} not reached over those pixels)")
+                    }
                     Some(t) => format!(" (target {t} not reached)"),
                     None => String::new(),
                 }
             );
         }
         if out.stats.collisions > 0 {
-            println!(
+            outln!(
                 "  {:.1} medium lookups per sample, {:.1} tentative collisions per sample, mean σt/σmaj {:.3}",
                 out.stats.lookups as f64 / out.samples.max(1) as f64,
                 out.stats.collisions as f64 / out.samples.max(1) as f64,
@@ -611,5 +942,5 @@ fn render_frame(
             );
         }
     }
-    Ok(out.interrupted)
+    Ok(())
 }

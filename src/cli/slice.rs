@@ -137,7 +137,13 @@ pub fn run(args: SliceArgs) -> Result<()> {
     let index = match args.index {
         Some(i) => i,
         None => {
-            let (lo, hi) = grid.index_bbox().context("the grid is empty")?;
+            let (lo, hi) = grid.index_bbox().with_context(|| {
+                format!(
+                    "{}: grid `{}` is empty (no active voxels): give --index",
+                    args.file.display(),
+                    grid.name()
+                )
+            })?;
             let n = axis.axes().0;
             (lo[n] + hi[n]) / 2
         }
@@ -174,7 +180,7 @@ pub fn run(args: SliceArgs) -> Result<()> {
     }
     img.save(&args.output)
         .with_context(|| format!("writing {}", args.output.display()))?;
-    println!(
+    outln!(
         "{}: {} slice {index} of `{}`, {}×{} voxels, range {lo:.6}..{hi:.6}, {} contour levels → {}",
         args.file.display(),
         args.axis,

@@ -1,7 +1,8 @@
 //! The hierarchical DDA: walks a ray through the range hierarchy, yielding [`Segment`]s.
 //!
-//! Works in brick units (index coordinates / 8). The current brick `c` is tracked as integers;
-//! at each step the coarsest tight level containing `c` is chosen, the ray's exit from that
+//! Works in units of 2 voxels (index coordinates / 2), the edge of the finest level. The current
+//! cell `c` is tracked as integers; at each step the coarsest usable level containing `c` is
+//! chosen ([`RangeGrid::lookup`]: node, block, brick, sub-block or cell), the ray's exit from that
 //! node's box is computed with the slab formula, and `c` steps across every face hit at the exit
 //! time (corners and edges step several axes at once); the other axes are re-derived from the
 //! exit point and clamped into the node, so rounding can never move `c` backwards out of it.
@@ -19,6 +20,10 @@ pub struct Segments<'a> {
     rg: &'a RangeGrid,
     o: DVec3,
     d: DVec3,
+    /// `1/d` per axis (0 where `d` is 0: such an axis never exits).
+    inv: DVec3,
+    /// Whether the ray moves towards +∞ on each axis.
+    pos: glam::BVec3,
     c: IVec3,
     t: f64,
     t_end: f64,
@@ -34,8 +39,10 @@ impl<'a> Segments<'a> {
     pub(crate) fn new(rg: &'a RangeGrid, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Self {
         let mut s = Segments {
             rg,
-            o: o / 8.0,
-            d: d / 8.0,
+            o: o / 2.0,
+            d: d / 2.0,
+            inv: DVec3::ZERO,
+            pos: glam::BVec3::FALSE,
             c: IVec3::ZERO,
             t: 0.0,
             t_end: 0.0,
@@ -58,7 +65,9 @@ impl<'a> Segments<'a> {
         s.t = ta;
         s.t_end = tb;
         let p = s.o + s.d * ta;
-        s.c = p.floor().as_ivec3().clamp(rg.bmin, rg.bmax);
+        s.c = crate::math::floor_ivec3(p).clamp(rg.bmin * 4, rg.bmax * 4 + 3);
+        s.inv = DVec3::select(s.d.cmpne(DVec3::ZERO), s.d.recip(), DVec3::ZERO);
+        s.pos = s.d.cmpgt(DVec3::ZERO);
         s
     }
 
@@ -82,33 +91,27 @@ impl<'a> Segments<'a> {
                 return Some(seg);
             }
             self.steps += 1;
-            let ((min, max), level) = self.rg.lookup(self.c, self.rg.params.tight);
-            let sh = 2 * level;
+            let ((min, max), sh) = self.rg.lookup(self.c);
             let lo = (self.c >> sh) << sh;
             let hi = lo + (1 << sh);
-            let mut ta = [f64::INFINITY; 3];
-            for (a, t) in ta.iter_mut().enumerate() {
-                let d = self.d[a];
-                if d > 0.0 {
-                    *t = (hi[a] as f64 - self.o[a]) / d;
-                } else if d < 0.0 {
-                    *t = (lo[a] as f64 - self.o[a]) / d;
-                }
-            }
-            let t_exit = ta[0].min(ta[1]).min(ta[2]).max(self.t);
+            // Exit time per axis through the face the ray moves towards (∞ on a still axis).
+            let face = IVec3::select(self.pos, hi, lo).as_dvec3();
+            let ta = (face - self.o) * self.inv;
+            let ta = DVec3::select(self.inv.cmpne(DVec3::ZERO), ta, DVec3::INFINITY);
+            let t_exit = ta.min_element().max(self.t);
             let t1 = t_exit.min(self.t_end);
             let t0 = self.t;
             if t_exit < self.t_end {
                 let mut c = self.c;
                 for a in 0..3 {
                     if ta[a] <= t_exit {
-                        c[a] = if self.d[a] > 0.0 { hi[a] } else { lo[a] - 1 };
+                        c[a] = if self.pos.test(a) { hi[a] } else { lo[a] - 1 };
                     } else {
-                        let f = (self.o[a] + self.d[a] * t_exit).floor() as i32;
+                        let f = crate::math::floor_i32(self.o[a] + self.d[a] * t_exit);
                         c[a] = f.clamp(lo[a], hi[a] - 1);
                     }
                 }
-                if c.cmplt(self.rg.bmin).any() || c.cmpgt(self.rg.bmax).any() {
+                if c.cmplt(self.rg.bmin * 4).any() || c.cmpgt(self.rg.bmax * 4 + 3).any() {
                     // Left the hierarchy: only rounding separates us from `t_end`.
                     self.t = self.t_end;
                     return Some(Segment {

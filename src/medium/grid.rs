@@ -83,10 +83,13 @@ impl BlackbodyTable {
             return Rgb::ZERO;
         }
         let x = t / self.step;
-        let i = x as usize;
-        if i + 1 >= self.values.len() {
+        // Compare in f64 before any cast: a huge (or infinite) temperature saturates the cast.
+        let last = self.values.len().saturating_sub(1);
+        // (NaN is not below it either.)
+        if x.partial_cmp(&(last as f64)) != Some(std::cmp::Ordering::Less) {
             return *self.values.last().unwrap_or(&Rgb::ZERO);
         }
+        let i = x as usize;
         let f = x - i as f64;
         self.values[i] * (1.0 - f) + self.values[i + 1] * f
     }
@@ -127,10 +130,17 @@ pub struct GridMedium {
     /// Ranges the build-time check had to widen (0 for a correct majorant build; see
     /// [`RangeGrid::verify`]).
     pub ranges_widened: usize,
+    /// Bricks whose majorant is loose even at the finest level (see
+    /// [`RangeGrid::loose_bricks`]; threshold [`LOOSE_COLLISIONS`]); the CLI warns.
+    pub loose: Option<crate::majorant::LooseBricks>,
     bounds: Aabb,
     /// Motion blur (velocity, keyframed placement) within the shutter; `None` for a still medium.
     pub motion: Option<Arc<crate::grid::velocity::Motion>>,
 }
+
+/// Expected extra null collisions per crossing of one 2³-voxel cell above which a brick's
+/// majorant counts as loose (a build-time warning).
+pub const LOOSE_COLLISIONS: f32 = 1000.0;
 
 impl GridMedium {
     pub fn new(
@@ -141,13 +151,24 @@ impl GridMedium {
         emission: GridEmission,
         phase: Phase,
     ) -> Self {
+        // The slack rule and the sub-brick levels need σt per voxel length (see `majorant`).
+        let mut range_params = range_params;
+        let voxel = density.transform().voxel_size().max_element();
+        let opacity = crate::math::max_component(sigma_a + sigma_s) * voxel;
+        range_params.opacity = if opacity.is_finite() {
+            opacity as f32
+        } else {
+            0.0
+        };
         let mut ranges = RangeGrid::build(&density, range_params);
         let ranges_widened = ranges.verify(&density);
+        let loose = ranges.loose_bricks(LOOSE_COLLISIONS);
         let bounds = density.world_bbox();
         GridMedium {
             density,
             ranges: Arc::new(ranges),
             ranges_widened,
+            loose,
             sigma_a,
             sigma_s,
             emission,
@@ -167,8 +188,18 @@ impl GridMedium {
         dilated: &Grid,
         range_params: RangeParams,
     ) -> Self {
+        // The same σt per voxel length as the still medium's ranges (see `new`).
+        let mut range_params = range_params;
+        let voxel = dilated.transform().voxel_size().max_element();
+        let opacity = crate::math::max_component(self.sigma_a + self.sigma_s) * voxel;
+        range_params.opacity = if opacity.is_finite() {
+            opacity as f32
+        } else {
+            0.0
+        };
         let mut ranges = RangeGrid::build(dilated, range_params);
         self.ranges_widened += ranges.verify(dilated);
+        self.loose = ranges.loose_bricks(LOOSE_COLLISIONS);
         self.ranges = Arc::new(ranges);
         self.bounds = self.bounds.union(&dilated.world_bbox());
         self.motion = Some(Arc::new(motion));
@@ -246,40 +277,58 @@ impl GridMedium {
         (self.sigma_a + self.sigma_s) * d
     }
 
+    /// Majorant segments over `[tmin, tmax]`, runs of empty space fused into one segment.
     pub fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {
-        let Some((t0, t1)) = self.bounds.intersect(ray, tmin, tmax) else {
-            return;
-        };
-        let (iray, _) = self.density.transform().world_ray_to_index(ray);
-        let st = self.sigma_a + self.sigma_s;
         let mut last: Option<Segment> = None;
-        for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
-            let hi = (s.max as f64).max(0.0);
-            // A moving medium's ranges bound the displaced density from above only.
-            let lo = if self.motion.is_some() {
-                0.0
-            } else {
-                (s.min as f64).max(0.0)
-            };
-            let seg = Segment {
-                t0: s.t0,
-                t1: s.t1,
-                sigma_maj: st * hi,
-                sigma_min: st * lo,
-            };
-            // Fuse runs of empty space into one segment.
+        self.walk_majorants(ray, tmin, tmax, |seg| {
             match &mut last {
-                Some(l) if hi == 0.0 && l.sigma_maj == Rgb::ZERO && l.t1 == seg.t0 => l.t1 = seg.t1,
+                Some(l)
+                    if seg.sigma_maj == Rgb::ZERO && l.sigma_maj == Rgb::ZERO && l.t1 == seg.t0 =>
+                {
+                    l.t1 = seg.t1
+                }
                 _ => {
                     if let Some(l) = last.take() {
                         out.push(l);
                     }
-                    last = Some(seg);
+                    last = Some(*seg);
                 }
             }
-        }
+            true
+        });
         if let Some(l) = last {
             out.push(l);
         }
+    }
+
+    /// The majorant segments over `[tmin, tmax]`, computed one at a time as `visit` asks for
+    /// them (the hierarchy's DDA is itself lazy); returns `false` when `visit` stopped the walk.
+    #[inline]
+    pub fn walk_majorants<F: FnMut(&Segment) -> bool>(
+        &self,
+        ray: &Ray,
+        tmin: f64,
+        tmax: f64,
+        mut visit: F,
+    ) -> bool {
+        let Some((t0, t1)) = self.bounds.intersect(ray, tmin, tmax) else {
+            return true;
+        };
+        let (iray, _) = self.density.transform().world_ray_to_index(ray);
+        let st = self.sigma_a + self.sigma_s;
+        // A moving medium's ranges bound the displaced density from above only.
+        let min_scale = if self.motion.is_some() { 0.0 } else { 1.0 };
+        for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
+            let seg = Segment {
+                t0: s.t0,
+                t1: s.t1,
+                sigma_maj: st * (s.max as f64).max(0.0),
+                sigma_min: st * ((s.min as f64).max(0.0) * min_scale),
+            };
+            if !visit(&seg) {
+                return false;
+            }
+        }
+        true
     }
 }

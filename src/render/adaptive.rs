@@ -121,7 +121,10 @@ pub fn predicted_fraction(film: &Film, counts: &[u32], lookups: &[u64], spent: f
 /// `lookups[i]`. The work is a flat list of pixels, so rayon balances it however few and however
 /// clustered the chosen pixels are (a tile schedule would leave a core idle behind the one tile
 /// that still has work). Samples are added in sample order, so the image is the same for every
-/// thread count. Returns the number of non-finite samples (added as zero).
+/// thread count. Returns the number of non-finite samples (added as zero), or `None` when `cut`
+/// said stop before a pixel's samples (the pass is then discarded: film and lookups untouched).
+/// Film pixel `(x, y)` is image pixel `(x, y) + origin` (a crop).
+#[allow(clippy::too_many_arguments)]
 pub fn run_pass(
     scene: &Scene,
     seed: u64,
@@ -130,7 +133,8 @@ pub fn run_pass(
     counts: &[u32],
     lookups: &mut [u64],
     origin: (u32, u32),
-) -> u64 {
+    cut: &(dyn Fn() -> bool + Sync),
+) -> Option<u64> {
     let w = film.width;
     let work: Vec<(u32, u32, u32)> = counts
         .iter()
@@ -138,18 +142,22 @@ pub fn run_pass(
         .filter(|(_, &k)| k > 0)
         .map(|(i, &k)| (i as u32, film.pixels()[i].n, k))
         .collect();
-    let results: Vec<(Vec<SampleValue>, u64)> = work
+    let results: Option<Vec<(Vec<SampleValue>, u64)>> = work
         .par_iter()
         .map(|&(i, n, k)| {
+            if cut() {
+                return None;
+            }
             let (x, y) = (i % w, i / w);
             let before = crate::stats::thread_lookups();
             let values = (n..n + k)
                 .map(|s| pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total))
                 .collect();
-            (values, crate::stats::thread_lookups() - before)
+            Some((values, crate::stats::thread_lookups() - before))
         })
         .collect();
     rayon::broadcast(|_| crate::stats::flush());
+    let results = results?;
     let mut nonfinite = 0;
     for (&(i, _, _), (values, l)) in work.iter().zip(results) {
         lookups[i as usize] += l;
@@ -157,7 +165,7 @@ pub fn run_pass(
             nonfinite += super::add_sample(film, i % w, i / w, v);
         }
     }
-    nonfinite
+    Some(nonfinite)
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! The render loop: whole-image passes of one sample per pixel, tiles on rayon, deterministic
-//! per-pixel seeding, a time limit and a stop flag checked between passes.
+//! per-pixel seeding, a time limit and a stop flag checked between passes and inside them (per
+//! tile; a pass cut short is discarded, so the image holds whole passes only).
 //!
 //! Determinism: the sample `s` of pixel `(x, y)` depends only on `(seed, x, y, s)`, and each
 //! pixel's samples are summed in sample order, so the image is bit-identical whatever the thread
@@ -12,9 +13,16 @@ use crate::math;
 use crate::sampler::{mix64, Sampler};
 use crate::scene::Scene;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
+
+/// Most worker threads a render starts (`threads` above it is clamped; the CLI clamps to the
+/// cores available).
+pub const MAX_THREADS: usize = 256;
+
+/// One tile's samples (with their medium lookups), tagged by the tile's index.
+type TileSamples = (u32, Vec<(SampleValue, u64)>);
 
 /// Edge length of a square tile, pixels.
 pub const TILE: u32 = 8;
@@ -27,14 +35,16 @@ pub struct RenderOptions {
     pub seed: u64,
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
-    /// Stop before a pass that would end after this many seconds (at least one pass runs).
+    /// Stop before a pass that would end after this many seconds; a pass still running when
+    /// they have passed is cut (within one tile) and discarded, so the image may have 0 spp.
     pub time_limit: Option<f64>,
     /// Show a progress bar on stderr (hidden when stderr is not a terminal).
     pub progress: bool,
-    /// Set from outside (Ctrl-C) to stop at the next pass boundary.
+    /// Set from outside (Ctrl-C) to stop within one tile; the pass it cuts is discarded.
     pub stop: Option<Arc<AtomicBool>>,
-    /// Stop once the estimated relative RMSE of the image ([`Film::error_summary`]) is at most
-    /// this (checked after every pass from 2·BATCHES spp on); `spp` and `time_limit` still bound it.
+    /// Stop once the estimated relative RMSE over the pixels that see something
+    /// ([`target_estimate`]) is at most this (checked after every pass from 2·BATCHES spp on);
+    /// `spp` and `time_limit` still bound it.
     pub target_error: Option<f64>,
     /// Write the accumulated state here every `checkpoint_interval` seconds (at pass boundaries)
     /// and when the render ends early.
@@ -54,6 +64,17 @@ pub struct RenderOptions {
     /// Render only the pixels `[x0, x1) × [y0, y1)` of the image (`--crop`): the film is the
     /// window's size, and each pixel gets exactly the samples it gets in the full render.
     pub crop: Option<[u32; 4]>,
+    /// Set after every pass to the samples per pixel done (the mean, for adaptive passes), for
+    /// a progress display in another thread (the Python API's callback).
+    pub progress_spp: Option<Arc<AtomicU32>>,
+    /// Render only samples `[A, B)` of every pixel (a part of a frame, `B ≤ spp`; uniform
+    /// renders only). `None`: samples `[0, spp)`.
+    pub samples: Option<(u32, u32)>,
+    /// The sample count the sub-pixel strata are laid out for (default `spp`); a render
+    /// resumed to a higher `spp` keeps its checkpoint's layout.
+    pub strata_spp: Option<u32>,
+    /// The files the scene read, with content hashes (recorded in checkpoints).
+    pub inputs: Vec<crate::inputs::InputFile>,
 }
 
 /// The pixel window `[x0, x1) × [y0, y1)` that `crop` asks of a `width × height` image.
@@ -130,7 +151,9 @@ pub fn subpixel(
     total: u32,
     sampler: &mut Sampler,
 ) -> (f64, f64) {
-    let total = total.max(1);
+    // The strata grid has at most 65535² cells (so `nx·ny` fits in u32 whatever `total` is);
+    // beyond that, samples start new permuted cycles as adaptive ones do.
+    let total = total.clamp(1, 65535 * 65535);
     let nx = (total as f64).sqrt().ceil() as u32;
     let ny = total.div_ceil(nx);
     let key = seed ^ ((y as u64) << 32 | x as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
@@ -191,6 +214,10 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
 /// index is the number of samples it already has, so uniform passes use index = pass. With
 /// `cost`, each pixel's medium lookups are added to it (the adaptive allocation's cost per
 /// sample). Film pixel `(x, y)` is image pixel `(x, y) + origin`.
+///
+/// `cut` is asked before every tile (time limit, Ctrl-C): once it says stop, the remaining tiles
+/// are skipped and the whole pass is discarded (`None`, the film untouched), so a stop takes
+/// effect within one tile's time and the image keeps whole passes only.
 fn run_pass(
     scene: &Scene,
     seed: u64,
@@ -198,30 +225,34 @@ fn run_pass(
     film: &mut Film,
     mut cost: Option<&mut [u64]>,
     origin: (u32, u32),
-) -> u64 {
+    cut: &(dyn Fn() -> bool + Sync),
+) -> Option<u64> {
     let (w, h) = (film.width, film.height);
     let tiles_x = w.div_ceil(TILE);
     let tiles_y = h.div_ceil(TILE);
     let current: &Film = film;
-    let results: Vec<(u32, Vec<(SampleValue, u64)>)> = (0..tiles_x * tiles_y)
+    let results: Option<Vec<TileSamples>> = (0..tiles_x * tiles_y)
         .into_par_iter()
         .map(|t| {
+            if cut() {
+                return None;
+            }
             let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
             let mut v = Vec::with_capacity((TILE * TILE) as usize);
             for y in y0..(y0 + TILE).min(h) {
                 for x in x0..(x0 + TILE).min(w) {
-                    let s = current.sum(x, y).n;
+                    let s = current.next_sample(x, y);
                     let before = crate::stats::thread_lookups();
                     let value = pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total);
                     v.push((value, crate::stats::thread_lookups() - before));
                 }
             }
             crate::stats::flush();
-            (t, v)
+            Some((t, v))
         })
         .collect();
     let mut nonfinite = 0;
-    for (t, values) in results {
+    for (t, values) in results? {
         let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
         let mut it = values.into_iter();
         for y in y0..(y0 + TILE).min(h) {
@@ -234,7 +265,7 @@ fn run_pass(
             }
         }
     }
-    nonfinite
+    Some(nonfinite)
 }
 
 /// Add one sample to pixel `(x, y)`; a non-finite one is added as zero. Returns 1 for a
@@ -255,11 +286,24 @@ fn still_needed(est: f64, target: f64, count: f64) -> f64 {
     (count * (est / target).powi(2) - count).max(0.0)
 }
 
+/// The estimate `target_error` is judged by: the relative RMSE over the pixels that see a medium
+/// or a surface (background pixels have no error and would dilute it), or over the whole image
+/// when no pixel sees anything.
+pub fn target_estimate(film: &Film) -> f64 {
+    let e = film.error_summary();
+    if e.medium_pixels > 0 {
+        e.rel_rmse_medium
+    } else {
+        e.rel_rmse
+    }
+}
+
 /// Render `scene` under `opts`.
 pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = opts.threads {
-        builder = builder.num_threads(n.max(1));
+        // Thousands of workers take seconds to start and cannot go faster than the cores.
+        builder = builder.num_threads(n.clamp(1, MAX_THREADS));
     }
     let pool = builder
         .build()
@@ -267,9 +311,19 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     let total = opts.spp.max(1);
     let [cx0, cy0, cx1, cy1] = crop_window(opts.crop, scene.width, scene.height)?;
     let (fw, fh, origin) = (cx1 - cx0, cy1 - cy0, (cx0, cy0));
+    let strata = opts.strata_spp.unwrap_or(total).max(1);
+    let (first_sample, end_sample) = opts.samples.unwrap_or((0, total));
+    if first_sample >= end_sample || end_sample > total || (opts.adaptive && opts.samples.is_some())
+    {
+        return Err(crate::Error::Invalid(format!(
+            "samples {first_sample}..{end_sample}: need A < B ≤ spp ({total}), and a uniform render"
+        )));
+    }
+    // Passes of this render (one sample per pixel each).
+    let passes = end_sample - first_sample;
     let pixels = fw as u64 * fh as u64;
     let bar = if opts.progress {
-        let b = indicatif::ProgressBar::new(total as u64);
+        let b = indicatif::ProgressBar::new(passes as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} spp  {msg}  ETA {eta}",
@@ -311,8 +365,8 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             }
             (f.clone(), *d)
         }
-        None if opts.aovs => (Film::new(fw, fh).with_aovs(), 0),
-        None => (Film::new(fw, fh), 0),
+        None if opts.aovs => (Film::new(fw, fh).with_aovs().starting_at(first_sample), 0),
+        None => (Film::new(fw, fh).starting_at(first_sample), 0),
     };
     let mut nonfinite = 0;
     let mut done = first;
@@ -336,10 +390,25 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 path,
                 film,
                 &crate::film::CheckpointMeta {
-                    total_spp: total,
-                    done,
+                    kind: crate::film::FileKind::Checkpoint,
+                    brume_version: env!("CARGO_PKG_VERSION").into(),
+                    width: film.width,
+                    height: film.height,
+                    window: [cx0, cy0, cx1, cy1],
                     seed: opts.seed,
+                    strata_spp: strata,
+                    samples: [first_sample, first_sample + done],
+                    done,
                     scene_hash: opts.scene_hash,
+                    inputs: opts.inputs.clone(),
+                    frame: None,
+                    scene_file: String::new(),
+                    tone: None,
+                    aov_layers: Vec::new(),
+                    seconds: 0.0,
+                    total_samples: 0,
+                    aovs: film.has_aovs(),
+                    adaptive: opts.adaptive,
                 },
                 opts.adaptive.then_some(cost),
             ),
@@ -361,10 +430,23 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             .as_ref()
             .is_some_and(|f| f.load(Ordering::Relaxed))
     };
+    // Asked inside passes (per tile, per adaptive pixel): a stop or the time limit cuts the
+    // pass, which is then discarded.
+    let cut = || {
+        stop_requested()
+            || opts
+                .time_limit
+                .is_some_and(|l| start.elapsed().as_secs_f64() >= l)
+    };
+    let report_progress = |spp: u32| {
+        if let Some(p) = &opts.progress_spp {
+            p.store(spp, Ordering::Relaxed);
+        }
+    };
     let mut interrupted = false;
     let mut reached_target = false;
     pool.install(|| {
-        for s in first..total {
+        for s in first..passes {
             if s > first {
                 let elapsed = start.elapsed().as_secs_f64();
                 let per_pass = elapsed / (s - first) as f64;
@@ -377,14 +459,21 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             if opts.adaptive && s >= adaptive_floor {
                 break;
             }
-            nonfinite += run_pass(
+            match run_pass(
                 scene,
                 opts.seed,
-                total,
+                strata,
                 &mut film,
                 opts.adaptive.then_some(&mut cost[..]),
                 origin,
-            );
+                &cut,
+            ) {
+                Some(n) => nonfinite += n,
+                None => {
+                    interrupted = true;
+                    break;
+                }
+            }
             taken += pixels;
             done = s + 1;
             if let Err(e) = periodic(&film, done, &cost) {
@@ -393,13 +482,14 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
             }
             let secs = start.elapsed().as_secs_f64().max(1e-9);
             bar.set_position(done as u64);
+            report_progress(done);
             let mut msg = format!(
                 "{:.2} Msamples/s",
                 (done as u64 * pixels) as f64 / secs / 1e6
             );
             if let Some(target) = opts.target_error {
                 if done as usize >= 2 * crate::film::BATCHES {
-                    let est = film.error_summary().rel_rmse;
+                    let est = target_estimate(&film);
                     // Predict the passes, and so the time, still needed to reach the target.
                     let eta = still_needed(est, target, done as f64) * secs / done as f64;
                     msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
@@ -415,7 +505,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         let budget = total as u64 * pixels;
         // The estimate after the last pass (adaptive passes with a target).
         let mut est = match opts.target_error {
-            Some(_) if opts.adaptive => film.error_summary().rel_rmse,
+            Some(_) if opts.adaptive => target_estimate(&film),
             _ => f64::NAN,
         };
         while opts.adaptive
@@ -445,16 +535,23 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 interrupted = true;
                 break;
             }
-            nonfinite += adaptive::run_pass(
-                scene, opts.seed, total, &mut film, &counts, &mut cost, origin,
-            );
+            match adaptive::run_pass(
+                scene, opts.seed, strata, &mut film, &counts, &mut cost, origin, &cut,
+            ) {
+                Some(n) => nonfinite += n,
+                None => {
+                    interrupted = true;
+                    break;
+                }
+            }
             taken += chosen;
             bar.set_position(taken / pixels.max(1));
+            report_progress((taken / pixels.max(1)) as u32);
             let secs = start.elapsed().as_secs_f64().max(1e-9);
             let since = (taken - taken0) as f64;
             let mut msg = format!("{:.2} Msamples/s (adaptive)", since / secs / 1e6);
             if let Some(target) = opts.target_error {
-                est = film.error_summary().rel_rmse;
+                est = target_estimate(&film);
                 let eta = still_needed(est, target, taken as f64) * secs / since.max(1.0);
                 msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
                 if est <= target {
@@ -476,9 +573,9 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     if let Some(e) = checkpoint_error {
         return Err(e);
     }
-    if interrupted || reached_target {
-        save(&film, done, &cost)?;
-    }
+    // Stopped, on target or complete: the checkpoint holds the final state (a complete one
+    // lets the render be continued to more samples).
+    save(&film, done, &cost)?;
     Ok(RenderOutput {
         film,
         spp: done,

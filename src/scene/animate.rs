@@ -13,9 +13,10 @@
 //!   every key with a continuous first derivative.
 //! - Before the first key and after the last the value is constant (the end key's value).
 //!
-//! A value is a number or an array of numbers, each component interpolated alike. Where the
-//! file holds an integer there (or every key is an integer and the file holds nothing), the
-//! interpolated value is rounded to the nearest integer.
+//! A value is a number or an array of numbers, each component interpolated alike, as a float
+//! (`translate = [0, 0, 0]` written with integers still moves smoothly). Only keys whose values
+//! are whole numbers by type ([`INTEGER_KEYS`]: `render.spp`, `film.resolution`, …) are rounded
+//! to the nearest integer.
 
 use super::desc::{AnimValue, AnimateDesc, Interpolation};
 
@@ -31,8 +32,29 @@ pub struct Animation {
     /// Whether the value is written as an array (else one number).
     array: bool,
     interpolation: Interpolation,
-    /// Round to integers.
-    pub integer: bool,
+}
+
+/// The last names of the key paths whose values are integers by type (`render.spp`,
+/// `render.seed`, `render.max_memory`, `film.resolution`, `integrator.max_depth`,
+/// `integrator.rr_depth`, a raw grid's `dims` and `header_bytes`, a procedural bake's
+/// `resolution` and `octaves`): animated, they are rounded to the nearest integer.
+pub const INTEGER_KEYS: [&str; 9] = [
+    "spp",
+    "seed",
+    "max_memory",
+    "resolution",
+    "max_depth",
+    "rr_depth",
+    "dims",
+    "header_bytes",
+    "octaves",
+];
+
+/// Whether the value at key path `key` is an integer by type (see [`INTEGER_KEYS`]).
+pub fn integer_key(key: &str) -> bool {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    let last = last.split('[').next().unwrap_or(last).trim();
+    INTEGER_KEYS.contains(&last)
 }
 
 fn components(v: &AnimValue) -> (Vec<f64>, bool) {
@@ -83,7 +105,6 @@ impl Animation {
             frames.push(*f);
             values.push(c);
         }
-        let integer = values.iter().flatten().all(|x| x.fract() == 0.0);
         Ok(Animation {
             index,
             key: d.key.trim().to_string(),
@@ -91,7 +112,6 @@ impl Animation {
             values,
             array,
             interpolation: d.interpolation,
-            integer,
         })
     }
 
@@ -175,7 +195,7 @@ fn shape(c: &[f64], array: bool) -> String {
     }
 }
 
-/// The shape of an existing TOML value, if it is numeric: (components, array, integer).
+/// The shape of an existing TOML value, if it is numeric: (components, array, all integers).
 pub fn numeric_shape(v: &toml_edit::Value) -> Option<(usize, bool, bool)> {
     use toml_edit::Value as V;
     match v {

@@ -4,6 +4,7 @@ use super::desc::*;
 use super::Scene;
 use crate::camera::{Camera, LookAt, Orthographic, Perspective};
 use crate::film::ToneSettings;
+use crate::grid::array::Arrays;
 use crate::grid::budget::{film_bytes, MemoryBudget};
 use crate::grid::policy::{BadValues, Loaded, Requirement, ValuePolicy};
 use crate::grid::Grid;
@@ -99,6 +100,8 @@ pub struct LoadReport {
     /// The budget's limit and the bytes committed to it (grids and the film).
     pub budget_limit: u64,
     pub budget_used: u64,
+    /// Things that render but are probably not what was meant (an emission grid that is empty).
+    pub warnings: Vec<String>,
 }
 
 /// Load one grid source with a value requirement (`sanitize` replaces violations), the use it
@@ -175,6 +178,24 @@ fn load_source(
             *storage,
             policy(*sanitize),
             purpose,
+            budget,
+        ),
+        GridSourceDesc::Array {
+            data,
+            origin,
+            spacing,
+            storage,
+            sanitize,
+            ..
+        } => crate::grid::array::load_checked(
+            name,
+            data,
+            *origin,
+            *spacing,
+            *storage,
+            policy(*sanitize),
+            purpose,
+            scene_file,
             budget,
         ),
         GridSourceDesc::Vdb {
@@ -257,14 +278,68 @@ pub fn resolve(scene_file: &Path, p: &Path) -> std::path::PathBuf {
 
 /// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    crate::inputs::note(path);
+    let text = crate::input::read_regular_text(path, super::MAX_SCENE_BYTES)?;
     load_str_with(&text, path, opts)
 }
 
 /// [`load_with`] for TOML `text` as if it were the file `path`.
 /// (`[[animate]]` values and frame patterns take the first frame of `render.frames`, else 1.)
 pub fn load_str_with(text: &str, path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
-    super::SceneTemplate::from_str(text, path)?.build_still(opts, &mut GridCache::default())
+    load_str_with_arrays(text, path, opts, &Arrays::new())
+}
+
+/// [`load_str_with`] with in-memory arrays for the scene's `type = "array"` grid sources
+/// (attached after parsing, before validation; see [`crate::grid::array`]).
+pub fn load_str_with_arrays(
+    text: &str,
+    path: &Path,
+    opts: &LoadOptions,
+    arrays: &Arrays,
+) -> Result<(Scene, LoadReport)> {
+    super::SceneTemplate::from_str(text, path)?
+        .with_arrays(arrays.clone())
+        .build_still(opts, &mut GridCache::default())
+}
+
+/// Attach the in-memory arrays of `desc`'s `type = "array"` grid sources (`text`: the scene as
+/// written, for the error's line).
+pub(crate) fn attach_arrays(
+    desc: &mut SceneDesc,
+    arrays: &Arrays,
+    path: &Path,
+    text: &str,
+) -> Result<()> {
+    for (name, src) in desc.grids.iter_mut() {
+        if let GridSourceDesc::Array { data, .. } = src {
+            let key = format!("grids.{name}.data");
+            data.array = Some(arrays.get(&data.key).cloned().ok_or_else(|| Error::Scene {
+                file: path.to_path_buf(),
+                line: super::line_of_key(text, &key),
+                key,
+                message: format!("no in-memory array `{}` was given", data.key),
+            })?);
+        }
+    }
+    Ok(())
+}
+
+/// A build error on a scene key gets the key's line in `text` (build errors know the key only).
+pub fn with_line(e: Error, text: &str) -> Error {
+    match e {
+        Error::Scene {
+            file,
+            line: None,
+            key,
+            message,
+        } => Error::Scene {
+            line: super::line_of_key(text, &key),
+            file,
+            key,
+            message,
+        },
+        e => e,
+    }
 }
 
 /// Grids kept from one build to the next (a sequence's frames): a grid whose source is the same
@@ -272,7 +347,9 @@ pub fn load_str_with(text: &str, path: &Path, opts: &LoadOptions) -> Result<(Sce
 /// build only the grids that build used are kept, so a sequence holds one frame's grids.
 #[derive(Debug, Default)]
 pub struct GridCache {
-    grids: HashMap<String, (Arc<Grid>, GridReport)>,
+    /// Each grid with its report and the files its load read (noted again when it is reused,
+    /// so every frame records its inputs, see [`crate::inputs`]).
+    grids: HashMap<String, (Arc<Grid>, GridReport, Vec<std::path::PathBuf>)>,
     used: std::collections::HashSet<String>,
     /// Grids loaded (not taken from the cache) so far.
     pub loads: usize,
@@ -424,7 +501,10 @@ fn build_inner(
             .cloned()
             .unwrap_or((Requirement::Any, "data".to_string()));
         let cache_key = GridCache::key(name, src, req, opts.sanitize);
-        if let Some((g, report)) = cache.grids.get(&cache_key) {
+        if let Some((g, report, files)) = cache.grids.get(&cache_key) {
+            for f in files {
+                crate::inputs::note(f);
+            }
             // Kept from the previous frame: it still counts against this frame's budget.
             budget
                 .check(&format!("grid `{name}`"), report.bytes)
@@ -437,11 +517,15 @@ fn build_inner(
             grids.insert(name.to_string(), g.clone());
             return Ok(g);
         }
-        let loaded = load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
-            .map_err(|e| match e {
-                e @ (Error::Io { .. } | Error::Format { .. }) => e,
-                e => scene_err(format!("grids.{name}"), e.to_string()),
-            })?;
+        let (loaded, files) = crate::inputs::record(|| {
+            load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
+        });
+        let loaded = loaded.map_err(|e| match e {
+            // A missing or unreadable file names the scene key that names it.
+            e @ Error::Io { .. } => scene_err(format!("grids.{name}.file"), e.to_string()),
+            e @ Error::Format { .. } => e,
+            e => scene_err(format!("grids.{name}"), e.to_string()),
+        })?;
         let report = GridReport {
             name: name.to_string(),
             bytes: loaded.grid.memory_bytes() as u64,
@@ -451,7 +535,9 @@ fn build_inner(
         reports.push(report.clone());
         let g = Arc::new(loaded.grid);
         cache.loads += 1;
-        cache.grids.insert(cache_key.clone(), (g.clone(), report));
+        cache
+            .grids
+            .insert(cache_key.clone(), (g.clone(), report, files));
         cache.used.insert(cache_key);
         grids.insert(name.to_string(), g.clone());
         Ok(g)
@@ -594,10 +680,21 @@ fn build_inner(
             } => {
                 let map = match map {
                     None => None,
-                    Some(p) => Some(
-                        EnvMap::load(&resolve(file, p), *mapping)
-                            .map_err(|e| scene_err(format!("light[{i}].map"), e.to_string()))?,
-                    ),
+                    Some(p) => {
+                        let path = resolve(file, p);
+                        let key = format!("light[{i}].map");
+                        // Counted against the budget from its header, before decoding.
+                        let bytes = crate::light::env_map_bytes(&path)
+                            .map_err(|e| scene_err(key.clone(), e.to_string()))?;
+                        budget
+                            .check(&format!("the environment map {}", path.display()), bytes)
+                            .map_err(|e| scene_err(key.clone(), e.to_string()))?;
+                        budget.commit(bytes);
+                        Some(
+                            EnvMap::load(&path, *mapping)
+                                .map_err(|e| scene_err(key, e.to_string()))?,
+                        )
+                    }
                 };
                 Light::Environment(Environment {
                     radiance: Rgb::from(*radiance),
@@ -643,10 +740,50 @@ fn build_inner(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scene".into())
     });
+    let mut warnings = Vec::new();
+    for (i, m) in media.iter().enumerate() {
+        let Medium::Grid(g) = m else { continue };
+        // The largest value that emits, and the bound it must exceed.
+        let (key, grid, hot, above) = match &g.emission {
+            GridEmission::Grid { grid, .. } => ("emission.grid", grid, grid.value_range().1, 0.0),
+            GridEmission::Blackbody {
+                grid,
+                offset,
+                temperature_scale,
+                cutoff,
+                ..
+            } => {
+                let (lo, hi) = grid.value_range();
+                let t = ((lo as f64 - offset) * temperature_scale)
+                    .max((hi as f64 - offset) * temperature_scale);
+                (
+                    "emission.temperature",
+                    grid,
+                    t as f32,
+                    cutoff.max(0.0) as f32,
+                )
+            }
+            _ => continue,
+        };
+        if grid.index_bbox().is_none() || hot.is_nan() || hot <= above {
+            warnings.push(format!(
+                "{}: key `medium[{i}].{key}`: grid `{}` has no value that emits (none above \
+                 {above}{}): this medium emits nothing",
+                file.display(),
+                grid.name(),
+                if matches!(g.emission, GridEmission::Blackbody { .. }) {
+                    " K after offset and temperature_scale"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
     let report = LoadReport {
         grids: reports,
         budget_limit: budget.limit(),
         budget_used: budget.used(),
+        warnings,
     };
     let scene = Scene {
         name,
@@ -655,8 +792,10 @@ fn build_inner(
         height,
         spp: d.render.spp,
         seed: d.render.seed,
-        output: d.render.output.as_deref().map(|p| resolve(file, p)),
-        preview: d.render.preview.as_deref().map(|p| resolve(file, p)),
+        // Outputs are relative to the current folder (inputs to the scene file's folder), so a
+        // scene never writes into its own folder by surprise.
+        output: d.render.output.clone(),
+        preview: d.render.preview.clone(),
         camera,
         integrator,
         media,
@@ -840,13 +979,20 @@ fn build_viz(
             if vol.is_none() && homogeneous {
                 built
             } else {
-                Integrator::RayMarch(RayMarch {
+                let r = RayMarch {
                     step,
                     epsilon,
                     shading: shading_of(&shading),
                     shadows,
                     volume: vol,
-                })
+                };
+                r.check_samples(media).map_err(|message| Error::Scene {
+                    file: file.to_path_buf(),
+                    line: None,
+                    key: "integrator.step".into(),
+                    message,
+                })?;
+                Integrator::RayMarch(r)
             }
         }
         IntegratorDesc::Path { .. } => built,

@@ -381,7 +381,10 @@ pub enum CameraDesc {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilmDesc {
-    #[serde(default = "default_resolution")]
+    #[serde(
+        default = "default_resolution",
+        deserialize_with = "exact_array::deserialize"
+    )]
     pub resolution: [u32; 2],
     /// Preview exposure in stops.
     #[serde(default)]
@@ -613,6 +616,29 @@ pub enum GridSourceDesc {
         #[serde(default)]
         translate: [f64; 3],
     },
+    /// An in-memory array (numpy from Python): `data` is its key in the
+    /// [`crate::grid::array::Arrays`] given with the scene; `origin`, `spacing` as for `raw`.
+    Array {
+        data: crate::grid::array::ArrayRef,
+        #[serde(default)]
+        origin: [f64; 3],
+        #[serde(default = "ones3")]
+        spacing: [f64; 3],
+        #[serde(default)]
+        storage: crate::grid::Storage,
+        #[serde(default)]
+        sanitize: bool,
+        /// Placement in the world (after `origin`, `spacing`): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
+    },
     /// A grid of an OpenVDB file (`grid` defaults to the table's name).
     Vdb {
         file: PathBuf,
@@ -656,6 +682,13 @@ impl GridSourceDesc {
             ..
         }
         | GridSourceDesc::Nrrd {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }
+        | GridSourceDesc::Array {
             up_axis,
             scale,
             rotate,
@@ -893,4 +926,22 @@ pub enum SurfaceDesc {
         #[serde(default = "half_rgb")]
         albedo: RgbDesc,
     },
+}
+
+/// A fixed-size array that refuses extra elements (`resolution = [480, 320, 3]`): serde's own
+/// `[T; N]` stops reading after N and the TOML reader does not complain about the rest.
+pub mod exact_array {
+    use serde::{Deserialize, Deserializer};
+
+    pub fn deserialize<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        let v: Vec<T> = Vec::deserialize(d)?;
+        let len = v.len();
+        v.try_into().map_err(|_| {
+            serde::de::Error::custom(format!("expected an array of {N} elements, got {len}"))
+        })
+    }
 }

@@ -73,8 +73,9 @@ impl FrameSpec {
             if b < a {
                 return Err(bad(format!("the range {a}-{b} ends before it starts")));
             }
-            let count = ((b - a) / step + 1) as u64;
-            if frames.len() as u64 + count > MAX_FRAMES as u64 {
+            // In i128: the ends may be as far apart as i64 allows.
+            let count = (b as i128 - a as i128) / step as i128 + 1;
+            if frames.len() as i128 + count > MAX_FRAMES as i128 {
                 return Err(bad(format!("more than {MAX_FRAMES} frames")));
             }
             frames.extend((0..count as i64).map(|k| a + k * step));
@@ -261,5 +262,32 @@ mod tests {
         assert_eq!(sequence_output("smoke.exr"), "smoke.####.exr");
         assert_eq!(sequence_output("out/smoke.$F4.exr"), "out/smoke.$F4.exr");
         assert_eq!(sequence_output("smoke"), "smoke.####");
+    }
+
+    /// The lists `brume farm plan --frames` takes (the same parser).
+    #[test]
+    fn farm_frame_lists() {
+        let f = |s: &str| FrameSpec::parse(s).map(|f| f.frames());
+        assert_eq!(f("7").unwrap(), vec![7]);
+        assert_eq!(f("1-4").unwrap(), vec![1, 2, 3, 4]);
+        assert_eq!(f("1-9:4,2").unwrap(), vec![1, 2, 5, 9]);
+        assert_eq!(f("1-240:2").unwrap().len(), 120);
+        assert_eq!(f("-2--1").unwrap(), vec![-2, -1]);
+        assert_eq!(f("-3-2").unwrap(), vec![-3, -2, -1, 0, 1, 2]);
+        assert_eq!(f("3,3").unwrap(), vec![3]);
+        let far = format!("{}-{}", i64::MIN + 1, i64::MAX);
+        for bad in [
+            "",
+            "4-1",
+            "1-x",
+            "1-5:0",
+            "a",
+            "1,,2",
+            "0-99999999",
+            "1-5x2",
+            far.as_str(),
+        ] {
+            assert!(f(bad).is_err(), "{bad}");
+        }
     }
 }

@@ -20,8 +20,8 @@ mod sequence;
 mod validate;
 
 pub use build::{
-    load_env_map, load_grid, load_grid_checked, load_str_with, load_with, GridCache, GridReport,
-    LoadOptions, LoadReport,
+    load_env_map, load_grid, load_grid_checked, load_str_with, load_str_with_arrays, load_with,
+    with_line, GridCache, GridReport, LoadOptions, LoadReport,
 };
 pub use locate::{line_of_key, parse_toml};
 pub use sequence::SceneTemplate;
@@ -31,7 +31,10 @@ use crate::film::ToneSettings;
 use crate::integrator::Integrator;
 use crate::math::Rgb;
 use crate::medium::Medium;
-use crate::{Error, Result};
+use crate::Result;
+
+/// Largest scene file read (a scene names its data in other files; this only stops a runaway).
+pub const MAX_SCENE_BYTES: u64 = 256 << 20;
 use std::path::{Path, PathBuf};
 
 /// A ready-to-render scene.
@@ -45,7 +48,8 @@ pub struct Scene {
     pub height: u32,
     pub spp: u32,
     pub seed: u64,
-    /// Output paths from the scene file, already resolved against its folder.
+    /// Output paths from the scene file, as written: relative ones are relative to the current
+    /// folder (not the scene's), like the command line's `-o` and `--preview`.
     pub output: Option<PathBuf>,
     pub preview: Option<PathBuf>,
     pub camera: Camera,
@@ -64,7 +68,8 @@ pub struct Scene {
 impl Scene {
     /// Read, validate and build the scene in `path`.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        crate::inputs::note(path);
+        let text = crate::input::read_regular_text(path, MAX_SCENE_BYTES)?;
         Scene::from_str(&text, path)
     }
 

@@ -19,12 +19,13 @@
 //! }
 //! ```
 
-use super::animate::{numeric_shape, Animation};
-use super::build::{build_cached_at, GridCache, LoadOptions, LoadReport};
+use super::animate::{integer_key, numeric_shape, Animation};
+use super::build::{attach_arrays, build_cached_at, with_line, GridCache, LoadOptions, LoadReport};
 use super::desc::SceneDesc;
 use super::frames::{expand_pattern, has_pattern, FrameSpec};
 use super::overrides::{self, concerns, Override};
 use super::{line_of_key, parse_toml, Scene};
+use crate::grid::array::Arrays;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use toml_edit::{DocumentMut, Item, Value};
@@ -42,12 +43,15 @@ pub struct SceneTemplate {
     doc: DocumentMut,
     overrides: Vec<Override>,
     animations: Vec<Animation>,
+    /// In-memory arrays for `type = "array"` grid sources (attached after parsing).
+    arrays: Arrays,
 }
 
 impl SceneTemplate {
     /// Read the scene file `path` (its keys are checked here; values when a frame is built).
     pub fn load(path: &Path) -> Result<SceneTemplate> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        crate::inputs::note(path);
+        let text = crate::input::read_regular_text(path, super::MAX_SCENE_BYTES)?;
         SceneTemplate::from_str(&text, path)
     }
 
@@ -88,7 +92,15 @@ impl SceneTemplate {
             doc,
             overrides: Vec::new(),
             animations,
+            arrays: Arrays::new(),
         })
+    }
+
+    /// The in-memory arrays for the scene's `type = "array"` grid sources (see
+    /// [`crate::grid::array`]); attached to every frame after parsing, before validation.
+    pub fn with_arrays(mut self, arrays: Arrays) -> SceneTemplate {
+        self.arrays = arrays;
+        self
     }
 
     /// The scene file.
@@ -97,7 +109,8 @@ impl SceneTemplate {
     }
 
     /// The scene's name (`name`, else the file's stem) and `render.output`, `render.preview`
-    /// as written (after `--set`, frame patterns kept), resolved against the scene's folder.
+    /// as written (after `--set`, frame patterns kept); like `-o`, relative to the current
+    /// folder.
     pub fn outputs(&self) -> (String, Option<PathBuf>, Option<PathBuf>) {
         let s = |k: &str| overrides::get(&self.doc, k).and_then(|i| i.as_str());
         let name = s("name").map(str::to_string).unwrap_or_else(|| {
@@ -106,7 +119,7 @@ impl SceneTemplate {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "render".into())
         });
-        let path = |k: &str| s(k).map(|p| super::build::resolve(&self.path, Path::new(p)));
+        let path = |k: &str| s(k).map(PathBuf::from);
         (name, path("render.output"), path("render.preview"))
     }
 
@@ -182,7 +195,11 @@ impl SceneTemplate {
         for a in &self.animations {
             let integer = match overrides::get(&doc, &a.key) {
                 Some(Item::Value(v)) => match numeric_shape(v) {
-                    Some((n, array, int)) if n == a.len() && array == a.is_array() => int,
+                    // Interpolated as floats unless the key is an integer by type (a value
+                    // written `[0, 0, 0]` is not one).
+                    Some((n, array, _)) if n == a.len() && array == a.is_array() => {
+                        integer_key(&a.key)
+                    }
                     Some((n, array, _)) => {
                         let have = if array {
                             format!("an array of {n} numbers")
@@ -210,7 +227,7 @@ impl SceneTemplate {
                         self.animation_error(a, format!("`{}` is a table, not a number", a.key))
                     )
                 }
-                None => a.integer,
+                None => integer_key(&a.key),
             };
             overrides::set(&mut doc, &a.key, a.value_at(time, integer))
                 .map_err(|m| self.animation_error(a, m))?;
@@ -292,8 +309,9 @@ impl SceneTemplate {
         }
         let text = self.text_at(frame, 0.0)?;
         let edited = text != self.text;
-        let desc: SceneDesc =
+        let mut desc: SceneDesc =
             parse_toml(&self.path, &text).map_err(|e| self.attribute(e, edited))?;
+        attach_arrays(&mut desc, &self.arrays, &self.path, &self.text)?;
         super::validate::validate(&desc).map_err(|p| {
             self.attribute(
                 Error::Scene {
@@ -307,7 +325,7 @@ impl SceneTemplate {
         })?;
         let at_times = self.at_shutter_times(frame, &desc)?;
         let (mut scene, report) = build_cached_at(desc, &at_times, &self.path, opts, cache)
-            .map_err(|e| self.attribute(e, edited))?;
+            .map_err(|e| self.attribute(with_line(e, &text), edited))?;
         scene.frame = frame;
         Ok((scene, report))
     }
@@ -325,8 +343,9 @@ impl SceneTemplate {
             .into_iter()
             .map(|t| {
                 let text = self.text_at(frame, t)?;
-                let d: SceneDesc =
+                let mut d: SceneDesc =
                     parse_toml(&self.path, &text).map_err(|e| self.attribute(e, true))?;
+                attach_arrays(&mut d, &self.arrays, &self.path, &self.text)?;
                 Ok((t, d))
             })
             .collect()

@@ -68,6 +68,9 @@ fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), 
             return Err(problem(format!("{key}.{name}"), "must be finite and ≥ 0"));
         }
     }
+    if !(m.slack.is_finite() && m.slack > 0.0) {
+        return Err(problem(format!("{key}.slack"), "must be finite and > 0"));
+    }
     Ok(())
 }
 
@@ -140,6 +143,18 @@ fn nonzero_direction(key: &str, v: &[f64; 3]) -> Result<(), Problem> {
 pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
     if d.render.spp == 0 {
         return Err(problem("render.spp", "must be ≥ 1"));
+    }
+    if let Some(name) = &d.name {
+        // The default output is NAME.exr in the current folder: a name must not lead elsewhere.
+        if name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\', '\0']) {
+            return Err(problem(
+                "name",
+                format!(
+                    "`{name}` is not a file name (no path separators; the default output is \
+                     NAME.exr in the current folder — set render.output to write elsewhere)"
+                ),
+            ));
+        }
     }
     if let Some(m) = &d.render.max_memory {
         m.bytes().map_err(|e| problem("render.max_memory", e))?;
