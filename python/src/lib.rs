@@ -71,7 +71,10 @@ pub(crate) fn to_py(py: Python<'_>, e: brume::Error, from_dict: bool) -> PyErr {
             let _ = v.setattr("message", message);
             err
         }
-        brume::Error::Io { path, source } => {
+        brume::Error::Io {
+            path,
+            error: source,
+        } => {
             let kind = source.kind();
             let text = format!("{}: {source}", path.display());
             match kind {
