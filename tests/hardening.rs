@@ -294,25 +294,28 @@ fn absurd_thread_counts_are_clamped() {
 
 #[test]
 fn radiance_beyond_f32_is_warned_and_counted() {
+    // The film's fixed-point sums saturate near 7e19 (far below the f32 range): a 1e39
+    // emission gives a finite, saturated image and a warning with the count.
     let d = tmpdir("inf");
     std::fs::write(d.join("s.toml"), tiny_scene("1e39")).unwrap();
     let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
     assert!(o.status.success(), "{}", stderr(&o));
     let img = read_exr(&d.join("o.exr")).unwrap();
-    let inf = img
-        .channel("R")
-        .unwrap()
-        .iter()
-        .filter(|v| v.is_infinite())
-        .count();
-    assert!(inf > 0);
+    let r = img.channel("R").unwrap();
+    assert!(r.iter().all(|v| v.is_finite()));
     assert!(
-        stderr(&o).contains(&format!(
-            "warning: {inf} pixels have a radiance beyond the f32 range"
-        )),
-        "{inf}: {}",
-        stderr(&o)
+        r.iter().any(|&v| v > 1e18),
+        "{:?}",
+        r.iter().fold(0f32, |a, &b| a.max(b))
     );
+    let e = stderr(&o);
+    let count: u64 = e
+        .split("warning: ")
+        .find(|w| w.contains("sums saturated the film's range"))
+        .and_then(|w| w.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no saturation warning: {e}"));
+    assert!(count > 0, "{e}");
 }
 
 #[test]

@@ -843,6 +843,15 @@ fn finish_render(
             output.display()
         );
     }
+    if out.film.saturated() > 0 {
+        // As `brume merge` says it: the fixed-point sums stop at their range's edge.
+        eprintln!(
+            "warning: {} sums saturated the film's range (radiance beyond ~7e19) in {}; scale \
+             the emission or lights down",
+            out.film.saturated(),
+            output.display()
+        );
+    }
     if out.nonfinite > 0 {
         eprintln!(
             "warning: {} samples were NaN or infinite and were discarded",
