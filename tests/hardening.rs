@@ -309,6 +309,14 @@ fn radiance_beyond_the_film_range_is_warned_and_counted() {
         "{}",
         stderr(&o)
     );
+    let e = stderr(&o);
+    let count: u64 = e
+        .split("warning: ")
+        .find(|w| w.contains("sums saturated the film's range"))
+        .and_then(|w| w.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no saturation warning: {e}"));
+    assert!(count > 0, "{e}");
 }
 
 #[test]

@@ -96,9 +96,9 @@ fn absolute(p: &Path) -> Result<PathBuf> {
     })
 }
 
-/// The frames of a `--frames` spec (the swappable frame-range parser).
+/// The frames of a `--frames` spec (the same parser as `brume render --frames`).
 fn frames_of(spec: &str) -> Result<Vec<i64>> {
-    Ok(brume::farm::frames::parse_frames(spec)?)
+    Ok(brume::scene::frames::FrameSpec::parse(spec)?.frames())
 }
 
 fn plan_cmd(args: PlanArgs) -> Result<()> {

@@ -1,7 +1,8 @@
 //! `brume info FILE [--json]`: what a volume file holds, in the spirit of OpenVDB's
 //! `vdb_print -l` — per grid its name, value type, class, background, transform, voxel size,
-//! index and world bounding boxes, active voxel count, brick and tile counts, value range and
-//! memory once loaded into brume.
+//! index and world bounding boxes (`world_bbox_active`: the active voxels' centres, for framing
+//! a camera; the brume `world bbox`: the stored bricks with the trilinear apron), active voxel
+//! count, brick and tile counts, value range and memory once loaded into brume.
 
 use anyhow::Result;
 use std::path::PathBuf;
@@ -37,6 +38,7 @@ fn print_text(v: &serde_json::Value) {
             "map",
             "voxel_size",
             "index_bbox",
+            "world_bbox_active",
             "active_voxels",
             "leaves",
             "instance_of",

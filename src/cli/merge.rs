@@ -31,7 +31,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
     let start = std::time::Instant::now();
     let m = brume::farm::merge::merge_parts(&args.parts).context("merging parts")?;
     let scene_file = m.header.scene_file.clone();
-    let img = super::render::exr_image(
+    let mut img = super::render::exr_image(
         &m.film,
         &m.header.aov_layers,
         m.spp,
@@ -39,6 +39,11 @@ pub fn run(args: MergeArgs) -> Result<()> {
         m.seconds,
         scene_file,
     );
+    // As `brume render --frames F` writes it.
+    if let Some(f) = m.header.frame {
+        img.attributes
+            .push(("brume/frame".into(), brume::film::ExrMeta::Int(f as i32)));
+    }
     brume::film::write_exr(&img, &args.output)
         .with_context(|| format!("writing {}", args.output.display()))?;
     if let Some(p) = &args.preview {

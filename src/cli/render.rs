@@ -1,10 +1,13 @@
 //! `brume render SCENE.toml|SCENE.pbrt [--pbrt-lenient] [-o OUT.exr] [--spp N] [--seed N] [--threads N]
-//! [--time-limit SECONDS] [--preview OUT.png] [--max-memory SIZE] [--sanitize] [--quiet]`
+//! [--time-limit SECONDS] [--preview OUT.png] [--max-memory SIZE] [--sanitize] [--quiet]
+//! [--frames LIST] [--skip-missing] [--skip-existing] [--set KEY=VALUE]... [--resolution WxH]
+//! [--crop x0,y0,x1,y1] [--samples A..B --part OUT.brpart]`
 
 use anyhow::{Context, Result};
-use brume::film::{write_exr, write_png, ExrImage};
+use brume::film::{write_exr_window, write_png, ExrImage, ExrMeta};
 use brume::render::{render, RenderOptions};
-use brume::scene::Scene;
+use brume::scene::frames::{self, FrameSpec};
+use brume::scene::{Scene, SceneTemplate};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -83,10 +86,41 @@ pub struct RenderArgs {
     /// parts bit-identically).
     #[arg(long, value_name = "OUT.brpart")]
     pub part: Option<PathBuf>,
-    /// The frame to render (recorded in a part file). Scenes without frame patterns are the
-    /// same in every frame; only a single frame number is accepted here.
-    #[arg(long, value_name = "F")]
-    pub frames: Option<i64>,
+    /// Render a sequence: `1-240`, `1-240:2` (every second frame), `1,5,9-12`. Frame patterns in
+    /// the scene's file paths (`####`, `%04d`, `$F4`, `{frame:04}`) take each frame's number;
+    /// each frame is written to the output path's pattern (default `NAME.####.exr`). With
+    /// --part: exactly one frame, recorded in the part file.
+    #[arg(long, value_name = "LIST")]
+    pub frames: Option<String>,
+    /// Skip frames whose inputs are missing (listed at the end) instead of stopping.
+    #[arg(long)]
+    pub skip_missing: bool,
+    /// Skip frames whose output already exists (continue a stopped sequence).
+    #[arg(long)]
+    pub skip_existing: bool,
+    /// Override a scene value: `--set camera.fov=30`, `--set light[0].direction=[0,-1,0]`,
+    /// `--set integrator.type=path` (repeatable; checked like the file's own values).
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Image size `WxH` (same as `--set film.resolution=[W,H]`).
+    #[arg(long, value_name = "WxH")]
+    pub resolution: Option<String>,
+    /// Render only the window `x0,y0,x1,y1`: pixels (x1, y1 exclusive), or fractions of the
+    /// image when every number is ≤ 1. The EXR's data window places it in the full frame; its
+    /// pixels equal the full render's bit for bit (uniform sampling).
+    #[arg(long, value_name = "x0,y0,x1,y1")]
+    pub crop: Option<String>,
+}
+
+/// What one frame of a render writes, and what identifies it.
+struct Shot {
+    /// The frame number when a frame was asked for (`--frames`, a sequence); `None` otherwise.
+    frame: Option<i64>,
+    output: PathBuf,
+    preview: Option<PathBuf>,
+    /// A hash of the frame's scene document (after `--set`, `[[animate]]` and frame patterns),
+    /// part of the render's identity beside its input files.
+    document: u64,
 }
 
 /// `A..B` as a sample range.
@@ -131,10 +165,229 @@ fn install_interrupt(flag: Arc<AtomicBool>) {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
-    let (loaded, files) = brume::inputs::record(|| load_scene(&args));
-    let (scene, budget) = loaded?;
-    let inputs = brume::inputs::hash_files(&files).context("hashing the scene's input files")?;
-    run_scene(args, scene, budget, inputs)
+    let stop = Arc::new(AtomicBool::new(false));
+    install_interrupt(stop.clone());
+    let is_pbrt = args
+        .scene
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"));
+    if is_pbrt {
+        anyhow::ensure!(
+            args.frames.is_none() && args.set.is_empty() && args.resolution.is_none(),
+            "--frames, --set and --resolution apply to brume TOML scenes, not pbrt-v4 files"
+        );
+        let (loaded, files) = brume::inputs::record(|| load_pbrt(&args));
+        let (scene, budget) = loaded?;
+        let inputs =
+            brume::inputs::hash_files(&files).context("hashing the scene's input files")?;
+        let output = args
+            .output
+            .clone()
+            .or_else(|| scene.output.clone())
+            .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
+        // With -o, the scene's preview is written only when --preview asks for one.
+        let preview = match (&args.preview, &args.output) {
+            (Some(p), _) => Some(p.clone()),
+            (None, Some(_)) => None,
+            (None, None) => scene.preview.clone(),
+        };
+        let shot = Shot {
+            frame: None,
+            output,
+            preview,
+            document: 0,
+        };
+        run_scene(&args, scene, budget, inputs, shot, stop)?;
+        return Ok(());
+    }
+    let (template, scene_files) = brume::inputs::record(|| -> Result<SceneTemplate> {
+        let mut template = SceneTemplate::load(&args.scene)?;
+        for s in &args.set {
+            template.set(s)?;
+        }
+        if let Some(r) = &args.resolution {
+            let (w, h) = parse_resolution(r)?;
+            template.set(&format!("film.resolution=[{w}, {h}]"))?;
+        }
+        Ok(template)
+    });
+    let template = template?;
+    let (name, scene_output, scene_preview) = template.outputs();
+    let default_frames = template.default_frames()?;
+    let sequence = args.frames.is_some() || default_frames.frames().len() > 1;
+    let frames = match &args.frames {
+        Some(f) => FrameSpec::parse(f)?.frames(),
+        None if sequence => default_frames.frames(),
+        None => vec![default_frames.frames()[0]],
+    };
+    if args.part.is_some() {
+        anyhow::ensure!(
+            frames.len() == 1,
+            "--part holds one frame: give --frames F (one frame), not {} frames",
+            frames.len()
+        );
+    }
+    // Output paths: with several frames, one per frame (NAME.####.exr unless a pattern is
+    // given); frame patterns in a path take the frame's number.
+    let out_pattern = args
+        .output
+        .clone()
+        .or(scene_output)
+        .unwrap_or_else(|| PathBuf::from(format!("{name}.exr")));
+    // With -o, the scene's preview is written only when --preview asks for one.
+    let preview_pattern = match (&args.preview, &args.output) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(_)) => None,
+        (None, None) => scene_preview,
+    };
+    let per_frame = |p: &std::path::Path, frame: i64| -> PathBuf {
+        let s = p.to_string_lossy();
+        // One frame (`--frames F`, a farm task) is written to the path as given.
+        let s = if frames.len() > 1 {
+            frames::sequence_output(&s)
+        } else {
+            s.into_owned()
+        };
+        PathBuf::from(frames::expand_pattern(&s, frame))
+    };
+    let opts = brume::scene::LoadOptions {
+        max_memory: args.max_memory,
+        sanitize: args.sanitize,
+    };
+    let mut cache = brume::scene::GridCache::default();
+    let mut missing: Vec<(i64, Vec<PathBuf>)> = Vec::new();
+    let mut existing: Vec<i64> = Vec::new();
+    let mut rendered = 0usize;
+    for &frame in &frames {
+        let output = per_frame(&out_pattern, frame);
+        if args.skip_existing && output.exists() {
+            existing.push(frame);
+            if !args.quiet {
+                outln!("frame {frame}: {} exists, skipped", output.display());
+            }
+            continue;
+        }
+        let absent = template.missing_inputs(frame);
+        if args.skip_missing && !absent.is_empty() {
+            if !args.quiet {
+                for (key, p) in &absent {
+                    outln!(
+                        "frame {frame}: skipped: {} (`{key}`) does not exist",
+                        p.display()
+                    );
+                }
+            }
+            missing.push((frame, absent.into_iter().map(|(_, p)| p).collect()));
+            continue;
+        }
+        let r = (|| -> Result<bool> {
+            let (built, files) =
+                brume::inputs::record(|| template.build_at(frame, &opts, &mut cache));
+            let (scene, report) = built?;
+            let budget = toml_budget(&args, &scene, &report)?;
+            let mut all = scene_files.clone();
+            all.extend(files.into_iter().filter(|f| !scene_files.contains(f)));
+            let inputs =
+                brume::inputs::hash_files(&all).context("hashing the scene's input files")?;
+            let text = template.text_at(frame, 0.0)?;
+            let shot = Shot {
+                frame: (sequence || args.frames.is_some()).then_some(frame),
+                output,
+                preview: preview_pattern.as_deref().map(|p| per_frame(p, frame)),
+                document: fnv(text.as_bytes()),
+            };
+            run_scene(&args, scene, budget, inputs, shot, stop.clone())
+        })();
+        let interrupted = if sequence {
+            r.with_context(|| format!("frame {frame}"))?
+        } else {
+            r?
+        };
+        rendered += 1;
+        if interrupted && sequence {
+            eprintln!(
+                "stopped at frame {frame}; rerun with --skip-existing to continue the sequence"
+            );
+            break;
+        }
+    }
+    if sequence && !args.quiet {
+        outln!(
+            "{rendered} of {} frames rendered{}{}",
+            frames.len(),
+            if existing.is_empty() {
+                String::new()
+            } else {
+                format!(", {} already written", existing.len())
+            },
+            if missing.is_empty() {
+                String::new()
+            } else {
+                format!(", {} skipped for missing inputs", missing.len())
+            }
+        );
+    }
+    if !missing.is_empty() {
+        eprintln!("skipped frames (missing inputs):");
+        for (f, paths) in &missing {
+            let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+            eprintln!("  {f}: {}", list.join(", "));
+        }
+    }
+    Ok(())
+}
+
+/// FNV-1a of `bytes` (the frame's scene document, part of the scene hash).
+fn fnv(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// `WxH`, e.g. `640x480`.
+fn parse_resolution(r: &str) -> Result<(u32, u32)> {
+    let bad = || anyhow::anyhow!("--resolution `{r}`: expected WIDTHxHEIGHT, e.g. 640x480");
+    let (w, h) = r.split_once(['x', 'X', '×']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    anyhow::ensure!(
+        w > 0 && h > 0,
+        "--resolution `{r}`: width and height must be ≥ 1"
+    );
+    Ok((w, h))
+}
+
+/// `--crop x0,y0,x1,y1`: pixels (x1, y1 exclusive), or fractions of the image when every number
+/// is at most 1 (pbrt's `--cropwindow`: pixels ⌈x0·W⌉ .. ⌈x1·W⌉).
+fn parse_crop(c: &str, width: u32, height: u32) -> Result<[u32; 4]> {
+    let v: Vec<f64> = c
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("--crop `{c}`: expected four numbers x0,y0,x1,y1"))?;
+    anyhow::ensure!(
+        v.len() == 4 && v.iter().all(|x| x.is_finite() && *x >= 0.0),
+        "--crop `{c}`: expected four numbers ≥ 0: x0,y0,x1,y1"
+    );
+    let px = if v.iter().all(|&x| x <= 1.0) {
+        let (w, h) = (width as f64, height as f64);
+        [
+            (v[0] * w).ceil(),
+            (v[1] * h).ceil(),
+            (v[2] * w).ceil(),
+            (v[3] * h).ceil(),
+        ]
+    } else {
+        anyhow::ensure!(
+            v.iter().all(|x| x.fract() == 0.0),
+            "--crop `{c}`: pixel bounds must be whole numbers (or give fractions, all ≤ 1)"
+        );
+        [v[0], v[1], v[2], v[3]]
+    };
+    let px = px.map(|x| x.min(u32::MAX as f64) as u32);
+    brume::render::crop_window(Some(px), width, height).with_context(|| format!("--crop `{c}`"))
 }
 
 /// The image-changing options besides spp and seed, for the scene hash.
@@ -145,82 +398,80 @@ fn settings(args: &RenderArgs) -> String {
     )
 }
 
-fn load_scene(args: &RenderArgs) -> Result<(Scene, brume::grid::budget::MemoryBudget)> {
-    let is_pbrt = args
-        .scene
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"));
-    let (scene, budget) = if is_pbrt {
-        // A pbrt-v4 file holds its grids inline, so its text bounds what parsing allocates:
-        // check the text first, then the built grids and the film, against one budget.
-        let mut budget = args.max_memory.map_or_else(
-            brume::grid::budget::MemoryBudget::system_default,
-            brume::grid::budget::MemoryBudget::new,
-        );
-        // Parsing holds tokens and parameter lists: measured at up to ~50 bytes per byte of
-        // text (a number of two characters becomes a token and an f64), so budget 60.
-        let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
-        budget.check(
-            &format!(
-                "{}: the scene text (parsing holds ~{PBRT_PARSE_FACTOR} bytes per byte of text)",
-                args.scene.display()
-            ),
-            text.saturating_mul(PBRT_PARSE_FACTOR),
-        )?;
-        let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
-        for w in &loaded.warnings {
-            eprintln!("warning: {w}");
-        }
-        let scene = loaded.scene;
-        let grids = brume::bench::memory::data_bytes(&scene) as u64;
-        budget.check(
-            &format!("{}: the media's grids", args.scene.display()),
-            grids,
-        )?;
-        budget.commit(grids);
-        let film = brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty());
-        budget.check(&format!("{}: the film", args.scene.display()), film)?;
-        budget.commit(film);
-        (scene, budget)
-    } else {
-        let opts = brume::scene::LoadOptions {
-            max_memory: args.max_memory,
-            sanitize: args.sanitize,
-        };
-        let (scene, report) = brume::scene::load_with(&args.scene, &opts)?;
-        for w in &report.warnings {
-            eprintln!("warning: {w}");
-        }
-        for g in &report.grids {
-            if g.sanitized.total() > 0 {
-                eprintln!(
-                    "note: grid `{}`: sanitised {} values to 0: {}",
-                    g.name,
-                    g.sanitized.total(),
-                    g.sanitized.describe()
-                );
-            }
-        }
-        let mut b = brume::grid::budget::MemoryBudget::new(report.budget_limit);
-        b.commit(report.budget_used);
-        if !args.aov.is_empty() {
-            // The film was budgeted without AOVs; add what they need.
-            let extra = brume::grid::budget::film_bytes(scene.width, scene.height, true)
-                - brume::grid::budget::film_bytes(scene.width, scene.height, false);
-            b.check("the film's AOVs", extra)?;
-            b.commit(extra);
-        }
-        (scene, b)
-    };
+fn load_pbrt(args: &RenderArgs) -> Result<(Scene, brume::grid::budget::MemoryBudget)> {
+    // A pbrt-v4 file holds its grids inline, so its text bounds what parsing allocates:
+    // check the text first, then the built grids and the film, against one budget.
+    let mut budget = args.max_memory.map_or_else(
+        brume::grid::budget::MemoryBudget::system_default,
+        brume::grid::budget::MemoryBudget::new,
+    );
+    // Parsing holds tokens and parameter lists: measured at up to ~50 bytes per byte of
+    // text (a number of two characters becomes a token and an f64), so budget 60.
+    let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
+    budget.check(
+        &format!(
+            "{}: the scene text (parsing holds ~{PBRT_PARSE_FACTOR} bytes per byte of text)",
+            args.scene.display()
+        ),
+        text.saturating_mul(PBRT_PARSE_FACTOR),
+    )?;
+    let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let scene = loaded.scene;
+    let grids = brume::bench::memory::data_bytes(&scene) as u64;
+    budget.check(
+        &format!("{}: the media's grids", args.scene.display()),
+        grids,
+    )?;
+    budget.commit(grids);
+    let film = brume::grid::budget::film_bytes(scene.width, scene.height, !args.aov.is_empty());
+    budget.check(&format!("{}: the film", args.scene.display()), film)?;
+    budget.commit(film);
     Ok((scene, budget))
 }
 
+/// The warnings of a TOML scene's build, and the memory budget it leaves (with the AOVs' film).
+fn toml_budget(
+    args: &RenderArgs,
+    scene: &Scene,
+    report: &brume::scene::LoadReport,
+) -> Result<brume::grid::budget::MemoryBudget> {
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    for g in &report.grids {
+        if g.sanitized.total() > 0 {
+            eprintln!(
+                "note: grid `{}`: sanitised {} values to 0: {}",
+                g.name,
+                g.sanitized.total(),
+                g.sanitized.describe()
+            );
+        }
+    }
+    let mut b = brume::grid::budget::MemoryBudget::new(report.budget_limit);
+    b.commit(report.budget_used);
+    if !args.aov.is_empty() {
+        // The film was budgeted without AOVs; add what they need.
+        let extra = brume::grid::budget::film_bytes(scene.width, scene.height, true)
+            - brume::grid::budget::film_bytes(scene.width, scene.height, false);
+        b.check("the film's AOVs", extra)?;
+        b.commit(extra);
+    }
+    Ok(b)
+}
+
+/// Render one frame; returns whether it stopped early.
 fn run_scene(
-    args: RenderArgs,
+    args: &RenderArgs,
     scene: Scene,
     budget: brume::grid::budget::MemoryBudget,
     inputs: Vec<brume::inputs::InputFile>,
-) -> Result<()> {
+    shot: Shot,
+    stop: Arc<AtomicBool>,
+) -> Result<bool> {
     for m in &scene.media {
         if let brume::medium::Medium::Grid(g) = m {
             if let Some(l) = g.loose {
@@ -274,16 +525,15 @@ fn run_scene(
         }
         t.min(cores)
     });
-    let output = args
-        .output
-        .clone()
-        .or_else(|| scene.output.clone())
-        .unwrap_or_else(|| PathBuf::from(format!("{}.exr", scene.name)));
-    // With -o, the scene's preview is written only when --preview asks for one.
-    let preview = match (&args.preview, &args.output) {
-        (Some(p), _) => Some(p.clone()),
-        (None, Some(_)) => None,
-        (None, None) => scene.preview.clone(),
+    let Shot {
+        frame,
+        output,
+        preview,
+        document,
+    } = shot;
+    let crop = match &args.crop {
+        Some(c) => Some(parse_crop(c, scene.width, scene.height)?),
+        None => None,
     };
     {
         let mut outs: Vec<(&str, &std::path::Path, &str)> = vec![("the output", &output, "exr")];
@@ -316,6 +566,8 @@ fn run_scene(
             (args.target_error.is_some(), "--target-error"),
             (args.output.is_some(), "-o"),
             (args.preview.is_some(), "--preview"),
+            (args.crop.is_some(), "--crop"),
+            (args.skip_existing, "--skip-existing"),
         ] {
             anyhow::ensure!(
                 !set,
@@ -331,7 +583,10 @@ fn run_scene(
             "--checkpoint must be a number of seconds ≥ 0, got {c}"
         );
     }
-    let scene_hash = brume::inputs::scene_hash(&inputs, &settings(&args));
+    let scene_hash = brume::inputs::scene_hash(
+        &inputs,
+        &format!("{} document={document:016x}", settings(args)),
+    );
     let mut ckpt_name = output.clone().into_os_string();
     ckpt_name.push(".checkpoint");
     let ckpt_path = PathBuf::from(ckpt_name);
@@ -358,7 +613,7 @@ fn run_scene(
             meta.scene_hash == scene_hash,
             "{}: the checkpoint was made with other options ({})",
             ckpt_path.display(),
-            settings(&args)
+            settings(args)
         );
         anyhow::ensure!(
             meta.seed == seed,
@@ -395,8 +650,6 @@ fn run_scene(
     } else {
         None
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    install_interrupt(stop.clone());
     let opts = RenderOptions {
         spp,
         seed,
@@ -417,13 +670,14 @@ fn run_scene(
         resume,
         aovs: !args.aov.is_empty(),
         adaptive: args.adaptive,
+        crop,
         progress_spp: None,
         samples: args.samples,
         strata_spp,
         inputs: inputs.clone(),
     };
     if let Some(part) = &args.part {
-        return write_part(&args, &scene, &opts, inputs, part);
+        return write_part(args, &scene, &opts, inputs, part, frame);
     }
     // A checkpoint that does not fit the render (size, adaptive or not) is refused by `render`.
     let out = match render(&scene, &opts) {
@@ -439,7 +693,7 @@ fn run_scene(
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let img = exr_image(
+    let mut img = exr_image(
         &out.film,
         &args.aov,
         out.spp,
@@ -447,8 +701,20 @@ fn run_scene(
         out.seconds,
         scene_file,
     );
-    write_exr(&img, &output).with_context(|| format!("writing {}", output.display()))?;
-    finish_render(&args, &scene, &out, spp, &output, preview, &ckpt_path)
+    // The frame number, when a frame was asked for (a merge of its parts writes the same).
+    if let Some(f) = frame {
+        img.attributes
+            .push(("brume/frame".into(), ExrMeta::Int(f as i32)));
+    }
+    // A crop is written with the EXR data window that places it in the full frame.
+    let window = crop.map(|c| brume::film::ExrWindow {
+        origin: (c[0] as i32, c[1] as i32),
+        display: (scene.width as usize, scene.height as usize),
+    });
+    write_exr_window(&img, window, &output)
+        .with_context(|| format!("writing {}", output.display()))?;
+    finish_render(args, &scene, &out, spp, &output, preview, &ckpt_path)?;
+    Ok(out.interrupted)
 }
 
 /// The EXR of a film: mean RGBA, the error layer, the AOVs named in `aovs`, and the header
@@ -477,7 +743,8 @@ fn write_part(
     opts: &RenderOptions,
     inputs: Vec<brume::inputs::InputFile>,
     part: &std::path::Path,
-) -> Result<()> {
+    frame: Option<i64>,
+) -> Result<bool> {
     let out = render(scene, opts)?;
     let (a, b) = opts.samples.unwrap_or((0, opts.spp));
     let end = a + out.spp;
@@ -493,7 +760,7 @@ fn write_part(
         done: out.spp,
         scene_hash: opts.scene_hash,
         inputs,
-        frame: args.frames,
+        frame,
         scene_file: args
             .scene
             .file_name()
@@ -531,7 +798,7 @@ fn write_part(
             part.display()
         );
     }
-    Ok(())
+    Ok(out.interrupted)
 }
 
 fn finish_render(
@@ -544,7 +811,7 @@ fn finish_render(
     ckpt_path: &std::path::Path,
 ) -> Result<()> {
     let checkpointing = args.checkpoint.is_some() || args.resume;
-    let (w, h) = (scene.width as usize, scene.height as usize);
+    let (w, h) = (out.film.width as usize, out.film.height as usize);
     let err = out.film.error_summary();
     if out.spp >= spp && checkpointing && !args.quiet {
         // The image is complete; its checkpoint is kept so it can be continued.

@@ -7,6 +7,5 @@
 //! so parts covering `[0, N)` add up to the very integers one machine rendering `N` samples
 //! holds — whatever the split and the order of the parts.
 
-pub mod frames;
 pub mod merge;
 pub mod plan;

@@ -44,11 +44,11 @@ pub struct FilmHeader {
     pub kind: FileKind,
     /// The brume version that wrote it (`CARGO_PKG_VERSION`); merges and resumes need the same.
     pub brume_version: String,
-    /// The frame's resolution.
+    /// The film's resolution (the frame's, or its crop window's size with `--crop`).
     pub width: u32,
     pub height: u32,
-    /// The pixels this film holds, `[x0, y0, x1, y1)` in frame pixels (the full frame until
-    /// crops exist).
+    /// The pixels this film holds, `[x0, y0, x1, y1)` in frame pixels (the full frame unless
+    /// cropped).
     pub window: [u32; 4],
     pub seed: u64,
     /// The sample count the sub-pixel strata are laid out for (the render's `--spp`).

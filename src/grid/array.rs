@@ -83,10 +83,25 @@ impl Arrays {
 }
 
 /// The `data` key of an array source: the key as written, and the array once attached.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct ArrayRef {
     pub key: String,
     pub array: Option<Arc<ArrayData>>,
+}
+
+/// The key, shape and identity of the attached array, not its values (the debug text keys the
+/// scene's grid cache, so it stays short; equal text means the same array).
+impl std::fmt::Debug for ArrayRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let array = self
+            .array
+            .as_ref()
+            .map(|a| format!("{:?} at {:p}", a.dims, Arc::as_ptr(a)));
+        f.debug_struct("ArrayRef")
+            .field("key", &self.key)
+            .field("array", &array)
+            .finish()
+    }
 }
 
 impl PartialEq for ArrayRef {

@@ -134,6 +134,8 @@ pub struct GridMedium {
     /// [`RangeGrid::loose_bricks`]; threshold [`LOOSE_COLLISIONS`]); the CLI warns.
     pub loose: Option<crate::majorant::LooseBricks>,
     bounds: Aabb,
+    /// Motion blur (velocity, keyframed placement) within the shutter; `None` for a still medium.
+    pub motion: Option<Arc<crate::grid::velocity::Motion>>,
 }
 
 /// Expected extra null collisions per crossing of one 2³-voxel cell above which a brick's
@@ -172,6 +174,44 @@ impl GridMedium {
             emission,
             phase,
             bounds,
+            motion: None,
+        }
+    }
+
+    /// Make the medium move within the shutter: lookups read the data at
+    /// [`Motion::source_point`](crate::grid::velocity::Motion::source_point), the majorants come
+    /// from `dilated` (a bound on the displaced density, [`crate::grid::velocity::dilate`]), and
+    /// their minima are dropped.
+    pub fn with_motion(
+        mut self,
+        motion: crate::grid::velocity::Motion,
+        dilated: &Grid,
+        range_params: RangeParams,
+    ) -> Self {
+        // The same σt per voxel length as the still medium's ranges (see `new`).
+        let mut range_params = range_params;
+        let voxel = dilated.transform().voxel_size().max_element();
+        let opacity = crate::math::max_component(self.sigma_a + self.sigma_s) * voxel;
+        range_params.opacity = if opacity.is_finite() {
+            opacity as f32
+        } else {
+            0.0
+        };
+        let mut ranges = RangeGrid::build(dilated, range_params);
+        self.ranges_widened += ranges.verify(dilated);
+        self.loose = ranges.loose_bricks(LOOSE_COLLISIONS);
+        self.ranges = Arc::new(ranges);
+        self.bounds = self.bounds.union(&dilated.world_bbox());
+        self.motion = Some(Arc::new(motion));
+        self
+    }
+
+    /// Where the data are read for a lookup at `p` (`p` itself unless the medium moves).
+    #[inline(always)]
+    fn source(&self, p: Vec3) -> Vec3 {
+        match &self.motion {
+            None => p,
+            Some(m) => m.source_point(p),
         }
     }
 
@@ -208,6 +248,7 @@ impl GridMedium {
 
     #[inline]
     pub fn properties(&self, p: Vec3) -> PointProperties {
+        let p = self.source(p);
         let d = (self.density.sample_world(p) as f64).max(0.0);
         let sigma_a = self.sigma_a * d;
         let source = if d > 0.0 && self.emits() {
@@ -231,6 +272,7 @@ impl GridMedium {
     /// σt at `p` (no emission lookup).
     #[inline]
     pub fn sigma_t(&self, p: Vec3) -> Rgb {
+        let p = self.source(p);
         let d = (self.density.sample_world(p) as f64).max(0.0);
         (self.sigma_a + self.sigma_s) * d
     }
@@ -274,12 +316,14 @@ impl GridMedium {
         };
         let (iray, _) = self.density.transform().world_ray_to_index(ray);
         let st = self.sigma_a + self.sigma_s;
+        // A moving medium's ranges bound the displaced density from above only.
+        let min_scale = if self.motion.is_some() { 0.0 } else { 1.0 };
         for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
             let seg = Segment {
                 t0: s.t0,
                 t1: s.t1,
                 sigma_maj: st * (s.max as f64).max(0.0),
-                sigma_min: st * (s.min as f64).max(0.0),
+                sigma_min: st * ((s.min as f64).max(0.0) * min_scale),
             };
             if !visit(&seg) {
                 return false;

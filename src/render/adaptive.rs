@@ -123,6 +123,8 @@ pub fn predicted_fraction(film: &Film, counts: &[u32], lookups: &[u64], spent: f
 /// that still has work). Samples are added in sample order, so the image is the same for every
 /// thread count. Returns the number of non-finite samples (added as zero), or `None` when `cut`
 /// said stop before a pixel's samples (the pass is then discarded: film and lookups untouched).
+/// Film pixel `(x, y)` is image pixel `(x, y) + origin` (a crop).
+#[allow(clippy::too_many_arguments)]
 pub fn run_pass(
     scene: &Scene,
     seed: u64,
@@ -130,9 +132,10 @@ pub fn run_pass(
     film: &mut Film,
     counts: &[u32],
     lookups: &mut [u64],
+    origin: (u32, u32),
     cut: &(dyn Fn() -> bool + Sync),
 ) -> Option<u64> {
-    let w = scene.width;
+    let w = film.width;
     let work: Vec<(u32, u32, u32)> = counts
         .iter()
         .enumerate()
@@ -148,7 +151,7 @@ pub fn run_pass(
             let (x, y) = (i % w, i / w);
             let before = crate::stats::thread_lookups();
             let values = (n..n + k)
-                .map(|s| pixel_sample(scene, seed, x, y, s, total))
+                .map(|s| pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total))
                 .collect();
             Some((values, crate::stats::thread_lookups() - before))
         })

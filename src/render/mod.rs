@@ -61,6 +61,9 @@ pub struct RenderOptions {
     /// error (same total budget spp × pixels). Per-pixel stopping decisions depend on each
     /// pixel's own samples, which biases the result slightly (documented in scene-format.md).
     pub adaptive: bool,
+    /// Render only the pixels `[x0, x1) × [y0, y1)` of the image (`--crop`): the film is the
+    /// window's size, and each pixel gets exactly the samples it gets in the full render.
+    pub crop: Option<[u32; 4]>,
     /// Set after every pass to the samples per pixel done (the mean, for adaptive passes), for
     /// a progress display in another thread (the Python API's callback).
     pub progress_spp: Option<Arc<AtomicU32>>,
@@ -72,6 +75,19 @@ pub struct RenderOptions {
     pub strata_spp: Option<u32>,
     /// The files the scene read, with content hashes (recorded in checkpoints).
     pub inputs: Vec<crate::inputs::InputFile>,
+}
+
+/// The pixel window `[x0, x1) × [y0, y1)` that `crop` asks of a `width × height` image.
+pub fn crop_window(crop: Option<[u32; 4]>, width: u32, height: u32) -> crate::Result<[u32; 4]> {
+    match crop {
+        None => Ok([0, 0, width, height]),
+        Some([x0, y0, x1, y1]) if x0 < x1 && y0 < y1 && x1 <= width && y1 <= height => {
+            Ok([x0, y0, x1, y1])
+        }
+        Some(c) => Err(crate::Error::Invalid(format!(
+            "crop window {c:?} (x0, y0, x1, y1) is empty or not inside the {width}×{height} image"
+        ))),
+    }
 }
 
 /// What a render produced.
@@ -155,6 +171,23 @@ pub fn subpixel(
     ((cx as f64 + u) / nx as f64, (cy as f64 + v) / ny as f64)
 }
 
+/// The shutter position in `[0, 1)` of sample `s` of `total` in pixel `(x, y)`: a jittered
+/// stratum, strata permuted per pixel, from a stream of its own (the other numbers of the
+/// sample do not change with a shutter).
+#[inline]
+fn shutter_u(seed: u64, x: u32, y: u32, s: u32, total: u32) -> f64 {
+    let total = total.max(1);
+    let key = mix64(seed ^ 0x5851_f42d_4c95_7f2d) ^ ((y as u64) << 32 | x as u64);
+    let cycle = (s / total) as u64;
+    let cell = permute(
+        s % total,
+        total,
+        key ^ cycle.wrapping_mul(0x9e37_79b9_7f4a_7c15),
+    );
+    let jitter = Sampler::for_pixel(seed ^ 0x2545_f491_4f6c_dd1d, x, y, s).next_f64();
+    (cell as f64 + jitter) / total as f64
+}
+
 /// One camera sample of pixel `(x, y)`.
 #[inline]
 pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32) -> SampleValue {
@@ -165,16 +198,22 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
             .irradiance(scene, position, normal, &mut sampler);
     }
     let (u, v) = subpixel(seed, x, y, s, total, &mut sampler);
-    let ray = scene
-        .camera
-        .ray(x as f64 + u, y as f64 + v, scene.width, scene.height);
+    let (fx, fy) = (x as f64 + u, y as f64 + v);
+    let ray = match &scene.shutter {
+        None => scene.camera.ray(fx, fy, scene.width, scene.height),
+        Some(sh) => {
+            let t = sh.time(shutter_u(seed, x, y, s, total));
+            crate::grid::velocity::set_time(t);
+            sh.ray(t, fx, fy, scene.width, scene.height)
+        }
+    };
     scene.integrator.radiance(scene, &ray, &mut sampler)
 }
 
 /// One uniform pass: one more sample in every pixel, tiles in parallel. A pixel's next sample
 /// index is the number of samples it already has, so uniform passes use index = pass. With
 /// `cost`, each pixel's medium lookups are added to it (the adaptive allocation's cost per
-/// sample).
+/// sample). Film pixel `(x, y)` is image pixel `(x, y) + origin`.
 ///
 /// `cut` is asked before every tile (time limit, Ctrl-C): once it says stop, the remaining tiles
 /// are skipped and the whole pass is discarded (`None`, the film untouched), so a stop takes
@@ -185,9 +224,10 @@ fn run_pass(
     total: u32,
     film: &mut Film,
     mut cost: Option<&mut [u64]>,
+    origin: (u32, u32),
     cut: &(dyn Fn() -> bool + Sync),
 ) -> Option<u64> {
-    let (w, h) = (scene.width, scene.height);
+    let (w, h) = (film.width, film.height);
     let tiles_x = w.div_ceil(TILE);
     let tiles_y = h.div_ceil(TILE);
     let current: &Film = film;
@@ -203,7 +243,7 @@ fn run_pass(
                 for x in x0..(x0 + TILE).min(w) {
                     let s = current.next_sample(x, y);
                     let before = crate::stats::thread_lookups();
-                    let value = pixel_sample(scene, seed, x, y, s, total);
+                    let value = pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total);
                     v.push((value, crate::stats::thread_lookups() - before));
                 }
             }
@@ -269,6 +309,8 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
         .build()
         .map_err(|e| crate::Error::Invalid(format!("cannot start worker threads: {e}")))?;
     let total = opts.spp.max(1);
+    let [cx0, cy0, cx1, cy1] = crop_window(opts.crop, scene.width, scene.height)?;
+    let (fw, fh, origin) = (cx1 - cx0, cy1 - cy0, (cx0, cy0));
     let strata = opts.strata_spp.unwrap_or(total).max(1);
     let (first_sample, end_sample) = opts.samples.unwrap_or((0, total));
     if first_sample >= end_sample || end_sample > total || (opts.adaptive && opts.samples.is_some())
@@ -279,7 +321,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
     }
     // Passes of this render (one sample per pixel each).
     let passes = end_sample - first_sample;
-    let pixels = scene.width as u64 * scene.height as u64;
+    let pixels = fw as u64 * fh as u64;
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(passes as u64);
         b.set_style(
@@ -315,24 +357,16 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                     "the checkpoint's lookup counts do not match its film".into(),
                 ));
             }
-            if f.width != scene.width || f.height != scene.height {
+            if f.width != fw || f.height != fh {
                 return Err(crate::Error::Invalid(format!(
-                    "the checkpoint is {}×{} but the scene is {}×{}",
-                    f.width, f.height, scene.width, scene.height
+                    "the checkpoint is {}×{} but the render is {fw}×{fh}",
+                    f.width, f.height
                 )));
             }
             (f.clone(), *d)
         }
-        None if opts.aovs => (
-            Film::new(scene.width, scene.height)
-                .with_aovs()
-                .starting_at(first_sample),
-            0,
-        ),
-        None => (
-            Film::new(scene.width, scene.height).starting_at(first_sample),
-            0,
-        ),
+        None if opts.aovs => (Film::new(fw, fh).with_aovs().starting_at(first_sample), 0),
+        None => (Film::new(fw, fh).starting_at(first_sample), 0),
     };
     let mut nonfinite = 0;
     let mut done = first;
@@ -360,7 +394,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                     brume_version: env!("CARGO_PKG_VERSION").into(),
                     width: film.width,
                     height: film.height,
-                    window: [0, 0, film.width, film.height],
+                    window: [cx0, cy0, cx1, cy1],
                     seed: opts.seed,
                     strata_spp: strata,
                     samples: [first_sample, first_sample + done],
@@ -431,6 +465,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 strata,
                 &mut film,
                 opts.adaptive.then_some(&mut cost[..]),
+                origin,
                 &cut,
             ) {
                 Some(n) => nonfinite += n,
@@ -501,7 +536,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                 break;
             }
             match adaptive::run_pass(
-                scene, opts.seed, strata, &mut film, &counts, &mut cost, &cut,
+                scene, opts.seed, strata, &mut film, &counts, &mut cost, origin, &cut,
             ) {
                 Some(n) => nonfinite += n,
                 None => {

@@ -116,11 +116,28 @@ pub fn load_grid_checked(
     budget: &mut MemoryBudget,
 ) -> Result<Loaded> {
     let policy = |own: bool| ValuePolicy::new(requirement, sanitize || own);
+    let mut loaded = load_source(name, src, scene_file, policy, purpose, budget)?;
+    let place = src.placement();
+    if !place.is_identity() {
+        loaded.grid.place(place.affine())?;
+    }
+    Ok(loaded)
+}
+
+fn load_source(
+    name: &str,
+    src: &GridSourceDesc,
+    scene_file: &Path,
+    policy: impl Fn(bool) -> ValuePolicy,
+    purpose: &str,
+    budget: &mut MemoryBudget,
+) -> Result<Loaded> {
     match src {
         GridSourceDesc::Procedural {
             field,
             bake,
             sanitize,
+            ..
         } => crate::grid::procedural::bake_checked(
             name,
             field,
@@ -139,6 +156,7 @@ pub fn load_grid_checked(
             header_bytes,
             storage,
             sanitize,
+            ..
         } => crate::grid::raw::RawDesc {
             path: resolve(scene_file, file),
             dims: *dims,
@@ -153,6 +171,7 @@ pub fn load_grid_checked(
             file,
             storage,
             sanitize,
+            ..
         } => crate::grid::nrrd::load_checked(
             &resolve(scene_file, file),
             name,
@@ -167,6 +186,7 @@ pub fn load_grid_checked(
             spacing,
             storage,
             sanitize,
+            ..
         } => crate::grid::array::load_checked(
             name,
             data,
@@ -183,6 +203,7 @@ pub fn load_grid_checked(
             grid,
             storage,
             sanitize,
+            ..
         } => crate::vdb::load_grid_checked(
             &resolve(scene_file, file),
             grid.as_deref().unwrap_or(name),
@@ -255,11 +276,6 @@ pub fn resolve(scene_file: &Path, p: &Path) -> std::path::PathBuf {
     }
 }
 
-/// Builds with the default [`LoadOptions`].
-pub fn build(d: SceneDesc, file: &Path) -> Result<Scene> {
-    Ok(build_with(d, file, &LoadOptions::default())?.0)
-}
-
 /// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
     crate::inputs::note(path);
@@ -268,6 +284,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)>
 }
 
 /// [`load_with`] for TOML `text` as if it were the file `path`.
+/// (`[[animate]]` values and frame patterns take the first frame of `render.frames`, else 1.)
 pub fn load_str_with(text: &str, path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
     load_str_with_arrays(text, path, opts, &Arrays::new())
 }
@@ -280,7 +297,19 @@ pub fn load_str_with_arrays(
     opts: &LoadOptions,
     arrays: &Arrays,
 ) -> Result<(Scene, LoadReport)> {
-    let mut desc: SceneDesc = super::parse_toml(path, text)?;
+    super::SceneTemplate::from_str(text, path)?
+        .with_arrays(arrays.clone())
+        .build_still(opts, &mut GridCache::default())
+}
+
+/// Attach the in-memory arrays of `desc`'s `type = "array"` grid sources (`text`: the scene as
+/// written, for the error's line).
+pub(crate) fn attach_arrays(
+    desc: &mut SceneDesc,
+    arrays: &Arrays,
+    path: &Path,
+    text: &str,
+) -> Result<()> {
     for (name, src) in desc.grids.iter_mut() {
         if let GridSourceDesc::Array { data, .. } = src {
             let key = format!("grids.{name}.data");
@@ -292,13 +321,7 @@ pub fn load_str_with_arrays(
             })?);
         }
     }
-    super::validate::validate(&desc).map_err(|p| Error::Scene {
-        file: path.to_path_buf(),
-        line: super::line_of_key(text, &p.key),
-        key: p.key,
-        message: p.message,
-    })?;
-    build_with(desc, path, opts).map_err(|e| with_line(e, text))
+    Ok(())
 }
 
 /// A build error on a scene key gets the key's line in `text` (build errors know the key only).
@@ -319,9 +342,95 @@ pub fn with_line(e: Error, text: &str) -> Error {
     }
 }
 
+/// Grids kept from one build to the next (a sequence's frames): a grid whose source is the same
+/// (same file after frame-pattern expansion, same settings) is not loaded again. After each
+/// build only the grids that build used are kept, so a sequence holds one frame's grids.
+#[derive(Debug, Default)]
+pub struct GridCache {
+    /// Each grid with its report and the files its load read (noted again when it is reused,
+    /// so every frame records its inputs, see [`crate::inputs`]).
+    grids: HashMap<String, (Arc<Grid>, GridReport, Vec<std::path::PathBuf>)>,
+    used: std::collections::HashSet<String>,
+    /// Grids loaded (not taken from the cache) so far.
+    pub loads: usize,
+    /// Grids taken from the cache so far.
+    pub hits: usize,
+}
+
+impl GridCache {
+    fn key(name: &str, src: &GridSourceDesc, req: Requirement, sanitize: bool) -> String {
+        format!("{name}\u{0}{src:?}\u{0}{req:?}\u{0}{sanitize}")
+    }
+
+    /// Forget the grids the last build did not use.
+    fn prune(&mut self) {
+        let used = std::mem::take(&mut self.used);
+        self.grids.retain(|k, _| used.contains(k));
+    }
+}
+
 /// Builds the scene: grids are checked against the policy of their use and, with the film,
-/// against one memory budget.
-pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
+/// against one memory budget; unchanged grids are taken from `cache`, and this build's grids
+/// are left in it.
+/// `at_times`: the scene at the shutter's tabulated times (keyframed motion within
+/// the shutter, see [`super::motion`]; empty when nothing is keyframed).
+pub fn build_cached_at(
+    d: SceneDesc,
+    at_times: &[(f64, SceneDesc)],
+    file: &Path,
+    opts: &LoadOptions,
+    cache: &mut GridCache,
+) -> Result<(Scene, LoadReport)> {
+    let out = build_inner(d, at_times, file, opts, cache);
+    cache.prune();
+    out
+}
+
+/// The camera of a description.
+pub(crate) fn build_camera(c: &CameraDesc, file: &Path) -> Result<Camera> {
+    let frame = |position: &[f64; 3], look_at: &[f64; 3], up: &[f64; 3]| {
+        LookAt::new(v3(*position), v3(*look_at), v3(*up)).ok_or_else(|| Error::Scene {
+            file: file.to_path_buf(),
+            line: None,
+            key: "camera".into(),
+            message: "degenerate camera frame".into(),
+        })
+    };
+    Ok(match c {
+        CameraDesc::Perspective {
+            position,
+            look_at,
+            up,
+            fov,
+            ..
+        } => Camera::Perspective(Perspective::new(frame(position, look_at, up)?, *fov)),
+        CameraDesc::Orthographic {
+            position,
+            look_at,
+            up,
+            width,
+            ..
+        } => Camera::Orthographic(Orthographic::new(frame(position, look_at, up)?, *width)),
+        CameraDesc::RadianceMeter {
+            position,
+            direction,
+        } => Camera::RadianceMeter {
+            ray: crate::math::Ray::new(v3(*position), v3(*direction)),
+        },
+        CameraDesc::IrradianceMeter { position, normal } => Camera::IrradianceMeter {
+            position: v3(*position),
+            normal: v3(*normal).normalize(),
+        },
+    })
+}
+
+fn build_inner(
+    d: SceneDesc,
+    at_times: &[(f64, SceneDesc)],
+    file: &Path,
+    opts: &LoadOptions,
+    cache: &mut GridCache,
+) -> Result<(Scene, LoadReport)> {
     let limit = match opts.max_memory {
         Some(b) => Some(b),
         None => match &d.render.max_memory {
@@ -337,38 +446,7 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
     let mut budget = limit.map_or_else(MemoryBudget::system_default, MemoryBudget::new);
     let uses = grid_uses(&d);
     let mut reports: Vec<GridReport> = Vec::new();
-    let frame = |position: &[f64; 3], look_at: &[f64; 3], up: &[f64; 3]| {
-        LookAt::new(v3(*position), v3(*look_at), v3(*up)).ok_or_else(|| Error::Scene {
-            file: file.to_path_buf(),
-            line: None,
-            key: "camera".into(),
-            message: "degenerate camera frame".into(),
-        })
-    };
-    let camera = match &d.camera {
-        CameraDesc::Perspective {
-            position,
-            look_at,
-            up,
-            fov,
-        } => Camera::Perspective(Perspective::new(frame(position, look_at, up)?, *fov)),
-        CameraDesc::Orthographic {
-            position,
-            look_at,
-            up,
-            width,
-        } => Camera::Orthographic(Orthographic::new(frame(position, look_at, up)?, *width)),
-        CameraDesc::RadianceMeter {
-            position,
-            direction,
-        } => Camera::RadianceMeter {
-            ray: crate::math::Ray::new(v3(*position), v3(*direction)),
-        },
-        CameraDesc::IrradianceMeter { position, normal } => Camera::IrradianceMeter {
-            position: v3(*position),
-            normal: v3(*normal).normalize(),
-        },
-    };
+    let camera = build_camera(&d.camera, file)?;
     let meter = matches!(
         camera,
         Camera::RadianceMeter { .. } | Camera::IrradianceMeter { .. }
@@ -422,20 +500,45 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             .get(name)
             .cloned()
             .unwrap_or((Requirement::Any, "data".to_string()));
-        let loaded = load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
-            .map_err(|e| match e {
-                // A missing or unreadable file names the scene key that names it.
-                e @ Error::Io { .. } => scene_err(format!("grids.{name}.file"), e.to_string()),
-                e @ Error::Format { .. } => e,
-                e => scene_err(format!("grids.{name}"), e.to_string()),
-            })?;
-        reports.push(GridReport {
+        let cache_key = GridCache::key(name, src, req, opts.sanitize);
+        if let Some((g, report, files)) = cache.grids.get(&cache_key) {
+            for f in files {
+                crate::inputs::note(f);
+            }
+            // Kept from the previous frame: it still counts against this frame's budget.
+            budget
+                .check(&format!("grid `{name}`"), report.bytes)
+                .map_err(|e| scene_err(format!("grids.{name}"), e.to_string()))?;
+            budget.commit(report.bytes);
+            let g = g.clone();
+            reports.push(report.clone());
+            cache.used.insert(cache_key);
+            cache.hits += 1;
+            grids.insert(name.to_string(), g.clone());
+            return Ok(g);
+        }
+        let (loaded, files) = crate::inputs::record(|| {
+            load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
+        });
+        let loaded = loaded.map_err(|e| match e {
+            // A missing or unreadable file names the scene key that names it.
+            e @ Error::Io { .. } => scene_err(format!("grids.{name}.file"), e.to_string()),
+            e @ Error::Format { .. } => e,
+            e => scene_err(format!("grids.{name}"), e.to_string()),
+        })?;
+        let report = GridReport {
             name: name.to_string(),
             bytes: loaded.grid.memory_bytes() as u64,
             estimate: loaded.estimate,
             sanitized: loaded.sanitized,
-        });
+        };
+        reports.push(report.clone());
         let g = Arc::new(loaded.grid);
+        cache.loads += 1;
+        cache
+            .grids
+            .insert(cache_key.clone(), (g.clone(), report, files));
+        cache.used.insert(cache_key);
         grids.insert(name.to_string(), g.clone());
         Ok(g)
     };
@@ -468,6 +571,7 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
                 phase: p,
                 emission,
                 majorant,
+                ..
             } => {
                 let grid = get_grid(density, format!("medium[{i}].density"))?;
                 let emission = match emission {
@@ -525,6 +629,7 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             }
         });
     }
+    let shutter = super::motion::attach(&d, at_times, &camera, &mut media, &mut get_grid, file)?;
     let integrator = build_viz(&d, viz_desc, integrator, &media, file, &mut get_grid)?;
     let (width, height) = if meter {
         (1, 1)
@@ -701,6 +806,8 @@ pub fn build_with(d: SceneDesc, file: &Path, opts: &LoadOptions) -> Result<(Scen
             exposure: d.film.exposure,
             tonemap: d.film.tonemap,
         },
+        frame: 1,
+        shutter,
     };
     Ok((scene, report))
 }

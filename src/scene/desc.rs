@@ -79,6 +79,40 @@ pub struct SceneDesc {
     pub surfaces: Vec<SurfaceDesc>,
     /// `[volume]`: data for the visualisation integrators.
     pub volume: Option<VolumeDesc>,
+    /// `[[animate]]` tables: keyframed values (evaluated per frame by
+    /// [`crate::scene::SceneTemplate`] before the rest is read).
+    #[serde(default)]
+    pub animate: Vec<AnimateDesc>,
+}
+
+/// `[[animate]]`: one scene value keyframed over frames.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AnimateDesc {
+    /// Key path of the value, e.g. `camera.position`, `light[0].direction`, `medium[0].scale`.
+    pub key: String,
+    /// `[[frame, value], ...]`, frames increasing; a value is a number or an array of numbers.
+    pub keys: Vec<(f64, AnimValue)>,
+    #[serde(default)]
+    pub interpolation: Interpolation,
+}
+
+/// A keyframe's value: a number or an array of numbers (a vector, an RGB triple).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum AnimValue {
+    Number(f64),
+    Array(Vec<f64>),
+}
+
+/// How `[[animate]]` interpolates between keys (values are constant outside the keys).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    #[default]
+    Linear,
+    /// Catmull–Rom through the keys.
+    Smooth,
 }
 
 /// `[render]`: sampling and output settings (CLI flags override them).
@@ -96,6 +130,9 @@ pub struct RenderDesc {
     /// Memory budget for all grids and the film: bytes, or a string like `"512M"`, `"2G"`
     /// (`--max-memory` overrides). Default: the machine's RAM.
     pub max_memory: Option<SizeDesc>,
+    /// The frames `brume render` renders when `--frames` is not given (same syntax, e.g.
+    /// `"1-24"`); a still render of an animated scene shows the first.
+    pub frames: Option<String>,
 }
 
 /// A size in bytes: an integer, or a string with a binary suffix (`"512M"`, `"2G"`).
@@ -129,6 +166,7 @@ impl Default for RenderDesc {
             output: None,
             preview: None,
             max_memory: None,
+            frames: None,
         }
     }
 }
@@ -306,6 +344,12 @@ pub enum CameraDesc {
         /// Vertical field of view, degrees.
         #[serde(default = "default_fov")]
         fov: f64,
+        /// Shutter `[open, close]`, frames relative to the frame (motion blur, default none).
+        #[serde(default)]
+        shutter: Option<[f64; 2]>,
+        /// Frames per second (for velocities in units per second).
+        #[serde(default = "default_fps")]
+        fps: f64,
     },
     Orthographic {
         position: [f64; 3],
@@ -314,6 +358,12 @@ pub enum CameraDesc {
         up: [f64; 3],
         /// Horizontal extent of the view, world units.
         width: f64,
+        /// Shutter `[open, close]`, frames relative to the frame (motion blur, default none).
+        #[serde(default)]
+        shutter: Option<[f64; 2]>,
+        /// Frames per second (for velocities in units per second).
+        #[serde(default = "default_fps")]
+        fps: f64,
     },
     /// Radiance along one ray; the film is 1×1.
     RadianceMeter {
@@ -422,6 +472,12 @@ pub enum MediumDesc {
         emission: Option<EmissionDesc>,
         #[serde(default)]
         majorant: crate::majorant::RangeParams,
+        /// Velocity for motion blur (see `scene::motion`).
+        velocity: Option<VelocityDesc>,
+        #[serde(default = "one")]
+        velocity_scale: f64,
+        #[serde(default)]
+        velocity_units: VelocityUnits,
     },
     HeightFog {
         #[serde(default = "one")]
@@ -503,6 +559,16 @@ pub enum GridSourceDesc {
         /// Replace NaN, ±Inf and (where the use forbids them) negative values by 0.
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after the file's own transform): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
     /// A raw scan: `file`, `dims`, `kind` (u8, u16, i16, f32), `endian`, `spacing`, `origin`.
     Raw {
@@ -521,6 +587,16 @@ pub enum GridSourceDesc {
         storage: crate::grid::Storage,
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after the file's own transform): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
     /// An NRRD file (`.nrrd` or `.nhdr`).
     Nrrd {
@@ -529,6 +605,16 @@ pub enum GridSourceDesc {
         storage: crate::grid::Storage,
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after the file's own transform): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
     /// An in-memory array (numpy from Python): `data` is its key in the
     /// [`crate::grid::array::Arrays`] given with the scene; `origin`, `spacing` as for `raw`.
@@ -542,6 +628,16 @@ pub enum GridSourceDesc {
         storage: crate::grid::Storage,
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after `origin`, `spacing`): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
     /// A grid of an OpenVDB file (`grid` defaults to the table's name).
     Vdb {
@@ -551,7 +647,150 @@ pub enum GridSourceDesc {
         storage: crate::grid::Storage,
         #[serde(default)]
         sanitize: bool,
+        /// Placement in the world (after the file's own transform): see [`GridSourceDesc::placement`].
+        #[serde(default)]
+        up_axis: UpAxis,
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Degrees about x, then y, then z (world axes).
+        #[serde(default)]
+        rotate: [f64; 3],
+        #[serde(default)]
+        translate: [f64; 3],
     },
+}
+
+impl GridSourceDesc {
+    /// Where the grid goes in the world: `p_world = translate + R·(scale ⊙ U·p)` for a point
+    /// `p` of the file's own world space, with `U` the `up_axis` conversion (`"z"`: a Z-up file,
+    /// as Blender writes, turned Y-up: (x, y, z) ↦ (x, z, −y)) and `R` the rotation by
+    /// `rotate[0]` degrees about x, then `rotate[1]` about y, then `rotate[2]` about z.
+    /// Identity by default.
+    pub fn placement(&self) -> Placement {
+        let (GridSourceDesc::Procedural {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }
+        | GridSourceDesc::Raw {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }
+        | GridSourceDesc::Nrrd {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }
+        | GridSourceDesc::Array {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }
+        | GridSourceDesc::Vdb {
+            up_axis,
+            scale,
+            rotate,
+            translate,
+            ..
+        }) = self;
+        Placement {
+            up_axis: *up_axis,
+            scale: scale.0,
+            rotate: *rotate,
+            translate: *translate,
+        }
+    }
+}
+
+/// A grid source's placement in the world (see [`GridSourceDesc::placement`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    pub up_axis: UpAxis,
+    pub scale: [f64; 3],
+    pub rotate: [f64; 3],
+    pub translate: [f64; 3],
+}
+
+impl Placement {
+    /// Whether it changes nothing.
+    pub fn is_identity(&self) -> bool {
+        self.up_axis == UpAxis::Y
+            && self.scale == [1.0; 3]
+            && self.rotate == [0.0; 3]
+            && self.translate == [0.0; 3]
+    }
+
+    /// The world→world map.
+    pub fn affine(&self) -> glam::DAffine3 {
+        use glam::{DAffine3, DMat3, DVec3};
+        let up = match self.up_axis {
+            UpAxis::Y => DMat3::IDENTITY,
+            // Columns: the images of x, y, z: x ↦ x, y ↦ −z, z ↦ y.
+            UpAxis::Z => DMat3::from_cols(DVec3::X, -DVec3::Z, DVec3::Y),
+        };
+        let [rx, ry, rz] = self.rotate.map(f64::to_radians);
+        let r =
+            DMat3::from_rotation_z(rz) * DMat3::from_rotation_y(ry) * DMat3::from_rotation_x(rx);
+        let s = DMat3::from_diagonal(DVec3::from_array(self.scale));
+        DAffine3::from_mat3_translation(r * s * up, DVec3::from_array(self.translate))
+    }
+}
+
+/// The up axis of a grid file: `"y"` (brume's convention, the default) or `"z"` (Blender).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum UpAxis {
+    #[default]
+    Y,
+    Z,
+}
+
+/// A scale: one number (uniform) or `[sx, sy, sz]`; default 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScaleDesc(pub [f64; 3]);
+
+impl Default for ScaleDesc {
+    fn default() -> Self {
+        ScaleDesc([1.0; 3])
+    }
+}
+
+impl<'de> Deserialize<'de> for ScaleDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        RgbDesc::deserialize(d).map(|c| ScaleDesc(c.0))
+    }
+}
+
+/// A grid medium's velocity: one vector grid table, or three scalar component tables.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum VelocityDesc {
+    One(String),
+    Split([String; 3]),
+}
+
+/// Units of a velocity grid's values.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityUnits {
+    /// World units per second (Houdini, Blender, EmberGen); needs `[camera] fps`.
+    #[default]
+    Second,
+    /// World units per frame.
+    Frame,
+}
+
+fn default_fps() -> f64 {
+    24.0
 }
 
 fn ones3() -> [f64; 3] {

@@ -5,12 +5,12 @@ use std::path::Path;
 
 /// A key path such as `medium[1].sigma_a`, parsed into segments.
 #[derive(Clone, Debug, PartialEq)]
-enum Seg {
+pub(super) enum Seg {
     Key(String),
     Index(usize),
 }
 
-fn parse_path(path: &str) -> Vec<Seg> {
+pub(super) fn parse_path(path: &str) -> Vec<Seg> {
     let mut out = Vec::new();
     for part in path.split('.') {
         let mut rest = part;
@@ -135,6 +135,10 @@ fn with_suggestion(message: &str) -> String {
 /// What kind of value a serde "invalid type/value/length" message complains about.
 fn value_matches(message: &str, v: &toml_edit::Value) -> Option<bool> {
     use toml_edit::Value as V;
+    if let Some(rest) = message.strip_prefix("unknown variant `") {
+        let lit = &rest[..rest.find('`')?];
+        return Some(matches!(v, V::String(s) if s.value() == lit));
+    }
     if let Some(rest) = message.strip_prefix("invalid length ") {
         let n: usize = rest
             .split(|c: char| !c.is_ascii_digit())

@@ -4,26 +4,34 @@
 //! - [`validate`]: ranges and consistency, each problem reported with its key path and line;
 //! - [`pbrt`]: pbrt-v4 scene files translated to the same [`Scene`];
 //! - [`build`]: the immutable [`Scene`] the renderer reads (paths resolved against the scene
-//!   file's folder, data loaded once).
+//!   file's folder, data loaded once);
+//! - [`SceneTemplate`]: a scene file built at any frame (`--set`, `[[animate]]`, frame
+//!   patterns, see [`frames`]).
 
+mod animate;
 mod build;
 pub mod desc;
+pub mod frames;
 mod locate;
+pub mod motion;
+pub mod overrides;
 pub mod pbrt;
+mod sequence;
 mod validate;
 
 pub use build::{
     load_env_map, load_grid, load_grid_checked, load_str_with, load_str_with_arrays, load_with,
-    GridReport, LoadOptions, LoadReport,
+    with_line, GridCache, GridReport, LoadOptions, LoadReport,
 };
 pub use locate::{line_of_key, parse_toml};
+pub use sequence::SceneTemplate;
 
 use crate::camera::Camera;
 use crate::film::ToneSettings;
 use crate::integrator::Integrator;
 use crate::math::Rgb;
 use crate::medium::Medium;
-use crate::{Error, Result};
+use crate::Result;
 
 /// Largest scene file read (a scene names its data in other files; this only stops a runaway).
 pub const MAX_SCENE_BYTES: u64 = 256 << 20;
@@ -51,6 +59,10 @@ pub struct Scene {
     pub surfaces: Vec<crate::surface::Surface>,
     pub background: Rgb,
     pub tone: ToneSettings,
+    /// The frame this scene shows (1 unless built for another frame by [`SceneTemplate`]).
+    pub frame: i64,
+    /// The camera shutter (motion blur), `None` without one.
+    pub shutter: Option<motion::Shutter>,
 }
 
 impl Scene {
@@ -63,15 +75,13 @@ impl Scene {
 
     /// Build a scene from TOML `text` as if it were the file `path` (relative paths resolve
     /// against `path`'s folder).
+    /// `[[animate]]` values and frame patterns take the first frame of `render.frames` (else 1).
     pub fn from_str(text: &str, path: &Path) -> Result<Scene> {
-        let desc: desc::SceneDesc = parse_toml(path, text)?;
-        validate::validate(&desc).map_err(|p| Error::Scene {
-            file: path.to_path_buf(),
-            line: line_of_key(text, &p.key),
-            key: p.key,
-            message: p.message,
-        })?;
-        build::build(desc, path).map_err(|e| build::with_line(e, text))
+        let t = SceneTemplate::from_str(text, path)?;
+        Ok(
+            t.build_still(&LoadOptions::default(), &mut GridCache::default())?
+                .0,
+        )
     }
 
     /// Read a pbrt-v4 scene file and translate it (see [`pbrt`]); `lenient` turns unsupported

@@ -169,12 +169,44 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
     if !d.film.exposure.is_finite() {
         return Err(problem("film.exposure", "must be finite"));
     }
+    for (name, g) in &d.grids {
+        let p = g.placement();
+        let key = |k: &str| format!("grids.{name}.{k}");
+        if p.scale.iter().any(|s| !s.is_finite() || *s == 0.0) {
+            return Err(problem(
+                key("scale"),
+                format!("must be finite and non-zero, got {:?}", p.scale),
+            ));
+        }
+        finite3(&key("rotate"), &p.rotate)?;
+        finite3(&key("translate"), &p.translate)?;
+    }
+    if let Some(r) = &d.render.frames {
+        if let Err(e) = super::frames::FrameSpec::parse(r) {
+            return Err(problem("render.frames", e.to_string()));
+        }
+    }
+    if let Some(([open, close], fps)) = super::motion::shutter_of(&d.camera) {
+        if !(open.is_finite() && close.is_finite() && open <= close) {
+            return Err(problem(
+                "camera.shutter",
+                format!("must be [open, close] with open ≤ close, got [{open}, {close}]"),
+            ));
+        }
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(problem(
+                "camera.fps",
+                format!("must be finite and > 0, got {fps}"),
+            ));
+        }
+    }
     let frame = match &d.camera {
         CameraDesc::Perspective {
             position,
             look_at,
             up,
             fov,
+            ..
         } => {
             if !(fov.is_finite() && *fov > 0.0 && *fov < 180.0) {
                 return Err(problem(
@@ -189,6 +221,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
             look_at,
             up,
             width,
+            ..
         } => {
             if !(width.is_finite() && *width > 0.0) {
                 return Err(problem(
@@ -257,8 +290,26 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 phase,
                 emission,
                 majorant,
+                velocity,
+                velocity_scale,
+                ..
             } => {
                 grid_name(d, &format!("{k}.density"), density)?;
+                match velocity {
+                    None => {}
+                    Some(VelocityDesc::One(v)) => grid_name(d, &format!("{k}.velocity"), v)?,
+                    Some(VelocityDesc::Split(vs)) => {
+                        for (c, v) in vs.iter().enumerate() {
+                            grid_name(d, &format!("{k}.velocity[{c}]"), v)?;
+                        }
+                    }
+                }
+                if !velocity_scale.is_finite() {
+                    return Err(problem(
+                        format!("{k}.velocity_scale"),
+                        format!("must be finite, got {velocity_scale}"),
+                    ));
+                }
                 non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
                 if !(scale.is_finite() && *scale >= 0.0) {
