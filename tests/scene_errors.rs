@@ -109,3 +109,12 @@ fn errors_inside_nested_tagged_tables_find_their_key() {
     );
     assert!(msg.contains("did you mean `center`?"), "{msg}");
 }
+
+#[test]
+fn an_unknown_variant_names_its_tag_key() {
+    let text = format!("{GOOD}\n[[light]]\ntype = \"lamp\"\n");
+    let (line, key, msg) = err(&text);
+    assert_eq!(key, "light[0].type");
+    assert_eq!(line, Some(14));
+    assert!(msg.contains("unknown variant `lamp`"), "{msg}");
+}

@@ -298,7 +298,9 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(file: &Path, text: &str) -> Re
         let inner = e.into_inner();
         let message = inner.message().trim().to_string();
         let (key, line) = match refine(text, &path, &message) {
-            Some((k, l)) => (k, Some(l)),
+            // A key path never ends in a separator (the leaf search can leave one after a
+            // tag such as `type`).
+            Some((k, l)) => (k.trim_end_matches('.').to_string(), Some(l)),
             None => {
                 let line = inner
                     .span()
