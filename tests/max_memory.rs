@@ -340,3 +340,98 @@ fn pbrt_scenes_are_held_to_the_budget_too() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn pbrt_included_text_counts_towards_the_budget() {
+    // The grid's 64 KiB of text lives in an `Include`d file; the top file is a few hundred
+    // bytes. Parsing holds ~60 bytes per byte of text, so 1 MiB cannot hold it: refused before
+    // the included file is read, naming it and the `Include` line. 64M renders it.
+    let dir = temp_dir("pbrt-include");
+    let n = 32usize;
+    let values: Vec<&str> = (0..n * n * n).map(|i| ["1", "2"][i % 2]).collect();
+    std::fs::write(
+        dir.join("grid.pbrt"),
+        format!(
+            "MakeNamedMedium \"g\" \"string type\" \"uniformgrid\" \"integer nx\" {n} \
+             \"integer ny\" {n} \"integer nz\" {n} \"float density\" [{}]\n",
+            values.join(" ")
+        ),
+    )
+    .unwrap();
+    let top = "Film \"rgb\" \"integer xresolution\" 8 \"integer yresolution\" 8\n\
+               Camera \"perspective\" \"float fov\" 40\nWorldBegin\nInclude \"grid.pbrt\"\n\
+               AttributeBegin\nMediumInterface \"g\" \"\"\nShape \"sphere\" \"float radius\" 10\n\
+               AttributeEnd\n";
+    let scene = dir.join("s.pbrt");
+    std::fs::write(&scene, top).unwrap();
+    let budget = MemoryBudget::new(1 << 20);
+    let err = brume::scene::pbrt::load_within(&scene, false, Some(&budget))
+        .err()
+        .expect("64 KiB of included text fits in 1 MiB")
+        .to_string();
+    assert!(
+        err.contains("s.pbrt:4")
+            && err.contains("grid.pbrt: the scene text with its Includes")
+            && err.contains("memory budget of 1.00 MiB"),
+        "{err}"
+    );
+    // Without a budget, and under a large one, it loads.
+    brume::scene::pbrt::load_within(&scene, false, None).unwrap();
+    brume::scene::pbrt::load_within(&scene, false, Some(&MemoryBudget::new(64 << 20))).unwrap();
+
+    // Many small inclusions add up: 2 KiB included 40 times is 80 KiB of text (~4.7 MiB to
+    // parse), though every file alone is tiny.
+    std::fs::write(dir.join("small.pbrt"), format!("# {}\n", "x".repeat(2046))).unwrap();
+    let fan = dir.join("fan.pbrt");
+    std::fs::write(
+        &fan,
+        top.replace(
+            "Include \"grid.pbrt\"\n",
+            &format!(
+                "MakeNamedMedium \"g\" \"string type\" \"homogeneous\"\n{}",
+                "Include \"small.pbrt\"\n".repeat(40)
+            ),
+        ),
+    )
+    .unwrap();
+    let err = brume::scene::pbrt::load_within(&fan, false, Some(&MemoryBudget::new(4 << 20)))
+        .err()
+        .expect("80 KiB of included text fits in 4 MiB")
+        .to_string();
+    assert!(
+        err.contains("small.pbrt: the scene text with its Includes"),
+        "{err}"
+    );
+    brume::scene::pbrt::load_within(&fan, false, Some(&MemoryBudget::new(8 << 20))).unwrap();
+
+    // The CLI's --max-memory holds included text too.
+    let run = |budget: &str| {
+        Command::new(env!("CARGO_BIN_EXE_brume"))
+            .args([
+                "render",
+                "--quiet",
+                "--spp",
+                "1",
+                "--max-memory",
+                budget,
+                "-o",
+            ])
+            .arg(dir.join("o.exr"))
+            .arg(&scene)
+            .output()
+            .unwrap()
+    };
+    let out = run("1M");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("grid.pbrt: the scene text with its Includes"),
+        "{err}"
+    );
+    let out = run("64M");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

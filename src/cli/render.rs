@@ -143,10 +143,6 @@ fn parse_samples(s: &str) -> std::result::Result<(u32, u32), String> {
 /// The checkpoint interval when resuming without --checkpoint.
 const RESUME_CHECKPOINT_SECONDS: f64 = 300.0;
 
-/// Peak bytes the pbrt parser holds per byte of scene text (measured ~26 for 4-byte numbers,
-/// ~50 for 2-byte ones).
-const PBRT_PARSE_FACTOR: u64 = 60;
-
 fn parse_max_memory(s: &str) -> std::result::Result<u64, String> {
     brume::grid::budget::parse_size(s)
 }
@@ -405,17 +401,9 @@ fn load_pbrt(args: &RenderArgs) -> Result<(Scene, brume::grid::budget::MemoryBud
         brume::grid::budget::MemoryBudget::system_default,
         brume::grid::budget::MemoryBudget::new,
     );
-    // Parsing holds tokens and parameter lists: measured at up to ~50 bytes per byte of
-    // text (a number of two characters becomes a token and an f64), so budget 60.
-    let text = std::fs::metadata(&args.scene).map_or(0, |m| m.len());
-    budget.check(
-        &format!(
-            "{}: the scene text (parsing holds ~{PBRT_PARSE_FACTOR} bytes per byte of text)",
-            args.scene.display()
-        ),
-        text.saturating_mul(PBRT_PARSE_FACTOR),
-    )?;
-    let loaded = Scene::load_pbrt(&args.scene, args.pbrt_lenient)?;
+    // Parsing holds tokens and parameter lists (about 60 bytes per byte of text): the file
+    // and every file it includes are checked against the budget before each is read.
+    let loaded = brume::scene::pbrt::load_within(&args.scene, args.pbrt_lenient, Some(&budget))?;
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }

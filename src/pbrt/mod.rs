@@ -33,15 +33,32 @@ pub mod spectra;
 pub mod state;
 
 pub use ir::*;
+pub use parser::PARSE_BYTES_PER_TEXT_BYTE;
 
 use crate::Result;
 use std::path::Path;
 
 /// Parse the pbrt-v4 scene in `path`.
 pub fn parse_file(path: &Path, lenient: bool) -> Result<PbrtScene> {
+    parse_file_within(path, lenient, None)
+}
+
+/// [`parse_file`] holding the text it parses — the file and everything it includes — to
+/// `budget` (see [`PARSE_BYTES_PER_TEXT_BYTE`]): each file's size is checked before it is read.
+pub fn parse_file_within(
+    path: &Path,
+    lenient: bool,
+    budget: Option<&crate::grid::budget::MemoryBudget>,
+) -> Result<PbrtScene> {
     crate::inputs::note(path);
+    let mut p = parser::Parser::new(lenient);
+    p.budget = budget.cloned();
+    if let Ok(m) = std::fs::metadata(path) {
+        p.check_budget(path, m.len())?;
+    }
     let text = crate::input::read_regular_text(path, parser::MAX_TEXT_BYTES)?;
-    parse_str(&text, path, lenient)
+    p.parse_text(&text, path, 0)?;
+    p.finish()
 }
 
 /// Parse pbrt-v4 scene `text` as if read from `path` (relative paths resolve against its

@@ -24,6 +24,10 @@ pub const MAX_INCLUDES: usize = 10_000;
 /// Most scene text parsed in one scene: the top file and every inclusion, counted each time.
 pub const MAX_TEXT_BYTES: u64 = 1 << 30;
 
+/// Peak bytes parsing holds per byte of scene text (tokens and parameter lists: measured ~26
+/// for 4-byte numbers, ~50 for 2-byte ones), the factor a memory budget is checked with.
+pub const PARSE_BYTES_PER_TEXT_BYTE: u64 = 60;
+
 /// An object definition being recorded (`ObjectBegin`).
 pub struct ObjectDef {
     pub name: String,
@@ -53,6 +57,10 @@ pub struct Parser {
     /// and [`MAX_TEXT_BYTES`]).
     pub includes: usize,
     pub text_bytes: u64,
+    /// When set, the text parsed so far (every `Include` counted each time, as in
+    /// `text_bytes`) times [`PARSE_BYTES_PER_TEXT_BYTE`] is checked against it before each file
+    /// is read, so included files count towards `--max-memory` like the top file.
+    pub budget: Option<crate::grid::budget::MemoryBudget>,
 }
 
 impl Parser {
@@ -74,6 +82,7 @@ impl Parser {
             current_object: None,
             includes: 0,
             text_bytes: 0,
+            budget: None,
         }
     }
 
@@ -89,6 +98,7 @@ impl Parser {
 
     /// Parse one file's text (`path` names it; includes resolve against its folder).
     pub fn parse_text(&mut self, text: &str, path: &Path, depth: usize) -> Result<()> {
+        self.check_budget(path, text.len() as u64)?;
         self.text_bytes = self.text_bytes.saturating_add(text.len() as u64);
         if self.text_bytes > MAX_TEXT_BYTES {
             return Err(Error::format(
@@ -342,10 +352,39 @@ impl Parser {
         }
         let path = self.resolve(loc, file);
         crate::inputs::note(&path);
+        // Before reading it: the text so far and this file's size against the budget.
+        if let Ok(m) = std::fs::metadata(&path) {
+            self.check_budget(&path, m.len())
+                .map_err(|e| loc.error(format!("Include \"{file}\": {e}")))?;
+        }
         let left = MAX_TEXT_BYTES.saturating_sub(self.text_bytes);
         let text = crate::input::read_regular_text(&path, left)
             .map_err(|e| loc.error(format!("Include \"{file}\": cannot read it: {e}")))?;
         self.parse_text(&text, &path, depth + 1)
+    }
+
+    /// An error when parsing `more` bytes of text (from `path`) on top of the text parsed so
+    /// far would not fit in the memory budget (none set: always Ok).
+    pub fn check_budget(&self, path: &Path, more: u64) -> Result<()> {
+        let Some(budget) = &self.budget else {
+            return Ok(());
+        };
+        let text = self.text_bytes.saturating_add(more);
+        let what = if self.text_bytes == 0 {
+            format!("{}: the scene text", path.display())
+        } else {
+            format!(
+                "{}: the scene text with its Includes ({} bytes in {} files, counted each time \
+                 included)",
+                path.display(),
+                text,
+                self.includes + 1
+            )
+        };
+        budget.check(
+            &format!("{what} (parsing holds ~{PARSE_BYTES_PER_TEXT_BYTE} bytes per byte of text)"),
+            text.saturating_mul(PARSE_BYTES_PER_TEXT_BYTE),
+        )
     }
 
     /// Everything read: check balance, resolve names, assemble the IR.

@@ -168,7 +168,17 @@ pub fn translate(ir: &PbrtScene, file: &Path, lenient: bool) -> Result<PbrtLoade
 
 /// Parse and translate the pbrt-v4 scene in `path`.
 pub fn load(path: &Path, lenient: bool) -> Result<PbrtLoaded> {
-    let ir = crate::pbrt::parse_file(path, lenient)?;
+    load_within(path, lenient, None)
+}
+
+/// [`load`] with the scene text (the file and its `Include`s) held to `budget` while parsing
+/// ([`crate::pbrt::parse_file_within`]).
+pub fn load_within(
+    path: &Path,
+    lenient: bool,
+    budget: Option<&crate::grid::budget::MemoryBudget>,
+) -> Result<PbrtLoaded> {
+    let ir = crate::pbrt::parse_file_within(path, lenient, budget)?;
     translate(&ir, path, lenient)
 }
 
