@@ -64,8 +64,11 @@ impl MemoryBudget {
     /// The machine's RAM, or the process's limit (`ulimit -v`, cgroup memory) when lower, or
     /// unlimited when none can be read.
     pub fn system_default() -> Self {
-        let ram = system_memory();
-        let process = process_limit();
+        Self::default_from(system_memory(), process_limit())
+    }
+
+    /// [`MemoryBudget::system_default`] from the machine's RAM and the process's limit.
+    pub fn default_from(ram: Option<u64>, process: Option<u64>) -> Self {
         let (limit, source) = match (ram, process) {
             (Some(r), Some(p)) if p < r => (p, BudgetSource::ProcessLimit),
             (None, Some(p)) => (p, BudgetSource::ProcessLimit),
@@ -145,35 +148,80 @@ pub fn system_memory() -> Option<u64> {
 }
 
 /// The lowest of the address-space limit (`ulimit -v`, from `/proc/self/limits`, less a quarter
-/// left for code, thread stacks and allocator slack) and the cgroup memory limit (v2
-/// `memory.max`, v1 `memory.limit_in_bytes`), in bytes; `None` when there is none.
+/// left for code, thread stacks and allocator slack) and the cgroup memory limit
+/// ([`cgroup_limit`] under `/sys/fs/cgroup`), in bytes; `None` when there is none.
 pub fn process_limit() -> Option<u64> {
     let address_space = std::fs::read_to_string("/proc/self/limits")
         .ok()
-        .and_then(|t| {
-            let line = t.lines().find(|l| l.starts_with("Max address space"))?;
-            // "Max address space   <soft>   <hard>   bytes"
-            let soft = line
-                .trim_start_matches("Max address space")
-                .split_whitespace()
-                .next()?;
-            soft.parse::<u64>().ok()
-        })
+        .and_then(|t| address_space_limit(&t))
         .map(|b| b / 4 * 3);
-    let cgroup = [
-        "/sys/fs/cgroup/memory.max",
-        "/sys/fs/cgroup/memory/memory.limit_in_bytes",
-    ]
-    .iter()
-    .filter_map(|p| std::fs::read_to_string(p).ok())
-    .filter_map(|t| t.trim().parse::<u64>().ok())
-    // cgroup v1 reports "no limit" as a huge page-rounded number.
-    .filter(|&b| b < 1 << 60)
-    .min();
+    let cgroup = cgroup_limit(
+        std::path::Path::new("/sys/fs/cgroup"),
+        &std::fs::read_to_string("/proc/self/cgroup").unwrap_or_default(),
+    );
     match (address_space, cgroup) {
         (Some(a), Some(c)) => Some(a.min(c)),
         (a, c) => a.or(c),
     }
+}
+
+/// The soft `Max address space` of a `/proc/self/limits` text, in bytes (`None`: unlimited).
+pub fn address_space_limit(limits: &str) -> Option<u64> {
+    // "Max address space   <soft>   <hard>   bytes"
+    let line = limits
+        .lines()
+        .find(|l| l.starts_with("Max address space"))?;
+    line.trim_start_matches("Max address space")
+        .split_whitespace()
+        .next()?
+        .parse::<u64>()
+        .ok()
+}
+
+/// The lowest memory limit over the cgroups that hold a process whose `/proc/self/cgroup`
+/// reads `self_cgroup`, with the cgroup file systems mounted at `root`: v2 (`0::/path`)
+/// `memory.max` of the cgroup and each ancestor (under `root`, or `root/unified` in hybrid
+/// mode), v1 (`N:…memory…:/path`) `memory/…/memory.limit_in_bytes` likewise, and the files at
+/// the mount roots (a container's own cgroup when it has a cgroup namespace). `max`, and v1's
+/// "no limit" (a huge page-rounded number), are no limit; missing files are skipped.
+pub fn cgroup_limit(root: &std::path::Path, self_cgroup: &str) -> Option<u64> {
+    let mut files = vec![
+        root.join("memory.max"),
+        root.join("unified/memory.max"),
+        root.join("memory/memory.limit_in_bytes"),
+    ];
+    for line in self_cgroup.lines() {
+        let mut parts = line.splitn(3, ':');
+        let (Some(_), Some(controllers), Some(path)) = (parts.next(), parts.next(), parts.next())
+        else {
+            continue;
+        };
+        let (dirs, file) = if controllers.is_empty() {
+            (vec![root.to_path_buf(), root.join("unified")], "memory.max")
+        } else if controllers.split(',').any(|c| c == "memory") {
+            (vec![root.join("memory")], "memory.limit_in_bytes")
+        } else {
+            continue;
+        };
+        // The cgroup itself, then each ancestor (a parent's limit bounds its children).
+        let mut p = Some(std::path::Path::new(path.trim().trim_start_matches('/')));
+        while let Some(rel) = p {
+            for d in &dirs {
+                files.push(d.join(rel).join(file));
+            }
+            p = rel.parent();
+        }
+    }
+    files
+        .iter()
+        .filter_map(|f| std::fs::read_to_string(f).ok())
+        .filter_map(|t| cgroup_value(&t))
+        .min()
+}
+
+/// A cgroup memory-limit file's value in bytes; `None` for `max` or v1's "no limit".
+pub fn cgroup_value(text: &str) -> Option<u64> {
+    text.trim().parse::<u64>().ok().filter(|&b| b < 1 << 60)
 }
 
 /// `1.50 GiB (1610612736 bytes)`.
@@ -296,5 +344,65 @@ mod tests {
         for bad in ["", "G", "12Q", "-1", "0", "1e3", "99999999999999999999"] {
             assert!(parse_size(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn the_address_space_limit_is_read_from_proc_limits() {
+        let limits = "Limit                     Soft Limit           Hard Limit           Units\n\
+                      Max stack size            8388608              unlimited            bytes\n\
+                      Max address space         1073741824           unlimited            bytes\n";
+        assert_eq!(address_space_limit(limits), Some(1 << 30));
+        let unlimited = limits.replace("1073741824  ", "unlimited   ");
+        assert_eq!(address_space_limit(&unlimited), None);
+        assert_eq!(address_space_limit(""), None);
+    }
+
+    #[test]
+    fn cgroup_limits_are_found_along_the_process_cgroup_and_its_ancestors() {
+        let root = std::env::temp_dir().join(format!("brume-cgroup-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let write = |rel: &str, text: &str| {
+            let f = root.join(rel);
+            std::fs::create_dir_all(f.parent().unwrap()).unwrap();
+            std::fs::write(f, text).unwrap();
+        };
+        assert_eq!(cgroup_value("max\n"), None);
+        assert_eq!(cgroup_value("9223372036854771712\n"), None);
+        assert_eq!(cgroup_value("536870912\n"), Some(512 << 20));
+        assert_eq!(cgroup_value("garbage"), None);
+        // Nothing mounted: no limit.
+        assert_eq!(cgroup_limit(&root, "0::/a/b\n"), None);
+        // v2: the cgroup says `max`, its parent 2 GiB, the grandparent 4 GiB: the parent's.
+        write("user.slice/memory.max", "4294967296\n");
+        write("user.slice/app.slice/memory.max", "2147483648\n");
+        write("user.slice/app.slice/job/memory.max", "max\n");
+        let v2 = "0::/user.slice/app.slice/job\n";
+        assert_eq!(cgroup_limit(&root, v2), Some(2 << 30));
+        // A limit on the process's own cgroup below its ancestors' wins.
+        write("user.slice/app.slice/job/memory.max", "1073741824\n");
+        assert_eq!(cgroup_limit(&root, v2), Some(1 << 30));
+        // Another cgroup's limit does not apply.
+        assert_eq!(cgroup_limit(&root, "0::/other\n"), None);
+        // v1: the memory controller's hierarchy ("no limit" at its root); other controllers'
+        // lines are ignored.
+        write("memory/memory.limit_in_bytes", "9223372036854771712\n");
+        write("memory/api/c3/memory.limit_in_bytes", "805306368\n");
+        write("cpu/api/c3/memory.limit_in_bytes", "1024\n");
+        let v1 = "5:cpu,cpuacct:/api/c3\n4:memory:/api/c3\n0::/\n";
+        assert_eq!(cgroup_limit(&root, v1), Some(768 << 20));
+        // A container with its own cgroup namespace sees its cgroup at the mount root.
+        write("memory.max", "268435456\n");
+        assert_eq!(cgroup_limit(&root, "0::/\n"), Some(256 << 20));
+        std::fs::remove_dir_all(&root).unwrap();
+        // The default budget takes the process limit when it is below the RAM.
+        let b = MemoryBudget::default_from(Some(16 << 30), Some(256 << 20));
+        assert_eq!(
+            (b.limit(), b.source()),
+            (256 << 20, BudgetSource::ProcessLimit)
+        );
+        let b = MemoryBudget::default_from(Some(16 << 30), Some(32 << 30));
+        assert_eq!((b.limit(), b.source()), (16 << 30, BudgetSource::SystemRam));
+        let b = MemoryBudget::default_from(None, None);
+        assert_eq!(b.source(), BudgetSource::Unlimited);
     }
 }
