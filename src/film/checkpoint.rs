@@ -4,7 +4,7 @@
 //! sealed with a checksum, the sample counts checked against the header). An adaptive render
 //! also stores its per-pixel medium lookups (the cost its allocation steers by).
 
-use super::filmfile::{read_film_file, write_film_file, FileKind, FilmHeader};
+use super::filmfile::{read_film_bytes, read_film_file, write_film_file, FileKind, FilmHeader};
 use super::Film;
 use crate::{Error, Result};
 use std::path::Path;
@@ -29,7 +29,22 @@ pub fn write_checkpoint(
 
 /// Read and check a checkpoint written by [`write_checkpoint`].
 pub fn read_checkpoint(path: &Path) -> Result<(Film, CheckpointMeta, Option<Vec<u64>>)> {
-    let (meta, film, lookups) = read_film_file(path)?;
+    checked_checkpoint(path, read_film_file(path)?)
+}
+
+/// [`read_checkpoint`] on a file's bytes already in memory (`path` names it in errors).
+pub fn read_checkpoint_bytes(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<(Film, CheckpointMeta, Option<Vec<u64>>)> {
+    checked_checkpoint(path, read_film_bytes(path, bytes)?)
+}
+
+/// A film file's checks as a checkpoint: its kind, and samples that start at 0.
+fn checked_checkpoint(
+    path: &Path,
+    (meta, film, lookups): (FilmHeader, Film, Option<Vec<u64>>),
+) -> Result<(Film, CheckpointMeta, Option<Vec<u64>>)> {
     if meta.kind != FileKind::Checkpoint {
         return Err(Error::format(
             path,

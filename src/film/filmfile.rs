@@ -182,6 +182,11 @@ pub fn reseal(bytes: &mut [u8]) {
 /// Read and check a file written by [`write_film_file`].
 pub fn read_film_file(path: &Path) -> Result<(FilmHeader, Film, Option<Vec<u64>>)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_film_bytes(path, &bytes)
+}
+
+/// [`read_film_file`] on a file's bytes already in memory (`path` names it in errors).
+pub fn read_film_bytes(path: &Path, bytes: &[u8]) -> Result<(FilmHeader, Film, Option<Vec<u64>>)> {
     let bad = |m: String| Error::format(path, m);
     if bytes.len() < 40 || &bytes[..8] != MAGIC {
         return Err(bad(
@@ -211,17 +216,23 @@ pub fn read_film_file(path: &Path) -> Result<(FilmHeader, Film, Option<Vec<u64>>
     let h: FilmHeader =
         serde_json::from_slice(&bytes[16..hend]).map_err(|e| bad(format!("bad header: {e}")))?;
     let plen = u64::from_le_bytes(bytes[hend..hend + 8].try_into().unwrap_or([0; 8]));
-    if hend as u64 + 8 + plen != body as u64 {
+    // Checked: a corrupt length or resolution must not wrap into a plausible size.
+    if (hend as u64 + 8).checked_add(plen) != Some(body as u64) {
         return Err(bad("payload length does not match the file size".into()));
     }
     let n = h.width as usize * h.height as usize;
-    let expected = n as u64
-        * (PIXEL_BYTES as u64
-            + if h.aovs { AOV_BYTES as u64 } else { 0 }
-            + if h.adaptive { 8 } else { 0 });
+    let per_pixel = PIXEL_BYTES as u64
+        + if h.aovs { AOV_BYTES as u64 } else { 0 }
+        + if h.adaptive { 8 } else { 0 };
+    let expected = (n as u64).checked_mul(per_pixel).ok_or_else(|| {
+        bad(format!(
+            "a {}×{} film cannot be held (corrupt header)",
+            h.width, h.height
+        ))
+    })?;
     let mut raw = Vec::new();
     flate2::read::ZlibDecoder::new(&bytes[hend + 8..body])
-        .take(expected + 1)
+        .take(expected.saturating_add(1))
         .read_to_end(&mut raw)
         .map_err(|e| bad(format!("corrupt payload: {e}")))?;
     if raw.len() as u64 != expected {

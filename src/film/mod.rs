@@ -11,7 +11,7 @@ pub mod layers;
 mod png_out;
 mod tonemap;
 
-pub use checkpoint::{read_checkpoint, write_checkpoint, CheckpointMeta};
+pub use checkpoint::{read_checkpoint, read_checkpoint_bytes, write_checkpoint, CheckpointMeta};
 pub use exr_out::{
     read_exr, read_exr_window, write_exr, write_exr_window, ExrImage, ExrMeta, ExrWindow,
 };
