@@ -162,13 +162,15 @@ pub fn value_noise(seed: u64, p: DVec3) -> f64 {
     let u = p - f;
     let fade = |t: f64| t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
     let w = DVec3::new(fade(u.x), fade(u.y), fade(u.z));
+    // Saturated at ±2⁶³ for huge coordinates (a frequency of 1e300): wrap to the next lattice
+    // point rather than overflow.
     let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
     let c: [f32; 8] = std::array::from_fn(|i| {
         lattice(
             seed,
-            x + (i >> 2 & 1) as i64,
-            y + (i >> 1 & 1) as i64,
-            z + (i & 1) as i64,
+            x.wrapping_add((i >> 2 & 1) as i64),
+            y.wrapping_add((i >> 1 & 1) as i64),
+            z.wrapping_add((i & 1) as i64),
         ) as f32
     });
     super::trilinear(&c, w)

@@ -188,15 +188,23 @@ impl Motion {
 /// padded box), voxel `v` holds the largest value within `ceil(R) + 2` voxels of it (a separable
 /// max filter); otherwise brick `b` is a constant brick holding the largest value within
 /// `ceil((R + 1)/8) + 1` bricks of it, together with the tile or background value beneath it.
-pub fn dilate(density: &Grid, bound: DVec3) -> Grid {
-    // World displacement → index displacement: |W⁻¹ d| ≤ |W⁻¹|·bound per axis.
-    let w = density.transform.world_to_index_matrix();
-    let abs = DMat3::from_cols(w.x_axis.abs(), w.y_axis.abs(), w.z_axis.abs());
-    let r_index = (abs * bound).max_element();
+///
+/// `None` when the brick-level filter would take more than [`MAX_DILATION_WORK`] steps (a
+/// displacement of thousands of voxels over a large grid, or an absurd velocity scale): its
+/// time and the bricks it creates grow with the cube of the displacement.
+pub fn dilate(density: &Grid, bound: DVec3) -> Option<Grid> {
+    let r_index = index_displacement(density, bound);
     if let Some(g) = dilate_voxels(density, r_index) {
-        return g;
+        return Some(g);
     }
-    let k = ((r_index + 1.0) / 8.0).ceil() as i32 + 1;
+    let k = ((r_index + 1.0) / 8.0).ceil() + 1.0;
+    let mut bricks = 0u64;
+    density.map.for_each(|_, _| bricks += 1);
+    bricks += density.tiles.len() as u64 * 4096;
+    if !(bricks as f64 * (2.0 * k + 1.0).powi(3) <= MAX_DILATION_WORK as f64) {
+        return None;
+    }
+    let k = k as i32;
     let mut maxima: Vec<(IVec3, f32)> = Vec::new();
     density.map.for_each(|b, _| {
         let m = match density.brick_kind(b) {
@@ -240,7 +248,18 @@ pub fn dilate(density: &Grid, bound: DVec3) -> Grid {
     for (b, v) in out {
         builder.fill_tile(b * super::BRICK, super::BRICK, v);
     }
-    builder.build(Storage::F32)
+    Some(builder.build(Storage::F32))
+}
+
+/// Most steps (a brick visited at one offset) the brick-level filter of [`dilate`] takes.
+pub const MAX_DILATION_WORK: u64 = 1 << 25;
+
+/// `bound` (world units per axis) as a displacement in `density`'s voxels (the largest over
+/// the axes): |W⁻¹ d| ≤ |W⁻¹|·bound per axis.
+pub fn index_displacement(density: &Grid, bound: DVec3) -> f64 {
+    let w = density.transform.world_to_index_matrix();
+    let abs = DMat3::from_cols(w.x_axis.abs(), w.y_axis.abs(), w.z_axis.abs());
+    (abs * bound).max_element()
 }
 
 /// The voxel-level max filter of [`dilate`]; `None` when the grid has large tiles or is too big.
@@ -271,6 +290,7 @@ fn dilate_voxels(density: &Grid, r_index: f64) -> Option<Grid> {
     for axis in 0..3 {
         let len = [nx, ny, nz][axis];
         let mut line = vec![0f32; len];
+        let mut queue = std::collections::VecDeque::with_capacity(len);
         let (o1, o2) = match axis {
             0 => (ny, nz),
             1 => (nx, nz),
@@ -284,15 +304,11 @@ fn dilate_voxels(density: &Grid, r_index: f64) -> Option<Grid> {
                     _ => at(i, j, t),
                 };
                 for (t, l) in line.iter_mut().enumerate() {
-                    *l = a[idx(t)];
+                    // NaN is ignored by the max, as `f32::max` does.
+                    let v = a[idx(t)];
+                    *l = if v.is_nan() { f32::NEG_INFINITY } else { v };
                 }
-                for t in 0..len {
-                    let (s, e) = (t.saturating_sub(r), (t + r).min(len - 1));
-                    a[idx(t)] = line[s..=e]
-                        .iter()
-                        .copied()
-                        .fold(f32::NEG_INFINITY, f32::max);
-                }
+                window_max(&line, r, &mut queue, |t, m| a[idx(t)] = m);
             }
         }
     }
@@ -314,9 +330,57 @@ fn dilate_voxels(density: &Grid, r_index: f64) -> Option<Grid> {
     Some(builder.build(Storage::F32))
 }
 
+/// `out(t, max of line[t − r ..= t + r])` (clamped to the line) for every `t`, in O(len)
+/// whatever `r` (a monotonic queue of candidate indices; the naive window scan took
+/// O(len · r), minutes for a padded box of 2²⁶ voxels and a radius of hundreds).
+fn window_max(
+    line: &[f32],
+    r: usize,
+    queue: &mut std::collections::VecDeque<usize>,
+    mut out: impl FnMut(usize, f32),
+) {
+    queue.clear();
+    let mut next = 0;
+    for t in 0..line.len() {
+        let end = t.saturating_add(r).min(line.len() - 1);
+        while next <= end {
+            while queue.back().is_some_and(|&b| line[b] <= line[next]) {
+                queue.pop_back();
+            }
+            queue.push_back(next);
+            next += 1;
+        }
+        let start = t.saturating_sub(r);
+        while queue.front().is_some_and(|&f| f < start) {
+            queue.pop_front();
+        }
+        out(t, queue.front().map_or(f32::NEG_INFINITY, |&f| line[f]));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn window_max_matches_the_naive_scan() {
+        let line: Vec<f32> = (0..57u32)
+            .map(|i| ((i * 7919 % 31) as f32 - 9.0) * if i % 11 == 0 { 1e30 } else { 1.0 })
+            .collect();
+        let mut q = std::collections::VecDeque::new();
+        for r in [0, 1, 2, 5, 28, 56, 57, 1000] {
+            let mut got = vec![0f32; line.len()];
+            window_max(&line, r, &mut q, |t, m| got[t] = m);
+            for (t, g) in got.iter().enumerate() {
+                let (s, e) = (t.saturating_sub(r), (t + r).min(line.len() - 1));
+                let want = line[s..=e]
+                    .iter()
+                    .copied()
+                    .fold(f32::NEG_INFINITY, f32::max);
+                assert_eq!(*g, want, "r {r}, t {t}");
+            }
+        }
+    }
 
     fn uniform(name: &str, n: i32, f: impl Fn(DVec3) -> f32) -> Grid {
         let t = Transform::uniform(0.1, DVec3::ZERO);
@@ -372,7 +436,7 @@ mod tests {
             (-(p - DVec3::splat(1.2)).length_squared() * 8.0).exp() as f32
         });
         let bound = DVec3::new(0.35, 0.0, 0.1);
-        let big = dilate(&d, bound);
+        let big = dilate(&d, bound).unwrap();
         for i in 0..4000 {
             let h = |k: u64| (crate::sampler::mix64(i * 7 + k) >> 11) as f64 / (1u64 << 53) as f64;
             let p = DVec3::new(h(1), h(2), h(3)) * 3.2 - 0.4;

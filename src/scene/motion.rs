@@ -182,7 +182,18 @@ pub(crate) fn attach(
             }
             continue;
         }
-        let dilated = dilate(&g.density, bound);
+        let Some(dilated) = dilate(&g.density, bound) else {
+            return Err(Error::Scene {
+                file: file.to_path_buf(),
+                line: None,
+                key: format!("medium[{i}].velocity_scale"),
+                message: format!(
+                    "the density moves by up to {:.3e} voxels over the shutter, too far to bound \
+                     its majorant (lower velocity_scale or the shutter)",
+                    crate::grid::velocity::index_displacement(&g.density, bound)
+                ),
+            });
+        };
         *g = g.clone().with_motion(motion, &dilated, *majorant);
     }
     Ok(Some(Shutter {
