@@ -201,7 +201,8 @@ pub fn dilate(density: &Grid, bound: DVec3) -> Option<Grid> {
     let mut bricks = 0u64;
     density.map.for_each(|_, _| bricks += 1);
     bricks += density.tiles.len() as u64 * 4096;
-    if !(bricks as f64 * (2.0 * k + 1.0).powi(3) <= MAX_DILATION_WORK as f64) {
+    let work = bricks as f64 * (2.0 * k + 1.0).powi(3);
+    if work.is_nan() || work > MAX_DILATION_WORK as f64 {
         return None;
     }
     let k = k as i32;
