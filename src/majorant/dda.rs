@@ -2,14 +2,17 @@
 //!
 //! Works in units of 2 voxels (index coordinates / 2), the edge of the finest level. The current
 //! cell `c` is tracked as integers; at each step the coarsest usable level containing `c` is
-//! chosen ([`RangeGrid::lookup`]: node, block, brick, sub-block or cell), the ray's exit from that
-//! node's box is computed with the slab formula, and `c` steps across every face hit at the exit
-//! time (corners and edges step several axes at once); the other axes are re-derived from the
-//! exit point and clamped into the node, so rounding can never move `c` backwards out of it.
+//! chosen (node, block, brick, sub-block or cell: [`RangeGrid::coarse`], then the refined
+//! brick's own lookup, which the walk keeps while it stays in that brick), the ray's exit from
+//! that box is computed with the slab formula, and `c` steps across every face hit at the exit
+//! time (corners and edges step several axes at once); in a box of several cells the other axes
+//! are re-derived from the exit point and clamped into the box, so rounding can never move `c`
+//! backwards out of it (a single cell keeps them).
 //! Zero-length pieces are dropped, a step cap guards against pathological input (the remainder
 //! is then one segment with the global range). No allocation per ray.
 
-use super::{DdaMode, RangeGrid, Segment};
+use super::fine::FineBrick;
+use super::{Coarse, DdaMode, RangeGrid, Segment};
 use glam::{DVec3, IVec3};
 
 const MAX_STEPS: u32 = 1 << 20;
@@ -25,6 +28,12 @@ pub struct Segments<'a> {
     /// Whether the ray moves towards +∞ on each axis.
     pos: glam::BVec3,
     c: IVec3,
+    /// The clamp box of `c` (inclusive, 2-voxel units).
+    cmin: IVec3,
+    cmax: IVec3,
+    /// The refined brick the walk is in (brick coordinates), so steps inside it skip the
+    /// coarse levels.
+    fine: Option<(IVec3, &'a FineBrick)>,
     t: f64,
     t_end: f64,
     steps: u32,
@@ -44,6 +53,9 @@ impl<'a> Segments<'a> {
             inv: DVec3::ZERO,
             pos: glam::BVec3::FALSE,
             c: IVec3::ZERO,
+            cmin: rg.bmin * 4,
+            cmax: rg.bmax * 4 + 3,
+            fine: None,
             t: 0.0,
             t_end: 0.0,
             steps: 0,
@@ -65,7 +77,7 @@ impl<'a> Segments<'a> {
         s.t = ta;
         s.t_end = tb;
         let p = s.o + s.d * ta;
-        s.c = crate::math::floor_ivec3(p).clamp(rg.bmin * 4, rg.bmax * 4 + 3);
+        s.c = crate::math::floor_ivec3(p).clamp(s.cmin, s.cmax);
         s.inv = DVec3::select(s.d.cmpne(DVec3::ZERO), s.d.recip(), DVec3::ZERO);
         s.pos = s.d.cmpgt(DVec3::ZERO);
         s
@@ -91,7 +103,17 @@ impl<'a> Segments<'a> {
                 return Some(seg);
             }
             self.steps += 1;
-            let ((min, max), sh) = self.rg.lookup(self.c);
+            let b = self.c >> 2i32;
+            let ((min, max), sh) = match self.fine {
+                Some((fb_b, fb)) if fb_b == b => fb.lookup(self.c),
+                _ => match self.rg.coarse(b) {
+                    Coarse::Range(r, sh) => (r, sh),
+                    Coarse::Fine(fb) => {
+                        self.fine = Some((b, fb));
+                        fb.lookup(self.c)
+                    }
+                },
+            };
             let lo = (self.c >> sh) << sh;
             let hi = lo + (1 << sh);
             // Exit time per axis through the face the ray moves towards (∞ on a still axis).
@@ -106,12 +128,14 @@ impl<'a> Segments<'a> {
                 for a in 0..3 {
                     if ta[a] <= t_exit {
                         c[a] = if self.pos.test(a) { hi[a] } else { lo[a] - 1 };
-                    } else {
+                    } else if sh > 0 {
+                        // Inside a box of several cells the other axes are re-derived from
+                        // the exit point; a single cell keeps them.
                         let f = crate::math::floor_i32(self.o[a] + self.d[a] * t_exit);
                         c[a] = f.clamp(lo[a], hi[a] - 1);
                     }
                 }
-                if c.cmplt(self.rg.bmin * 4).any() || c.cmpgt(self.rg.bmax * 4 + 3).any() {
+                if c.cmplt(self.cmin).any() || c.cmpgt(self.cmax).any() {
                     // Left the hierarchy: only rounding separates us from `t_end`.
                     self.t = self.t_end;
                     return Some(Segment {

@@ -135,6 +135,20 @@ impl FineBrick {
         self.decode(self.cell[i])
     }
 
+    /// The range used for the 2³-voxel cell `c` of this brick (coordinates in units of 2
+    /// voxels, global) and the log₂ of its box's edge in those units: 1 for a sub-block walked
+    /// whole, 0 for a cell.
+    #[inline(always)]
+    pub(crate) fn lookup(&self, c: IVec3) -> ((f32, f32), i32) {
+        let s = c >> 1i32 & 1;
+        let si = ((s.x << 2) | (s.y << 1) | s.z) as usize;
+        if self.descend & (1 << si) == 0 {
+            return (self.sub(si), 1);
+        }
+        let l = c & 3;
+        (self.cell(((l.x << 4) | (l.y << 2) | l.z) as usize), 0)
+    }
+
     /// Scale the base range (tests that need a wrong majorant).
     pub(crate) fn scale(&mut self, f: f32) {
         self.base = (self.base.0 * f, self.base.1 * f);

@@ -139,6 +139,15 @@ fn usable(min: f32, max: f32, h: f32, p: &RangeParams) -> bool {
         || (p.opacity > 0.0 && fine::is_thin((min, max), h, p.opacity, p.slack))
 }
 
+/// What [`RangeGrid::coarse`] finds for a brick.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Coarse<'a> {
+    /// A range and the log₂ of its box's edge in 2-voxel units (see [`RangeGrid::coarse`]).
+    Range((f32, f32), i32),
+    /// The brick is refined.
+    Fine(&'a fine::FineBrick),
+}
+
 /// What [`RangeGrid::loose_bricks`] found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LooseBricks {
@@ -361,34 +370,28 @@ impl RangeGrid {
         out
     }
 
-    /// The range used for the 2³-voxel cell `c` (coordinates in units of 2 voxels) and the
-    /// log₂ of the edge, in those units, of the box it holds for: 6 node (128 voxels), 4 block,
-    /// 2 brick, 1 sub-block (4 voxels), 0 cell (2 voxels).
+    /// What the walk uses for brick `b` (brick coordinates): a node, block or brick range with
+    /// the log₂ of its box's edge in 2-voxel units (6 node of 128 voxels, 4 block, 2 brick), or
+    /// the brick's sub-brick ranges ([`fine::FineBrick::lookup`]: 1 sub-block, 0 cell), which the
+    /// walk keeps while it stays in that brick.
     #[inline(always)]
-    pub(crate) fn lookup(&self, c: IVec3) -> ((f32, f32), i32) {
-        let b = c >> 2i32;
+    pub(crate) fn coarse(&self, b: IVec3) -> Coarse<'_> {
         let r = (b >> 4i32) - self.nmin;
         let d = self.ndims;
         let node = self.l2[((r.x * d.y + r.y) * d.z + r.z) as usize];
         if node.child == NONE {
-            return ((node.min, node.max), 6);
+            return Coarse::Range((node.min, node.max), 6);
         }
         let mid = self.l1[node.child as usize][local(b >> 2i32)];
         if mid.child == NONE {
-            return ((mid.min, mid.max), 4);
+            return Coarse::Range((mid.min, mid.max), 4);
         }
         let k = local(b);
         let f = self.l0_fine[mid.child as usize][k];
         if f == NONE {
-            return (self.l0[mid.child as usize][k], 2);
+            return Coarse::Range(self.l0[mid.child as usize][k], 2);
         }
-        let fb = &self.fine[f as usize];
-        let s = c >> 1i32 & 1;
-        let si = ((s.x << 2) | (s.y << 1) | s.z) as usize;
-        if fb.descend & (1 << si) == 0 {
-            return (fb.sub(si), 1);
-        }
-        (fb.cell(local(c)), 0)
+        Coarse::Fine(&self.fine[f as usize])
     }
 
     /// Segments of the index-space ray `o + t·d`, `t ∈ [t0, t1]`, clipped to the grid's support

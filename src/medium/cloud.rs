@@ -64,18 +64,45 @@ pub const NOISE_BOUND: f64 = 1.5;
 /// Σ of the five octave weights ½ … 1/32.
 const OCTAVE_WEIGHT_SUM: f64 = 1.0 - 1.0 / 32.0;
 
-#[inline(always)]
-fn perm(i: usize) -> usize {
-    PERM[i & 255] as usize
-}
+/// [`PERM`] repeated three times, so a sum of two table entries and a lattice coordinate
+/// (each at most 256) indexes it without a mask: `P[i] = PERM[i mod 256]`.
+const P: [u8; 768] = {
+    let mut t = [0u8; 768];
+    let mut i = 0;
+    while i < 768 {
+        t[i] = PERM[i % 256];
+        i += 1;
+    }
+    t
+};
 
-/// The gradient term of lattice corner `(x, y, z)` (each in 0..=256) for offset `(dx, dy, dz)`.
+/// Per gradient hash `h` (0..16), the gradient `(gx, gy, gz)` with entries in {−1, 0, 1}: Perlin's
+/// 12 edge directions, four of them twice. The term `gx·dx + gy·dy + gz·dz` equals his
+/// branching `±u ± v` exactly (adding a zero product changes at most the sign of a zero).
+const GRAD: [[f64; 3]; 16] = [
+    [1.0, 1.0, 0.0],
+    [-1.0, 1.0, 0.0],
+    [1.0, -1.0, 0.0],
+    [-1.0, -1.0, 0.0],
+    [1.0, 0.0, 1.0],
+    [-1.0, 0.0, 1.0],
+    [1.0, 0.0, -1.0],
+    [-1.0, 0.0, -1.0],
+    [0.0, 1.0, 1.0],
+    [0.0, -1.0, 1.0],
+    [0.0, 1.0, -1.0],
+    [0.0, -1.0, -1.0],
+    [1.0, 1.0, 0.0],
+    [-1.0, 1.0, 0.0],
+    [0.0, 1.0, -1.0],
+    [0.0, -1.0, -1.0],
+];
+
+/// The gradient term of a corner with hash `h` (0..16) for offset `d`.
 #[inline(always)]
-fn grad(x: usize, y: usize, z: usize, dx: f64, dy: f64, dz: f64) -> f64 {
-    let h = perm(perm(perm(x) + y) + z) & 15;
-    let u = if h < 8 || h == 12 || h == 13 { dx } else { dy };
-    let v = if h < 4 || h == 12 || h == 13 { dy } else { dz };
-    (if h & 1 != 0 { -u } else { u }) + (if h & 2 != 0 { -v } else { v })
+fn grad(h: u8, d: [f64; 3]) -> f64 {
+    let g = GRAD[h as usize];
+    g[0] * d[0] + g[1] * d[1] + g[2] * d[2]
 }
 
 /// Quintic fade 6t⁵ − 15t⁴ + 10t³.
@@ -89,22 +116,38 @@ fn lerp(t: f64, a: f64, b: f64) -> f64 {
     a + t * (b - a)
 }
 
-/// Perlin's gradient noise at `p` (period 256 on each axis).
-pub fn noise(p: Vec3) -> f64 {
-    let f = p.floor();
-    let d = p - f;
-    // Saturating casts: non-finite or huge inputs still index the table safely.
-    let cell = |v: f64| (v as i64 & 255) as usize;
-    let (ix, iy, iz) = (cell(f.x), cell(f.y), cell(f.z));
-    let (dx, dy, dz) = (d.x, d.y, d.z);
-    let w000 = grad(ix, iy, iz, dx, dy, dz);
-    let w100 = grad(ix + 1, iy, iz, dx - 1.0, dy, dz);
-    let w010 = grad(ix, iy + 1, iz, dx, dy - 1.0, dz);
-    let w110 = grad(ix + 1, iy + 1, iz, dx - 1.0, dy - 1.0, dz);
-    let w001 = grad(ix, iy, iz + 1, dx, dy, dz - 1.0);
-    let w101 = grad(ix + 1, iy, iz + 1, dx - 1.0, dy, dz - 1.0);
-    let w011 = grad(ix, iy + 1, iz + 1, dx, dy - 1.0, dz - 1.0);
-    let w111 = grad(ix + 1, iy + 1, iz + 1, dx - 1.0, dy - 1.0, dz - 1.0);
+/// The gradient hashes (`& 15`) of the eight corners of lattice cell `(x, y, z)` (each in
+/// 0..=255), corner `(i, j, k)` at index `(i<<2)|(j<<1)|k`.
+#[inline(always)]
+fn corner_hashes(x: usize, y: usize, z: usize) -> [u8; 8] {
+    let (a, b) = (P[x] as usize + y, P[x + 1] as usize + y);
+    let (aa, ab) = (P[a] as usize + z, P[a + 1] as usize + z);
+    let (ba, bb) = (P[b] as usize + z, P[b + 1] as usize + z);
+    [
+        P[aa] & 15,
+        P[aa + 1] & 15,
+        P[ab] & 15,
+        P[ab + 1] & 15,
+        P[ba] & 15,
+        P[ba + 1] & 15,
+        P[bb] & 15,
+        P[bb + 1] & 15,
+    ]
+}
+
+/// The noise inside a cell with corner hashes `h`, at offset `d ∈ [0, 1)³` from its low corner.
+#[inline(always)]
+fn blend(h: &[u8; 8], d: [f64; 3]) -> f64 {
+    let [dx, dy, dz] = d;
+    let (ex, ey, ez) = (dx - 1.0, dy - 1.0, dz - 1.0);
+    let w000 = grad(h[0], [dx, dy, dz]);
+    let w100 = grad(h[4], [ex, dy, dz]);
+    let w010 = grad(h[2], [dx, ey, dz]);
+    let w110 = grad(h[6], [ex, ey, dz]);
+    let w001 = grad(h[1], [dx, dy, ez]);
+    let w101 = grad(h[5], [ex, dy, ez]);
+    let w011 = grad(h[3], [dx, ey, ez]);
+    let w111 = grad(h[7], [ex, ey, ez]);
     let (wx, wy, wz) = (fade(dx), fade(dy), fade(dz));
     let y0 = lerp(wy, lerp(wx, w000, w100), lerp(wx, w010, w110));
     let y1 = lerp(wy, lerp(wx, w001, w101), lerp(wx, w011, w111));
@@ -116,15 +159,56 @@ pub fn noise(p: Vec3) -> f64 {
     }
 }
 
-/// Forward-difference gradient of [`noise`] with step 0.01 (pbrt's `DNoise`).
+/// Below this magnitude a coordinate's floor is an exact integer cast; above it (or for a
+/// non-finite input) the lattice is taken from `f64::floor`.
+const FAST_FLOOR: f64 = 1e15;
+
+/// The lattice cell (coordinates mod 256) and the offset in it of one coordinate.
+#[inline(always)]
+fn split(v: f64) -> (usize, f64) {
+    if v.abs() < FAST_FLOOR {
+        let i = v as i64;
+        let i = i - (v < i as f64) as i64;
+        ((i & 255) as usize, v - i as f64)
+    } else {
+        let f = v.floor();
+        // Saturating cast: non-finite or huge inputs still index the table safely.
+        ((f as i64 & 255) as usize, v - f)
+    }
+}
+
+/// Perlin's gradient noise at `p` (period 256 on each axis).
+pub fn noise(p: Vec3) -> f64 {
+    let (ix, dx) = split(p.x);
+    let (iy, dy) = split(p.y);
+    let (iz, dz) = split(p.z);
+    blend(&corner_hashes(ix, iy, iz), [dx, dy, dz])
+}
+
+/// Forward-difference gradient of [`noise`] with step 0.01 (pbrt's `DNoise`). The four
+/// evaluations share the cell's corner hashes when they fall in one cell (almost always).
 pub fn dnoise(p: Vec3) -> Vec3 {
     const DELTA: f64 = 0.01;
-    let n = noise(p);
-    Vec3::new(
-        noise(p + Vec3::new(DELTA, 0.0, 0.0)) - n,
-        noise(p + Vec3::new(0.0, DELTA, 0.0)) - n,
-        noise(p + Vec3::new(0.0, 0.0, DELTA)) - n,
-    ) / DELTA
+    let (ix, dx) = split(p.x);
+    let (iy, dy) = split(p.y);
+    let (iz, dz) = split(p.z);
+    let h = corner_hashes(ix, iy, iz);
+    let n = blend(&h, [dx, dy, dz]);
+    // The neighbour along one axis: in the same cell, or anywhere else.
+    let along = |a: usize| {
+        let mut q = p;
+        q[a] += DELTA;
+        let (i, d) = split(q[a]);
+        let same = [ix, iy, iz][a] == i && d >= [dx, dy, dz][a];
+        if same {
+            let mut o = [dx, dy, dz];
+            o[a] = d;
+            blend(&h, o)
+        } else {
+            noise(q)
+        }
+    };
+    Vec3::new(along(0) - n, along(1) - n, along(2) - n) / DELTA
 }
 
 /// The cloud medium (see the module docs).
@@ -319,5 +403,92 @@ impl CloudMedium {
             sigma_maj: st * hi,
             sigma_min: st * lo,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The noise as first written (branching gradient terms, `f64::floor`, one hash chain per
+    /// corner): the fast version must agree with it bit for bit.
+    fn noise_reference(p: Vec3) -> f64 {
+        let perm = |i: usize| PERM[i & 255] as usize;
+        let grad = |x: usize, y: usize, z: usize, dx: f64, dy: f64, dz: f64| {
+            let h = perm(perm(perm(x) + y) + z) & 15;
+            let u = if h < 8 || h == 12 || h == 13 { dx } else { dy };
+            let v = if h < 4 || h == 12 || h == 13 { dy } else { dz };
+            (if h & 1 != 0 { -u } else { u }) + (if h & 2 != 0 { -v } else { v })
+        };
+        let f = p.floor();
+        let d = p - f;
+        let cell = |v: f64| (v as i64 & 255) as usize;
+        let (ix, iy, iz) = (cell(f.x), cell(f.y), cell(f.z));
+        let (dx, dy, dz) = (d.x, d.y, d.z);
+        let w000 = grad(ix, iy, iz, dx, dy, dz);
+        let w100 = grad(ix + 1, iy, iz, dx - 1.0, dy, dz);
+        let w010 = grad(ix, iy + 1, iz, dx, dy - 1.0, dz);
+        let w110 = grad(ix + 1, iy + 1, iz, dx - 1.0, dy - 1.0, dz);
+        let w001 = grad(ix, iy, iz + 1, dx, dy, dz - 1.0);
+        let w101 = grad(ix + 1, iy, iz + 1, dx - 1.0, dy, dz - 1.0);
+        let w011 = grad(ix, iy + 1, iz + 1, dx, dy - 1.0, dz - 1.0);
+        let w111 = grad(ix + 1, iy + 1, iz + 1, dx - 1.0, dy - 1.0, dz - 1.0);
+        let (wx, wy, wz) = (fade(dx), fade(dy), fade(dz));
+        let y0 = lerp(wy, lerp(wx, w000, w100), lerp(wx, w010, w110));
+        let y1 = lerp(wy, lerp(wx, w001, w101), lerp(wx, w011, w111));
+        let n = lerp(wz, y0, y1);
+        if n.is_finite() {
+            n
+        } else {
+            0.0
+        }
+    }
+
+    fn dnoise_reference(p: Vec3) -> Vec3 {
+        const DELTA: f64 = 0.01;
+        let n = noise_reference(p);
+        Vec3::new(
+            noise_reference(p + Vec3::new(DELTA, 0.0, 0.0)) - n,
+            noise_reference(p + Vec3::new(0.0, DELTA, 0.0)) - n,
+            noise_reference(p + Vec3::new(0.0, 0.0, DELTA)) - n,
+        ) / DELTA
+    }
+
+    #[test]
+    fn fast_noise_and_gradient_equal_the_reference_bit_for_bit() {
+        let mut s = crate::sampler::Sampler::from_seed(77);
+        let mut points: Vec<Vec3> = (0..200_000)
+            .map(|i| {
+                let scale = [1.0, 10.0, 300.0, 1e6, 1e14][i % 5];
+                let u = Vec3::new(s.next_f64(), s.next_f64(), s.next_f64());
+                (u * 2.0 - 1.0) * scale
+            })
+            .collect();
+        // Lattice points, cells' far edges (where p + 0.01 crosses into the next cell), huge
+        // and non-finite coordinates.
+        for v in [
+            0.0, -0.0, 1.0, -1.0, 0.995, 0.99, -0.005, 255.999, 1e15, -1e15, 3e16, 1e300,
+        ] {
+            points.push(Vec3::splat(v));
+            points.push(Vec3::new(v, 0.5, -0.25));
+        }
+        points.push(Vec3::new(f64::NAN, 0.5, 0.5));
+        points.push(Vec3::new(f64::INFINITY, 0.5, 0.5));
+        points.push(Vec3::new(0.5, f64::NEG_INFINITY, 0.5));
+        for p in points {
+            let (a, b) = (noise(p), noise_reference(p));
+            assert!(
+                a.to_bits() == b.to_bits() || a == b,
+                "noise {p}: {a} vs {b}"
+            );
+            let (g, r) = (dnoise(p), dnoise_reference(p));
+            for k in 0..3 {
+                let same = g[k].to_bits() == r[k].to_bits() || g[k] == r[k];
+                assert!(
+                    same || (g[k].is_nan() && r[k].is_nan()),
+                    "dnoise {p}: {g} vs {r}"
+                );
+            }
+        }
     }
 }
