@@ -1,5 +1,6 @@
-//! `brume farm plan SCENE --frames 1-240 --split 4 [--spp N] --format slurm|json|shell`: the
-//! tasks that render a frame range in parts on a farm and merge each frame
+//! `brume farm plan SCENE --frames 1-240 --split 4 [--tiles CxR] [--spp N] --format
+//! slurm|json|shell`: the tasks that render a frame range in parts (sample ranges, tiles, or
+//! both) on a farm and merge each frame
 //! ([`brume::farm::plan`]).
 
 use anyhow::{Context, Result};
@@ -33,6 +34,10 @@ pub struct PlanArgs {
     /// Parts per frame (each renders a share of the samples).
     #[arg(long, default_value_t = 1)]
     pub split: u32,
+    /// Cut each frame into `C×R` tiles (columns × rows, e.g. `4x2`), each rendered with
+    /// `--crop` (and split into --split sample ranges); a frame's merge places the tiles.
+    #[arg(long, value_name = "CxR", value_parser = parse_tiles)]
+    pub tiles: Option<[u32; 2]>,
     /// Samples per pixel (default: the scene's).
     #[arg(long)]
     pub spp: Option<u32>,
@@ -88,6 +93,18 @@ pub fn run(cmd: FarmCommand) -> Result<()> {
     }
 }
 
+/// `--tiles CxR`: columns × rows, each ≥ 1.
+fn parse_tiles(s: &str) -> std::result::Result<[u32; 2], String> {
+    let err = || format!("`{s}`: expected columns x rows, e.g. 4x2 (each ≥ 1)");
+    let (c, r) = s.split_once(['x', 'X', '×']).ok_or_else(err)?;
+    let c: u32 = c.trim().parse().map_err(|_| err())?;
+    let r: u32 = r.trim().parse().map_err(|_| err())?;
+    if c == 0 || r == 0 {
+        return Err(err());
+    }
+    Ok([c, r])
+}
+
 fn absolute(p: &Path) -> Result<PathBuf> {
     Ok(if p.is_absolute() {
         p.to_path_buf()
@@ -137,6 +154,8 @@ fn plan_cmd(args: PlanArgs) -> Result<()> {
         name: scene.name.clone(),
         frames: args.frames.as_deref().map(frames_of).transpose()?,
         split: args.split,
+        tiles: args.tiles.unwrap_or([1, 1]),
+        resolution: [scene.width, scene.height],
         spp: args.spp.unwrap_or(scene.spp),
         // The seed is pinned in every command, so a plan says exactly what it renders.
         seed: Some(args.seed.unwrap_or(scene.seed)),

@@ -1,12 +1,14 @@
-//! `brume merge PARTS... -o FRAME.exr [--preview FRAME.png]`: add part files of one frame into
-//! its image, bit-identical to a single render of all their samples.
+//! `brume merge PARTS... -o FRAME.exr [--preview FRAME.png]`: add part files of one frame
+//! (sample ranges, tiles, or both) into its image, bit-identical to a single render of all their
+//! samples; tiles that leave part of the frame uncovered give the EXR data window they cover.
 
 use anyhow::{Context, Result};
+use brume::farm::merge;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct MergeArgs {
-    /// Part files (`brume render --samples A..B --part`), in any order.
+    /// Part files (`brume render --samples A..B [--crop TILE] --part`), in any order.
     #[arg(required = true)]
     pub parts: Vec<PathBuf>,
     /// The merged EXR.
@@ -29,7 +31,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
         );
     }
     let start = std::time::Instant::now();
-    let m = brume::farm::merge::merge_parts(&args.parts).context("merging parts")?;
+    let m = merge::merge_parts(&args.parts).context("merging parts")?;
     let scene_file = m.header.scene_file.clone();
     let mut img = super::render::exr_image(
         &m.film,
@@ -44,36 +46,91 @@ pub fn run(args: MergeArgs) -> Result<()> {
         img.attributes
             .push(("brume/frame".into(), brume::film::ExrMeta::Int(f as i32)));
     }
-    brume::film::write_exr(&img, &args.output)
+    // Tiles that leave part of the frame uncovered: the data window of what they cover.
+    let full = m.window == [0, 0, m.frame_size[0], m.frame_size[1]];
+    let window = (!full).then_some(brume::film::ExrWindow {
+        origin: (m.window[0] as i32, m.window[1] as i32),
+        display: (m.frame_size[0] as usize, m.frame_size[1] as usize),
+    });
+    brume::film::write_exr_window(&img, window, &args.output)
         .with_context(|| format!("writing {}", args.output.display()))?;
     if let Some(p) = &args.preview {
         let tone = m.header.tone.unwrap_or_default();
         brume::film::write_png(&m.film, &tone, p)
             .with_context(|| format!("writing {}", p.display()))?;
     }
-    if !m.gaps.is_empty() {
-        let gaps: Vec<String> = m.gaps.iter().map(|(a, b)| format!("{a}..{b}")).collect();
+    let strata = m.header.strata_spp;
+    let list = |g: &[(u32, u32)]| {
+        g.iter()
+            .map(|(a, b)| format!("{a}..{b}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if m.uniform_ranges().is_some() {
+        if let Some(r) = m.regions.first().filter(|r| !r.gaps.is_empty()) {
+            eprintln!(
+                "warning: the parts leave samples {} of {strata} unrendered: {} holds {} spp, \
+                 not {strata}",
+                list(&r.gaps),
+                args.output.display(),
+                r.spp,
+            );
+        }
+    } else {
+        for r in m.regions.iter().filter(|r| !r.gaps.is_empty()) {
+            eprintln!(
+                "warning: the parts leave samples {} of {strata} unrendered in pixels {} \
+                 (x0,y0..x1,y1): {} holds {} spp there, not {strata}",
+                list(&r.gaps),
+                merge::show(&r.window),
+                args.output.display(),
+                r.spp,
+            );
+        }
+    }
+    if !m.uncovered.is_empty() {
+        let shown: Vec<String> = m.uncovered.iter().take(8).map(merge::show).collect();
+        let missing: u64 = m
+            .uncovered
+            .iter()
+            .map(|w| (w[2] - w[0]) as u64 * (w[3] - w[1]) as u64)
+            .sum();
         eprintln!(
-            "warning: the parts leave samples {} of {} unrendered: {} holds {} spp, not {}",
-            gaps.join(", "),
-            m.header.strata_spp,
+            "warning: the tiles leave {missing} of the {}×{} frame's pixels uncovered ({}{}): \
+             {} holds the data window {} of the frame{}",
+            m.frame_size[0],
+            m.frame_size[1],
+            shown.join("; "),
+            if m.uncovered.len() > 8 { "; …" } else { "" },
             args.output.display(),
-            m.spp,
-            m.header.strata_spp
+            merge::show(&m.window),
+            if m.uncovered.iter().any(|c| inside(&m.window, c)) {
+                " (uncovered pixels inside it are transparent black, with no samples)"
+            } else {
+                ""
+            }
         );
     }
-    if m.film.saturated() > 0 {
+    if m.saturated > 0 {
         eprintln!(
             "warning: {} sums saturated the film's range (radiance beyond ~7e19)",
-            m.film.saturated()
+            m.saturated
         );
     }
     if !args.quiet {
         println!(
-            "merged {} parts: {}×{}, {} spp{} in {:.2} s → {}",
+            "merged {} parts: {}×{}{}, {} spp{} in {:.2} s → {}",
             args.parts.len(),
             m.film.width,
             m.film.height,
+            if full {
+                String::new()
+            } else {
+                format!(
+                    " at {},{} of {}×{}",
+                    m.window[0], m.window[1], m.frame_size[0], m.frame_size[1]
+                )
+            },
             m.spp,
             m.header
                 .frame
@@ -84,6 +141,11 @@ pub fn run(args: MergeArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Whether `inner` lies inside `outer`.
+fn inside(outer: &merge::Window, inner: &merge::Window) -> bool {
+    outer[0] <= inner[0] && outer[1] <= inner[1] && inner[2] <= outer[2] && inner[3] <= outer[3]
 }
 
 /// Whether `a` and `b` name the same existing file (or the same path).

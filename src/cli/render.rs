@@ -107,7 +107,8 @@ pub struct RenderArgs {
     pub resolution: Option<String>,
     /// Render only the window `x0,y0,x1,y1`: pixels (x1, y1 exclusive), or fractions of the
     /// image when every number is ≤ 1. The EXR's data window places it in the full frame; its
-    /// pixels equal the full render's bit for bit (uniform sampling).
+    /// pixels equal the full render's bit for bit (uniform sampling). With --part: a tile of
+    /// the frame, which `brume merge` places by its window.
     #[arg(long, value_name = "x0,y0,x1,y1")]
     pub crop: Option<String>,
 }
@@ -566,7 +567,6 @@ fn run_scene(
             (args.target_error.is_some(), "--target-error"),
             (args.output.is_some(), "-o"),
             (args.preview.is_some(), "--preview"),
-            (args.crop.is_some(), "--crop"),
             (args.skip_existing, "--skip-existing"),
         ] {
             anyhow::ensure!(
@@ -753,7 +753,9 @@ fn write_part(
         brume_version: env!("CARGO_PKG_VERSION").into(),
         width: scene.width,
         height: scene.height,
-        window: [0, 0, scene.width, scene.height],
+        // A crop's part is a tile of the frame: `brume merge` places it by its window.
+        window: brume::render::crop_window(opts.crop, scene.width, scene.height)?,
+        frame_size: Some([scene.width, scene.height]),
         seed: opts.seed,
         strata_spp: opts.spp,
         samples: [a, end],
@@ -789,10 +791,13 @@ fn write_part(
     }
     if !args.quiet {
         println!(
-            "{}: {}×{}, samples {a}..{end} of {}, {:.2} s → {}",
+            "{}: {}×{}{}, samples {a}..{end} of {}, {:.2} s → {}",
             scene.name,
             scene.width,
             scene.height,
+            opts.crop
+                .map(|c| format!(" (crop {},{},{},{})", c[0], c[1], c[2], c[3]))
+                .unwrap_or_default(),
             opts.spp,
             out.seconds,
             part.display()

@@ -50,6 +50,10 @@ pub struct FilmHeader {
     /// The pixels this film holds, `[x0, y0, x1, y1)` in frame pixels (the full frame unless
     /// cropped).
     pub window: [u32; 4],
+    /// The full frame's resolution, which `window` lies in (`None` in files of earlier builds:
+    /// then the window is taken to be the frame).
+    #[serde(default)]
+    pub frame_size: Option<[u32; 2]>,
     pub seed: u64,
     /// The sample count the sub-pixel strata are laid out for (the render's `--spp`).
     pub strata_spp: u32,
@@ -85,6 +89,11 @@ pub struct FilmHeader {
 }
 
 impl FilmHeader {
+    /// The full frame's resolution ([`FilmHeader::frame_size`], else the window's extent).
+    pub fn frame(&self) -> [u32; 2] {
+        self.frame_size.unwrap_or([self.window[2], self.window[3]])
+    }
+
     /// An error unless this file was written by this brume version.
     pub fn check_version(&self, path: &Path) -> Result<()> {
         let mine = env!("CARGO_PKG_VERSION");
@@ -179,100 +188,255 @@ pub fn reseal(bytes: &mut [u8]) {
     }
 }
 
-/// Read and check a file written by [`write_film_file`].
-pub fn read_film_file(path: &Path) -> Result<(FilmHeader, Film, Option<Vec<u64>>)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+/// Receives a film file's sums as [`stream_film_file`] reads them, one pixel at a time (what
+/// lets `brume merge` add a part into its output without holding the part).
+///
+/// When the stream ends in an error, what the sink received is not to be used: the file's
+/// seal is checked after its payload has been read.
+pub trait FilmSink {
+    /// The header, once read (before any sums); an error stops the stream.
+    fn begin(&mut self, header: &FilmHeader) -> Result<()>;
+    /// Pixel `i`'s sums (row-major; [`ExactPixel::total`] not filled in).
+    fn pixel(&mut self, i: usize, p: &ExactPixel);
+    /// Pixel `i`'s AOV sums (files with AOVs, after every pixel).
+    fn aov(&mut self, i: usize, a: &AovSum);
+    /// Pixel `i`'s medium lookups (adaptive checkpoints, after the AOVs).
+    fn lookups(&mut self, _i: usize, _v: u64) {}
+}
+
+/// The header of a film file, without reading its sums (cheap: a merge checks every part's
+/// identity before it reads any payload). The seal is not checked here; [`stream_film_file`]
+/// checks it.
+pub fn read_film_header(path: &Path) -> Result<FilmHeader> {
+    let io = |e: std::io::Error| Error::io(path, e);
     let bad = |m: String| Error::format(path, m);
-    if bytes.len() < 40 || &bytes[..8] != MAGIC {
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let size = f.metadata().map_err(io)?.len();
+    let mut head = [0u8; 16];
+    if size < 40 || f.read_exact(&mut head).is_err() || &head[..8] != MAGIC {
         return Err(bad(
             "not a brume checkpoint or part file (bad magic or too short)".into(),
         ));
     }
-    let body = bytes.len() - 16;
-    let seal = u128::from_le_bytes(bytes[body..].try_into().unwrap_or([0; 16]));
-    if crate::hash::hash_bytes(&bytes[..body]) != seal {
+    let format = u32::from_le_bytes([head[8], head[9], head[10], head[11]]);
+    let hlen = u32::from_le_bytes([head[12], head[13], head[14], head[15]]) as u64;
+    if format != FORMAT || 16 + hlen + 8 > size - 16 {
+        // A damaged file or another format: the full read says which.
+        return stream_film_file(path, &mut HeaderOnly);
+    }
+    let mut json = vec![0u8; hlen as usize];
+    f.read_exact(&mut json).map_err(io)?;
+    match serde_json::from_slice(&json) {
+        Ok(h) => Ok(h),
+        Err(_) => stream_film_file(path, &mut HeaderOnly),
+    }
+}
+
+/// A sink that stops after the header (to find out why a header does not parse).
+struct HeaderOnly;
+
+impl FilmSink for HeaderOnly {
+    fn begin(&mut self, _: &FilmHeader) -> Result<()> {
+        Err(Error::Invalid("header only".into()))
+    }
+    fn pixel(&mut self, _: usize, _: &ExactPixel) {}
+    fn aov(&mut self, _: usize, _: &AovSum) {}
+}
+
+/// A reader that hashes every byte it hands out.
+struct Hashing<R> {
+    inner: R,
+    hash: crate::hash::Hasher,
+}
+
+impl<R: Read> Read for Hashing<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.hash.update(&buf[..n]);
+        Ok(n)
+    }
+}
+
+/// Read and check a file written by [`write_film_file`], handing its sums to `sink` as they are
+/// decoded (memory: a read buffer, whatever the film's size).
+///
+/// Checks, in order: the magic; then the seal (any flipped bit or a truncation is reported as
+/// corruption, whatever else it broke); the format version; that the payload is exactly the size
+/// the header implies; that every sum lies in the fixed-point range; that the sample counts
+/// agree with the header; that AOV event counts do not exceed the sample counts.
+pub fn stream_film_file(path: &Path, sink: &mut impl FilmSink) -> Result<FilmHeader> {
+    let io = |e: std::io::Error| Error::io(path, e);
+    let bad = |m: String| Error::format(path, m);
+    let file = std::fs::File::open(path).map_err(io)?;
+    let size = file.metadata().map_err(io)?.len();
+    let mut inner = std::io::BufReader::with_capacity(1 << 20, file).take(size.saturating_sub(16));
+    let mut magic = [0u8; 8];
+    if size < 40 || inner.read_exact(&mut magic).is_err() || &magic != MAGIC {
         return Err(bad(
-            "corrupt: its checksum does not match its contents (a damaged or truncated file)"
-                .into(),
+            "not a brume checkpoint or part file (bad magic or too short)".into(),
         ));
     }
-    let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap_or([0; 4]));
-    let format = u32_at(8);
+    let mut hash = crate::hash::Hasher::default();
+    hash.update(&magic);
+    let mut r = Hashing { inner, hash };
+    let result = stream_body(path, &mut r, size - 16, sink);
+    // The seal over every byte before it: read what the body left, then compare.
+    let drained = std::io::copy(&mut r, &mut std::io::sink());
+    let mut seal = [0u8; 16];
+    let sealed = drained.is_ok()
+        && r.inner.get_mut().read_exact(&mut seal).is_ok()
+        && r.hash.finish() == u128::from_le_bytes(seal);
+    if !sealed {
+        return Err(drained.err().map(io).unwrap_or_else(|| {
+            bad(
+                "corrupt: its checksum does not match its contents (a damaged or truncated file)"
+                    .into(),
+            )
+        }));
+    }
+    result
+}
+
+/// [`stream_film_file`] after the magic: header, payload, and the checks behind the seal.
+fn stream_body<R: Read>(
+    path: &Path,
+    r: &mut R,
+    body: u64,
+    sink: &mut impl FilmSink,
+) -> Result<FilmHeader> {
+    let io = |e: std::io::Error| Error::io(path, e);
+    let bad = |m: String| Error::format(path, m);
+    let mut head = [0u8; 8];
+    r.read_exact(&mut head).map_err(io)?;
+    let format = u32::from_le_bytes([head[0], head[1], head[2], head[3]]);
     if format != FORMAT {
         return Err(bad(format!(
             "format version {format}, this brume reads version {FORMAT}"
         )));
     }
-    let hlen = u32_at(12) as usize;
-    let hend = 16usize.saturating_add(hlen);
+    let hlen = u32::from_le_bytes([head[4], head[5], head[6], head[7]]) as u64;
+    let hend = 16 + hlen;
     if hend + 8 > body {
         return Err(bad("header length beyond the file".into()));
     }
+    let mut json = vec![0u8; hlen as usize];
+    r.read_exact(&mut json).map_err(io)?;
     let h: FilmHeader =
-        serde_json::from_slice(&bytes[16..hend]).map_err(|e| bad(format!("bad header: {e}")))?;
-    let plen = u64::from_le_bytes(bytes[hend..hend + 8].try_into().unwrap_or([0; 8]));
-    if hend as u64 + 8 + plen != body as u64 {
+        serde_json::from_slice(&json).map_err(|e| bad(format!("bad header: {e}")))?;
+    let mut plen = [0u8; 8];
+    r.read_exact(&mut plen).map_err(io)?;
+    let plen = u64::from_le_bytes(plen);
+    if hend.checked_add(8).and_then(|x| x.checked_add(plen)) != Some(body) {
         return Err(bad("payload length does not match the file size".into()));
     }
+    sink.begin(&h)?;
     let n = h.width as usize * h.height as usize;
     let expected = n as u64
         * (PIXEL_BYTES as u64
             + if h.aovs { AOV_BYTES as u64 } else { 0 }
             + if h.adaptive { 8 } else { 0 });
-    let mut raw = Vec::new();
-    flate2::read::ZlibDecoder::new(&bytes[hend + 8..body])
-        .take(expected + 1)
-        .read_to_end(&mut raw)
-        .map_err(|e| bad(format!("corrupt payload: {e}")))?;
-    if raw.len() as u64 != expected {
-        return Err(bad(format!(
-            "payload holds {} bytes, a {}×{} film needs {expected}",
-            raw.len(),
-            h.width,
-            h.height
-        )));
-    }
-    let mut o = 0usize;
+    let mut z = flate2::read::ZlibDecoder::new((&mut *r).take(plen));
+    let short = |e: std::io::Error| {
+        if e.kind() == std::io::ErrorKind::UnexpectedEof {
+            bad(format!(
+                "the payload holds fewer than the {expected} bytes a {}×{} film needs",
+                h.width, h.height
+            ))
+        } else {
+            bad(format!("corrupt payload: {e}"))
+        }
+    };
+    const CHUNK: usize = 1024;
+    let mut buf = vec![0u8; PIXEL_BYTES * CHUNK];
     let mut out_of_range = 0u64;
-    let mut i128_at = |o: &mut usize| {
-        let v = i128::from_le_bytes(raw[*o..*o + 16].try_into().unwrap_or([0; 16]));
+    let mut counts_ok = true;
+    let mut total = 0u64;
+    let mut counts: Vec<u32> = Vec::new();
+    let uniform_n = h.samples[1].checked_sub(h.samples[0]);
+    let i128_at = |b: &[u8], o: &mut usize, bad: &mut u64| {
+        let v = i128::from_le_bytes(b[*o..*o + 16].try_into().unwrap_or([0; 16]));
         *o += 16;
-        out_of_range += !exact::in_range(v) as u64;
+        *bad += !exact::in_range(v) as u64;
         v
     };
-    let mut pixels = vec![ExactPixel::default(); n];
-    let mut counts_ok = true;
-    let uniform_n = h.samples[1].checked_sub(h.samples[0]);
-    for p in pixels.iter_mut() {
-        p.n = u32::from_le_bytes(raw[o..o + 4].try_into().unwrap_or([0; 4]));
-        o += 4;
-        p.alpha = i128_at(&mut o);
-        for c in p.rgb2.iter_mut() {
-            *c = i128_at(&mut o);
-        }
-        for c in p.batches.iter_mut().flatten() {
-            *c = i128_at(&mut o);
-        }
-        counts_ok &= h.adaptive || Some(p.n) == uniform_n;
-    }
-    let mut aovs = Vec::new();
-    if h.aovs {
-        aovs = vec![AovSum::default(); n];
-        for a in aovs.iter_mut() {
-            a.events = u32::from_le_bytes(raw[o..o + 4].try_into().unwrap_or([0; 4]));
+    let mut p = ExactPixel::default();
+    let mut i = 0;
+    while i < n {
+        let k = (n - i).min(CHUNK);
+        let b = &mut buf[..k * PIXEL_BYTES];
+        z.read_exact(b).map_err(short)?;
+        let mut o = 0usize;
+        for j in i..i + k {
+            p.n = u32::from_le_bytes(b[o..o + 4].try_into().unwrap_or([0; 4]));
             o += 4;
-            a.depth = i128_at(&mut o);
-            for c in a.albedo.iter_mut().chain(a.transmittance.iter_mut()) {
-                *c = i128_at(&mut o);
+            p.alpha = i128_at(b, &mut o, &mut out_of_range);
+            for c in p.rgb2.iter_mut() {
+                *c = i128_at(b, &mut o, &mut out_of_range);
             }
+            for c in p.batches.iter_mut().flatten() {
+                *c = i128_at(b, &mut o, &mut out_of_range);
+            }
+            counts_ok &= h.adaptive || Some(p.n) == uniform_n;
+            total += p.n as u64;
+            if h.aovs && h.adaptive {
+                counts.push(p.n);
+            }
+            sink.pixel(j, &p);
         }
+        i += k;
+    }
+    let mut events_ok = true;
+    if h.aovs {
+        let mut a = AovSum::default();
+        let mut i = 0;
+        while i < n {
+            let k = (n - i).min(CHUNK);
+            let b = &mut buf[..k * AOV_BYTES];
+            z.read_exact(b).map_err(short)?;
+            let mut o = 0usize;
+            for j in i..i + k {
+                a.events = u32::from_le_bytes(b[o..o + 4].try_into().unwrap_or([0; 4]));
+                o += 4;
+                a.depth = i128_at(b, &mut o, &mut out_of_range);
+                for c in a.albedo.iter_mut().chain(a.transmittance.iter_mut()) {
+                    *c = i128_at(b, &mut o, &mut out_of_range);
+                }
+                // A uniform film's pixels all hold the header's count.
+                let samples = if h.adaptive {
+                    counts[j]
+                } else {
+                    uniform_n.unwrap_or(0)
+                };
+                events_ok &= a.events <= samples;
+                sink.aov(j, &a);
+            }
+            i += k;
+        }
+    }
+    if h.adaptive {
+        let mut i = 0;
+        while i < n {
+            let k = (n - i).min(CHUNK);
+            let b = &mut buf[..k * 8];
+            z.read_exact(b).map_err(short)?;
+            for (j, v) in b.chunks_exact(8).enumerate() {
+                sink.lookups(i + j, u64::from_le_bytes(v.try_into().unwrap_or([0; 8])));
+            }
+            i += k;
+        }
+    }
+    let mut extra = [0u8; 1];
+    if z.read(&mut extra).map_err(short)? != 0 {
+        return Err(bad(format!(
+            "the payload holds more than the {expected} bytes a {}×{} film needs",
+            h.width, h.height
+        )));
     }
     if out_of_range > 0 {
         return Err(bad(format!(
             "{out_of_range} sums lie outside the fixed-point range (corrupt)"
         )));
     }
-    let total: u64 = pixels.iter().map(|p| p.n as u64).sum();
     if !counts_ok || total != h.total_samples {
         return Err(bad(format!(
             "the per-pixel sample counts do not match the header (samples {}..{}, {} in all; \
@@ -280,17 +444,51 @@ pub fn read_film_file(path: &Path) -> Result<(FilmHeader, Film, Option<Vec<u64>>
             h.samples[0], h.samples[1], h.total_samples
         )));
     }
-    if h.aovs && aovs.iter().zip(&pixels).any(|(a, p)| a.events > p.n) {
+    if !events_ok {
         return Err(bad(
             "AOV event counts exceed the sample counts (corrupt)".into()
         ));
     }
-    let lookups = h.adaptive.then(|| {
-        (0..n)
-            .map(|i| u64::from_le_bytes(raw[o + 8 * i..o + 8 * i + 8].try_into().unwrap_or([0; 8])))
-            .collect()
-    });
+    Ok(h)
+}
+
+/// Collects a film file's sums into a [`Film`].
+#[derive(Default)]
+struct Collect {
+    pixels: Vec<ExactPixel>,
+    aovs: Vec<AovSum>,
+    lookups: Vec<u64>,
+}
+
+impl FilmSink for Collect {
+    fn begin(&mut self, h: &FilmHeader) -> Result<()> {
+        let n = h.width as usize * h.height as usize;
+        self.pixels = vec![ExactPixel::default(); n];
+        if h.aovs {
+            self.aovs = vec![AovSum::default(); n];
+        }
+        if h.adaptive {
+            self.lookups = vec![0; n];
+        }
+        Ok(())
+    }
+    fn pixel(&mut self, i: usize, p: &ExactPixel) {
+        self.pixels[i] = *p;
+    }
+    fn aov(&mut self, i: usize, a: &AovSum) {
+        self.aovs[i] = *a;
+    }
+    fn lookups(&mut self, i: usize, v: u64) {
+        self.lookups[i] = v;
+    }
+}
+
+/// Read and check a file written by [`write_film_file`] (the checks of [`stream_film_file`]).
+pub fn read_film_file(path: &Path) -> Result<(FilmHeader, Film, Option<Vec<u64>>)> {
+    let mut c = Collect::default();
+    let h = stream_film_file(path, &mut c)?;
     let first = if h.adaptive { 0 } else { h.samples[0] };
-    let film = Film::from_exact(h.width, h.height, pixels, aovs, first)?;
+    let lookups = h.adaptive.then_some(c.lookups);
+    let film = Film::from_exact(h.width, h.height, c.pixels, c.aovs, first)?;
     Ok((h, film, lookups))
 }

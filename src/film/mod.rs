@@ -152,6 +152,9 @@ pub struct Film {
     /// Set for a merge of parts: every pixel holds exactly the samples of these disjoint,
     /// sorted ranges (and `first_sample` is unused).
     ranges: Option<Vec<(u32, u32)>>,
+    /// Set for a merge of tiles whose pixels hold different sample ranges (a tile's task
+    /// died): the distinct range sets and, per pixel, the index of its set (overrides `ranges`).
+    pixel_ranges: Option<(Vec<Vec<(u32, u32)>>, Vec<u32>)>,
     /// Additions that saturated the fixed-point range ([`exact`]).
     saturated: u64,
 }
@@ -178,6 +181,7 @@ impl Film {
             aovs: Vec::new(),
             first_sample: 0,
             ranges: None,
+            pixel_ranges: None,
             saturated: 0,
         }
     }
@@ -210,6 +214,7 @@ impl Film {
             aovs,
             first_sample,
             ranges: None,
+            pixel_ranges: None,
             saturated: 0,
         })
     }
@@ -306,11 +311,36 @@ impl Film {
         self.ranges = Some(ranges);
     }
 
+    /// Record, per pixel, which of `sets` (disjoint ranges each) it holds: `index[i]` for pixel
+    /// `i` (a merge of tiles that hold different samples).
+    pub fn set_pixel_ranges(
+        &mut self,
+        mut sets: Vec<Vec<(u32, u32)>>,
+        index: Vec<u32>,
+    ) -> crate::Result<()> {
+        if index.len() != self.pixels.len() || index.iter().any(|&k| k as usize >= sets.len()) {
+            return Err(crate::Error::Invalid(format!(
+                "{} range indices into {} sets for a {}×{} film",
+                index.len(),
+                sets.len(),
+                self.width,
+                self.height
+            )));
+        }
+        sets.iter_mut().for_each(|r| r.sort_unstable());
+        self.pixel_ranges = Some((sets, index));
+        Ok(())
+    }
+
     /// How many of pixel `i`'s samples went to batch `b`.
     fn batch_count(&self, i: usize, b: usize) -> u32 {
         // Samples s < x with s mod BATCHES = b.
         let below = |x: u32| (x as usize).saturating_sub(b).div_ceil(BATCHES) as u32;
-        match &self.ranges {
+        let ranges = match &self.pixel_ranges {
+            Some((sets, index)) => Some(&sets[index[i] as usize]),
+            None => self.ranges.as_ref(),
+        };
+        match ranges {
             Some(r) => r.iter().map(|&(a, e)| below(e) - below(a)).sum(),
             None => {
                 let a = self.first_sample;

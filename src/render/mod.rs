@@ -395,6 +395,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput
                     width: film.width,
                     height: film.height,
                     window: [cx0, cy0, cx1, cy1],
+                    frame_size: Some([scene.width, scene.height]),
                     seed: opts.seed,
                     strata_spp: strata,
                     samples: [first_sample, first_sample + done],

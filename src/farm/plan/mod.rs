@@ -1,6 +1,8 @@
 //! Farm plans: the tasks that render a frame range in parts and merge each frame — one render
-//! task per frame × part (`brume render SCENE [--frames F] --spp N --samples A..B --part P`) and
-//! one merge task per frame depending on that frame's parts — written for Slurm ([`slurm`]: a
+//! task per frame × tile × part (`brume render SCENE [--frames F] --spp N [--crop TILE]
+//! --samples A..B --part P`; [`tile_window`] cuts the frame into tiles, [`part_range`] the
+//! samples into parts) and one merge task per frame depending on all of that frame's render
+//! tasks — written for Slurm ([`slurm`]: a
 //! job array and dependent merges), as JSON for any other manager ([`json`]), or as a shell
 //! script that runs them in sequence ([`shell`]).
 //!
@@ -25,8 +27,12 @@ pub struct PlanOptions {
     pub name: String,
     /// Frames to render; `None`: the scene's single image (no `--frames` in the commands).
     pub frames: Option<Vec<i64>>,
-    /// Parts per frame.
+    /// Parts per frame (per tile, with tiles): sample ranges.
     pub split: u32,
+    /// Tiles per frame, columns × rows (`[1, 1]`, or zeros: the whole frame in every task).
+    pub tiles: [u32; 2],
+    /// The frame's resolution (what the tiles cut).
+    pub resolution: [u32; 2],
     /// Samples per pixel of each frame (also the strata layout every part uses).
     pub spp: u32,
     /// The seed (`None`: the scene's, the same on every node).
@@ -57,6 +63,9 @@ pub struct Task {
     pub id: String,
     pub kind: TaskKind,
     pub frame: Option<i64>,
+    /// The tile a render task renders, `[x0, y0, x1, y1)` in pixels (plans with tiles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tile: Option<[u32; 4]>,
     /// The command line, one argument per element.
     pub command: Vec<String>,
     /// Files it reads (the scene file and the files it reads; parts for a merge).
@@ -73,6 +82,9 @@ pub struct Plan {
     pub scene: String,
     pub frames: Option<Vec<i64>>,
     pub split: u32,
+    /// Tiles per frame, columns × rows.
+    pub tiles: [u32; 2],
+    pub resolution: [u32; 2],
     pub spp: u32,
     pub seed: Option<u64>,
     pub brume_version: String,
@@ -87,6 +99,14 @@ pub fn part_range(i: u32, k: u32, spp: u32) -> (u32, u32) {
     (at(i), at(i + 1))
 }
 
+/// Tile `(c, r)` of a `width × height` frame cut into `cols × rows` tiles (even shares, the
+/// remainder spread): `[x0, y0, x1, y1)`.
+pub fn tile_window(c: u32, r: u32, [cols, rows]: [u32; 2], [width, height]: [u32; 2]) -> [u32; 4] {
+    let (x0, x1) = part_range(c, cols, width);
+    let (y0, y1) = part_range(r, rows, height);
+    [x0, y0, x1, y1]
+}
+
 fn path(p: &std::path::Path) -> String {
     p.display().to_string()
 }
@@ -99,6 +119,29 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
             opts.split, opts.spp
         )));
     }
+    let tiles = [opts.tiles[0].max(1), opts.tiles[1].max(1)];
+    let [w, h] = opts.resolution;
+    let tiled = tiles != [1, 1];
+    if tiled && (tiles[0] > w || tiles[1] > h) {
+        return Err(Error::Invalid(format!(
+            "--tiles {}x{}: more tiles than pixels across the {w}×{h} frame",
+            tiles[0], tiles[1]
+        )));
+    }
+    // `--crop 0,0,1,1` would read as fractions (the whole image).
+    if tiled && tile_window(0, 0, tiles, opts.resolution)[2..] == [1, 1] {
+        return Err(Error::Invalid(format!(
+            "--tiles {}x{}: tiles of one pixel are too small for the {w}×{h} frame",
+            tiles[0], tiles[1]
+        )));
+    }
+    let windows: Vec<Option<[u32; 4]>> = if tiled {
+        (0..tiles[1])
+            .flat_map(|r| (0..tiles[0]).map(move |c| Some(tile_window(c, r, tiles, [w, h]))))
+            .collect()
+    } else {
+        vec![None]
+    };
     let brume = path(&opts.brume);
     let scene = path(&opts.scene);
     let frames: Vec<Option<i64>> = match &opts.frames {
@@ -114,43 +157,55 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
     for &frame in &frames {
         let mut parts = Vec::new();
         let mut ids = Vec::new();
-        for i in 0..opts.split {
-            let (a, b) = part_range(i, opts.split, opts.spp);
-            let part = opts
-                .out_dir
-                .join("parts")
-                .join(format!("{}.p{i:03}.brpart", stem(frame)));
-            let mut command = vec![brume.clone(), "render".into(), scene.clone()];
-            if let Some(f) = frame {
-                command.extend(["--frames".into(), f.to_string()]);
+        for (k, &tile) in windows.iter().enumerate() {
+            // `.tNNN` names the tile (plans with tiles).
+            let t = if tiled {
+                format!(".t{k:03}")
+            } else {
+                String::new()
+            };
+            for i in 0..opts.split {
+                let (a, b) = part_range(i, opts.split, opts.spp);
+                let part = opts
+                    .out_dir
+                    .join("parts")
+                    .join(format!("{}{t}.p{i:03}.brpart", stem(frame)));
+                let mut command = vec![brume.clone(), "render".into(), scene.clone()];
+                if let Some(f) = frame {
+                    command.extend(["--frames".into(), f.to_string()]);
+                }
+                command.extend(["--spp".into(), opts.spp.to_string()]);
+                if let Some(s) = opts.seed {
+                    command.extend(["--seed".into(), s.to_string()]);
+                }
+                if let Some(t) = opts.threads {
+                    command.extend(["--threads".into(), t.to_string()]);
+                }
+                command.extend(opts.render_args.iter().cloned());
+                if let Some([x0, y0, x1, y1]) = tile {
+                    command.extend(["--crop".into(), format!("{x0},{y0},{x1},{y1}")]);
+                }
+                command.extend([
+                    "--samples".into(),
+                    format!("{a}..{b}"),
+                    "--part".into(),
+                    path(&part),
+                    "--quiet".into(),
+                ]);
+                let id = format!("render-{}{}-p{i:03}", stem(frame), t.replace('.', "-"));
+                tasks.push(Task {
+                    id: id.clone(),
+                    kind: TaskKind::Render,
+                    frame,
+                    tile,
+                    command,
+                    inputs: inputs.clone(),
+                    outputs: vec![path(&part)],
+                    depends_on: Vec::new(),
+                });
+                parts.push(path(&part));
+                ids.push(id);
             }
-            command.extend(["--spp".into(), opts.spp.to_string()]);
-            if let Some(s) = opts.seed {
-                command.extend(["--seed".into(), s.to_string()]);
-            }
-            if let Some(t) = opts.threads {
-                command.extend(["--threads".into(), t.to_string()]);
-            }
-            command.extend(opts.render_args.iter().cloned());
-            command.extend([
-                "--samples".into(),
-                format!("{a}..{b}"),
-                "--part".into(),
-                path(&part),
-                "--quiet".into(),
-            ]);
-            let id = format!("render-{}-p{i:03}", stem(frame));
-            tasks.push(Task {
-                id: id.clone(),
-                kind: TaskKind::Render,
-                frame,
-                command,
-                inputs: inputs.clone(),
-                outputs: vec![path(&part)],
-                depends_on: Vec::new(),
-            });
-            parts.push(path(&part));
-            ids.push(id);
         }
         let exr = opts
             .out_dir
@@ -169,6 +224,7 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
             id: format!("merge-{}", stem(frame)),
             kind: TaskKind::Merge,
             frame,
+            tile: None,
             command,
             inputs: parts,
             outputs,
@@ -179,6 +235,8 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
         scene,
         frames: opts.frames.clone(),
         split: opts.split,
+        tiles,
+        resolution: opts.resolution,
         spp: opts.spp,
         seed: opts.seed,
         brume_version: env!("CARGO_PKG_VERSION").into(),
@@ -197,7 +255,7 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
              records their content hashes; a merge refuses parts that disagree)"
                 .into(),
             "a frame's image is bit-identical to `brume render --spp N` on one machine; the \
-             thread count per task does not matter"
+             thread count per task, the tiles and the split do not matter"
                 .into(),
         ],
         tasks,
@@ -240,6 +298,25 @@ mod tests {
                 at = b;
             }
             assert_eq!(at, spp);
+        }
+    }
+
+    #[test]
+    fn tiles_cover_the_frame_once() {
+        for (tiles, res) in [([2, 2], [9, 7]), ([3, 1], [10, 4]), ([4, 5], [4, 5])] {
+            let mut hits = vec![0; (res[0] * res[1]) as usize];
+            for r in 0..tiles[1] {
+                for c in 0..tiles[0] {
+                    let w = tile_window(c, r, tiles, res);
+                    assert!(w[0] < w[2] && w[1] < w[3], "{w:?}");
+                    for y in w[1]..w[3] {
+                        for x in w[0]..w[2] {
+                            hits[(y * res[0] + x) as usize] += 1;
+                        }
+                    }
+                }
+            }
+            assert!(hits.iter().all(|&h| h == 1), "{tiles:?} {res:?}");
         }
     }
 

@@ -1,7 +1,7 @@
 //! A plan for Slurm, as a bash script that submits it (`bash submit.sh`, or `brume farm plan
-//! --submit`): `sbatch` job arrays with a task per frame × part (`--array=0-N%THROTTLE`, at
-//! most [`MAX_ARRAY`] tasks per array, a log per task, each command retried on failure), then
-//! one merge job per frame with `--dependency=afterok:` on that frame's array tasks. It prints
+//! --submit`): `sbatch` job arrays with a task per frame × tile × part (`--array=0-N%THROTTLE`,
+//! at most [`MAX_ARRAY`] tasks per array, a log per task, each command retried on failure), then
+//! one merge job per frame with `--dependency=afterok:` on all of that frame's array tasks. It prints
 //! each job id (`render array N: JOBID`, `merge-NAME: JOBID`).
 //!
 //! Options: `--partition`, `--time` (per task), `--cpus-per-task` (also each render's
