@@ -349,13 +349,16 @@ fn crop_arg(w: [u32; 4]) -> String {
     format!("{},{},{},{}", w[0], w[1], w[2], w[3])
 }
 
+/// A tile's window and the sample ranges its parts hold.
+type Tile = ([u32; 4], Vec<(u32, u32)>);
+
 /// Parts of `tiles` (window, sample ranges), rendered into `dir` and listed in a scrambled order.
 fn tile_parts(
     scene: &Path,
     dir: &Path,
     tag: &str,
     spp: u32,
-    tiles: &[([u32; 4], Vec<(u32, u32)>)],
+    tiles: &[Tile],
     extra: &[&str],
 ) -> Vec<PathBuf> {
     let mut parts = Vec::new();
@@ -482,7 +485,7 @@ fn overlapping_tiles_are_refused_and_missing_tiles_reported() {
     assert_eq!(spp_of(&out), 16);
     let img = read_exr(&out).unwrap();
     let alone = p("right-half.exr");
-    let o = merge(&[right_half.clone()], &alone);
+    let o = merge(std::slice::from_ref(&right_half), &alone);
     assert!(o.status.success(), "{}", stderr(&o));
     let half = read_exr(&alone).unwrap();
     let left_exr = p("left.exr");

@@ -403,7 +403,7 @@ fn stream_body<R: Read>(
                 }
                 // A uniform film's pixels all hold the header's count.
                 let samples = if h.adaptive {
-                    counts[j]
+                    counts.get(j).copied().unwrap_or(0)
                 } else {
                     uniform_n.unwrap_or(0)
                 };

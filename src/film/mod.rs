@@ -154,10 +154,13 @@ pub struct Film {
     ranges: Option<Vec<(u32, u32)>>,
     /// Set for a merge of tiles whose pixels hold different sample ranges (a tile's task
     /// died): the distinct range sets and, per pixel, the index of its set (overrides `ranges`).
-    pixel_ranges: Option<(Vec<Vec<(u32, u32)>>, Vec<u32>)>,
+    pixel_ranges: Option<PixelRanges>,
     /// Additions that saturated the fixed-point range ([`exact`]).
     saturated: u64,
 }
+
+/// Distinct sets of sample ranges, and per pixel the index of the set it holds.
+type PixelRanges = (Vec<Vec<(u32, u32)>>, Vec<u32>);
 
 /// The image-level error estimate (see [`Film::error_summary`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
