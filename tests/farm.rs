@@ -608,3 +608,35 @@ fn a_shell_plan_with_tiles_renders_frames_bit_identical_to_local_renders() {
     assert!(stderr(&o).contains("--tiles 10x1"), "{}", stderr(&o));
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn a_part_whose_window_leaves_its_frame_is_refused() {
+    let d = tmpdir("window-edit");
+    let scene = tiny_scene(&d, "glow", 8, 6);
+    let good = d.join("good.brpart");
+    part(&scene, 4, (0, 4), &["--crop", "3,0,8,6"], &good);
+    let bytes = std::fs::read(&good).unwrap();
+    let hlen = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[16..16 + hlen]).unwrap();
+    assert_eq!(header["window"], serde_json::json!([3, 0, 8, 6]));
+    assert_eq!(header["frame_size"], serde_json::json!([8, 6]));
+    // The same 5×6 film moved past the frame's right edge, sealed again (a deliberate edit).
+    header["window"] = serde_json::json!([5, 0, 10, 6]);
+    let json = serde_json::to_vec(&header).unwrap();
+    let mut out = bytes[..12].to_vec();
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&bytes[16 + hlen..]);
+    brume::film::filmfile::reseal(&mut out);
+    let bad = d.join("bad.brpart");
+    std::fs::write(&bad, &out).unwrap();
+    let o = merge(&[bad], &d.join("m.exr"));
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("bad.brpart") && stderr(&o).contains("inconsistent header"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!d.join("m.exr").exists());
+    std::fs::remove_dir_all(&d).ok();
+}
