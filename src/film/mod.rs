@@ -397,32 +397,41 @@ impl Film {
     #[inline]
     pub fn add(&mut self, x: u32, y: u32, v: SampleValue) {
         let i = (y * self.width + x) as usize;
-        let mut acc = exact::Acc::default();
-        if let Some(a) = self.aovs.get_mut(i) {
-            if let Some((d, al)) = v.aov.first_event {
-                acc.add_f64(&mut a.depth, d);
-                for c in 0..3 {
-                    acc.add_f64(&mut a.albedo[c], al[c]);
-                }
-                a.events += 1;
-            }
-            for c in 0..3 {
-                acc.add_f64(&mut a.transmittance[c], v.aov.transmittance[c]);
-            }
-        }
-        let p = &mut self.exact[i];
-        let b = (self.first_sample as usize + p.n as usize) % BATCHES;
-        for c in 0..3 {
-            let (x, clamped) = exact::to_fixed(v.rgb[c]);
-            acc.saturated += clamped as u64;
-            acc.add_fixed(&mut p.batches[b][c], x);
-            p.total[c] = exact::add(p.total[c], x).0;
-            acc.add_f64(&mut p.rgb2[c], v.rgb[c] * v.rgb[c]);
-        }
-        acc.add_f64(&mut p.alpha, v.alpha);
-        p.n += 1;
-        self.pixels[i] = p.view();
-        self.saturated += acc.saturated;
+        self.saturated += add_to(
+            &mut self.exact[i],
+            &mut self.pixels[i],
+            self.aovs.get_mut(i),
+            self.first_sample,
+            v,
+        );
+    }
+
+    /// The film cut into bands of `rows` whole rows (the last one may be shorter), each of which
+    /// takes samples for its own pixels, so bands can be filled on different threads. Each
+    /// pixel's sums are the same as by [`Film::add`] in the same per-pixel order.
+    pub fn bands(&mut self, rows: u32) -> Vec<FilmBand<'_>> {
+        let w = self.width as usize;
+        let n = w * rows.max(1) as usize;
+        let mut aovs = self.aovs.chunks_mut(n.max(1));
+        self.exact
+            .chunks_mut(n.max(1))
+            .zip(self.pixels.chunks_mut(n.max(1)))
+            .enumerate()
+            .map(|(k, (exact, pixels))| FilmBand {
+                width: self.width,
+                y0: k as u32 * rows.max(1),
+                first_sample: self.first_sample,
+                exact,
+                pixels,
+                aovs: aovs.next().unwrap_or_default(),
+                saturated: 0,
+            })
+            .collect()
+    }
+
+    /// Count saturated additions made through [`Film::bands`] ([`FilmBand::saturated`]).
+    pub fn count_saturated(&mut self, n: u64) {
+        self.saturated += n;
     }
 
     /// The running sums of pixel `(x, y)`.
@@ -624,4 +633,79 @@ pub fn write_atomically(
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Add one sample to a pixel's exact sums, its f64 view and its AOV sums; returns how many of
+/// the additions saturated.
+#[inline]
+fn add_to(
+    p: &mut ExactPixel,
+    view: &mut PixelSum,
+    aov: Option<&mut AovSum>,
+    first_sample: u32,
+    v: SampleValue,
+) -> u64 {
+    let mut acc = exact::Acc::default();
+    if let Some(a) = aov {
+        if let Some((d, al)) = v.aov.first_event {
+            acc.add_f64(&mut a.depth, d);
+            for c in 0..3 {
+                acc.add_f64(&mut a.albedo[c], al[c]);
+            }
+            a.events += 1;
+        }
+        for c in 0..3 {
+            acc.add_f64(&mut a.transmittance[c], v.aov.transmittance[c]);
+        }
+    }
+    let b = (first_sample as usize + p.n as usize) % BATCHES;
+    for c in 0..3 {
+        let (x, clamped) = exact::to_fixed(v.rgb[c]);
+        acc.saturated += clamped as u64;
+        acc.add_fixed(&mut p.batches[b][c], x);
+        p.total[c] = exact::add(p.total[c], x).0;
+        acc.add_f64(&mut p.rgb2[c], v.rgb[c] * v.rgb[c]);
+    }
+    acc.add_f64(&mut p.alpha, v.alpha);
+    p.n += 1;
+    *view = p.view();
+    acc.saturated
+}
+
+/// Whole rows of a film that take samples on their own ([`Film::bands`]).
+pub struct FilmBand<'a> {
+    width: u32,
+    /// The first row.
+    y0: u32,
+    first_sample: u32,
+    exact: &'a mut [ExactPixel],
+    pixels: &'a mut [PixelSum],
+    aovs: &'a mut [AovSum],
+    saturated: u64,
+}
+
+impl FilmBand<'_> {
+    /// The band's first row.
+    pub fn y0(&self) -> u32 {
+        self.y0
+    }
+
+    /// Add a sample to film pixel `(x, y)` (`y` counted over the whole film; it must be one
+    /// of the band's rows), as [`Film::add`] does.
+    #[inline]
+    pub fn add(&mut self, x: u32, y: u32, v: SampleValue) {
+        let i = ((y - self.y0) * self.width + x) as usize;
+        self.saturated += add_to(
+            &mut self.exact[i],
+            &mut self.pixels[i],
+            self.aovs.get_mut(i),
+            self.first_sample,
+            v,
+        );
+    }
+
+    /// Additions that saturated in this band (give them to [`Film::count_saturated`]).
+    pub fn saturated(&self) -> u64 {
+        self.saturated
+    }
 }

@@ -1,0 +1,469 @@
+//! The render loop behind [`super::render`], in parts that each do one thing:
+//! - [`Plan`]: what the options ask for (window, sample range, strata), checked once;
+//! - [`starting_film`]: a fresh film, or a checkpoint's, checked against the plan;
+//! - [`Checkpoints`]: writes the state at an interval and at the end;
+//! - [`Limits`]: the stop flag and the time limit, asked between passes and inside them;
+//! - [`Run::uniform_passes`], then [`Run::adaptive_passes`]: the two phases of a render.
+//!
+//! Invariants (see the module docs of `render`): a pass that is cut is discarded, so the film
+//! holds whole passes only; every pixel's samples are summed in sample order.
+
+use super::{adaptive, run_pass, still_needed, target_estimate, RenderOptions, RenderOutput};
+use super::{crop_window, MAX_THREADS};
+use crate::film::Film;
+use crate::scene::Scene;
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+/// What a render covers, derived from its options and checked.
+struct Plan {
+    /// Samples per pixel of the whole render.
+    total: u32,
+    /// The image window `[x0, y0, x1, y1]` the film covers.
+    window: [u32; 4],
+    /// The sample count the sub-pixel strata are laid out for.
+    strata: u32,
+    /// Samples `[first_sample, end_sample)` of every pixel.
+    first_sample: u32,
+    end_sample: u32,
+}
+
+impl Plan {
+    fn new(scene: &Scene, opts: &RenderOptions) -> crate::Result<Plan> {
+        let total = opts.spp.max(1);
+        let window = crop_window(opts.crop, scene.width, scene.height)?;
+        let (first_sample, end_sample) = opts.samples.unwrap_or((0, total));
+        if first_sample >= end_sample
+            || end_sample > total
+            || (opts.adaptive && opts.samples.is_some())
+        {
+            return Err(crate::Error::Invalid(format!(
+                "samples {first_sample}..{end_sample}: need A < B ≤ spp ({total}), and a uniform render"
+            )));
+        }
+        Ok(Plan {
+            total,
+            window,
+            strata: opts.strata_spp.unwrap_or(total).max(1),
+            first_sample,
+            end_sample,
+        })
+    }
+
+    fn size(&self) -> (u32, u32) {
+        let [x0, y0, x1, y1] = self.window;
+        (x1 - x0, y1 - y0)
+    }
+
+    fn origin(&self) -> (u32, u32) {
+        (self.window[0], self.window[1])
+    }
+
+    fn pixels(&self) -> u64 {
+        let (w, h) = self.size();
+        w as u64 * h as u64
+    }
+
+    /// Passes of this render (one sample per pixel each).
+    fn passes(&self) -> u32 {
+        self.end_sample - self.first_sample
+    }
+}
+
+/// The worker pool (`threads` clamped to [`MAX_THREADS`]: thousands of workers take seconds to
+/// start and cannot go faster than the cores).
+fn thread_pool(threads: Option<usize>) -> crate::Result<rayon::ThreadPool> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.clamp(1, MAX_THREADS));
+    }
+    builder
+        .build()
+        .map_err(|e| crate::Error::Invalid(format!("cannot start worker threads: {e}")))
+}
+
+fn progress_bar(passes: u32, show: bool) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(passes as u64);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} spp  {msg}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    b
+}
+
+/// The film the render starts from and the passes it already holds: a checkpoint's (checked
+/// against the render) or a new one.
+fn starting_film(opts: &RenderOptions, plan: &Plan) -> crate::Result<(Film, u32)> {
+    let (fw, fh) = plan.size();
+    let Some((f, d, lookups)) = &opts.resume else {
+        let film = Film::new(fw, fh);
+        let film = if opts.aovs { film.with_aovs() } else { film };
+        return Ok((film.starting_at(plan.first_sample), 0));
+    };
+    if lookups.is_some() != opts.adaptive {
+        return Err(crate::Error::Invalid(format!(
+            "the checkpoint is from {} render; resume it {} --adaptive",
+            if lookups.is_some() {
+                "an adaptive"
+            } else {
+                "a uniform"
+            },
+            if lookups.is_some() { "with" } else { "without" }
+        )));
+    }
+    if lookups
+        .as_ref()
+        .is_some_and(|l| l.len() != f.pixels().len())
+    {
+        return Err(crate::Error::Invalid(
+            "the checkpoint's lookup counts do not match its film".into(),
+        ));
+    }
+    if f.width != fw || f.height != fh {
+        return Err(crate::Error::Invalid(format!(
+            "the checkpoint is {}×{} but the render is {fw}×{fh}",
+            f.width, f.height
+        )));
+    }
+    Ok((f.clone(), *d))
+}
+
+/// Writes checkpoints (when the options name a file): every `checkpoint_interval` seconds at
+/// pass boundaries, and once at the end.
+struct Checkpoints<'a> {
+    scene: &'a Scene,
+    opts: &'a RenderOptions,
+    plan: &'a Plan,
+    last: Instant,
+}
+
+impl Checkpoints<'_> {
+    fn save(&self, film: &Film, done: u32, cost: &[u64]) -> crate::Result<()> {
+        let (Some(path), opts, plan) = (&self.opts.checkpoint, self.opts, self.plan) else {
+            return Ok(());
+        };
+        let meta = crate::film::CheckpointMeta {
+            kind: crate::film::FileKind::Checkpoint,
+            brume_version: env!("CARGO_PKG_VERSION").into(),
+            width: film.width,
+            height: film.height,
+            window: plan.window,
+            frame_size: Some([self.scene.width, self.scene.height]),
+            seed: opts.seed,
+            strata_spp: plan.strata,
+            samples: [plan.first_sample, plan.first_sample + done],
+            done,
+            scene_hash: opts.scene_hash,
+            inputs: opts.inputs.clone(),
+            frame: None,
+            scene_file: String::new(),
+            tone: None,
+            aov_layers: Vec::new(),
+            seconds: 0.0,
+            total_samples: 0,
+            aovs: film.has_aovs(),
+            adaptive: opts.adaptive,
+        };
+        crate::film::write_checkpoint(path, film, &meta, opts.adaptive.then_some(cost))
+    }
+
+    /// Write a checkpoint when the interval has passed since the last one.
+    fn periodic(&mut self, film: &Film, done: u32, cost: &[u64]) -> crate::Result<()> {
+        if self.opts.checkpoint.is_some()
+            && self.last.elapsed().as_secs_f64() >= self.opts.checkpoint_interval
+        {
+            self.save(film, done, cost)?;
+            self.last = Instant::now();
+        }
+        Ok(())
+    }
+}
+
+/// The stop flag and the time limit.
+#[derive(Clone, Copy)]
+struct Limits<'a> {
+    opts: &'a RenderOptions,
+    start: Instant,
+}
+
+impl Limits<'_> {
+    fn stop_requested(&self) -> bool {
+        self.opts
+            .stop
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// Asked inside passes (per tile, per adaptive pixel): a stop or the time limit cuts the
+    /// pass, which is then discarded.
+    fn cut(&self) -> bool {
+        self.stop_requested()
+            || self
+                .opts
+                .time_limit
+                .is_some_and(|l| self.start.elapsed().as_secs_f64() >= l)
+    }
+
+    /// Whether a step predicted to take `next` more seconds would end past the time limit.
+    fn over_time(&self, next: f64) -> bool {
+        self.opts
+            .time_limit
+            .is_some_and(|l| self.start.elapsed().as_secs_f64() + next > l)
+    }
+
+    fn seconds(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+}
+
+/// The state of one render while its passes run.
+struct Run<'a> {
+    scene: &'a Scene,
+    opts: &'a RenderOptions,
+    plan: &'a Plan,
+    limits: Limits<'a>,
+    checkpoints: Checkpoints<'a>,
+    bar: indicatif::ProgressBar,
+    film: Film,
+    /// Medium lookups per pixel, summed over its samples (adaptive sampling only).
+    cost: Vec<u64>,
+    /// Samples in the film, and what it held at the start.
+    taken: u64,
+    taken0: u64,
+    cost0: u64,
+    /// Passes done (the mean spp for adaptive passes).
+    done: u32,
+    nonfinite: u64,
+    interrupted: bool,
+    reached_target: bool,
+}
+
+impl Run<'_> {
+    fn report_progress(&self, spp: u32) {
+        if let Some(p) = &self.opts.progress_spp {
+            p.store(spp, Ordering::Relaxed);
+        }
+    }
+
+    /// Adaptive sampling: a uniform floor of 2·BATCHES spp (so every pixel has an error
+    /// estimate) before the adaptive passes.
+    fn adaptive_floor(&self) -> u32 {
+        self.plan.total.min(2 * crate::film::BATCHES as u32)
+    }
+
+    /// Uniform passes from the film's pass count on, until the plan's end, the adaptive floor,
+    /// the target error, the time limit or a stop.
+    fn uniform_passes(&mut self) -> crate::Result<()> {
+        let first = self.done;
+        let pixels = self.plan.pixels();
+        for s in first..self.plan.passes() {
+            if s > first {
+                let per_pass = self.limits.seconds() / (s - first) as f64;
+                if self.limits.over_time(per_pass) || self.limits.stop_requested() {
+                    self.interrupted = true;
+                    break;
+                }
+            }
+            if self.opts.adaptive && s >= self.adaptive_floor() {
+                break;
+            }
+            let limits = self.limits;
+            let cut = move || limits.cut();
+            match run_pass(
+                self.scene,
+                self.opts.seed,
+                self.plan.strata,
+                &mut self.film,
+                self.opts.adaptive.then_some(&mut self.cost[..]),
+                self.plan.origin(),
+                &cut,
+            ) {
+                Some(n) => self.nonfinite += n,
+                None => {
+                    self.interrupted = true;
+                    break;
+                }
+            }
+            self.taken += pixels;
+            self.done = s + 1;
+            self.checkpoints
+                .periodic(&self.film, self.done, &self.cost)?;
+            let secs = self.limits.seconds().max(1e-9);
+            self.bar.set_position(self.done as u64);
+            self.report_progress(self.done);
+            let mut msg = format!(
+                "{:.2} Msamples/s",
+                (self.done as u64 * pixels) as f64 / secs / 1e6
+            );
+            if let Some(target) = self.opts.target_error {
+                if self.done as usize >= 2 * crate::film::BATCHES {
+                    let est = target_estimate(&self.film);
+                    // Predict the passes, and so the time, still needed to reach the target.
+                    let eta = still_needed(est, target, self.done as f64) * secs / self.done as f64;
+                    msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
+                    if est <= target {
+                        self.reached_target = true;
+                        self.bar.set_message(msg);
+                        break;
+                    }
+                }
+            }
+            self.bar.set_message(msg);
+        }
+        Ok(())
+    }
+
+    /// Adaptive passes over the pixels below their share of the budget spp × pixels (see
+    /// [`adaptive::allocation`]), until it is spent, the target error is met, or the time limit
+    /// or a stop ends them.
+    fn adaptive_passes(&mut self) -> crate::Result<()> {
+        let pixels = self.plan.pixels();
+        let budget = self.plan.total as u64 * pixels;
+        // The estimate after the last pass (adaptive passes with a target).
+        let mut est = match self.opts.target_error {
+            Some(_) if self.opts.adaptive => target_estimate(&self.film),
+            _ => f64::NAN,
+        };
+        while self.opts.adaptive
+            && !self.interrupted
+            && !self.reached_target
+            && self.taken < budget
+            && self.done >= self.adaptive_floor()
+        {
+            // With a target, a pass takes at most the samples the 1/√samples law predicts are
+            // still needed (at least an eighth of a pass), so the target is not overshot by a
+            // whole growth step.
+            let mut left = budget - self.taken;
+            if let Some(target) = self.opts.target_error.filter(|_| est.is_finite()) {
+                let need = still_needed(est, target, self.taken as f64).ceil() as u64;
+                left = left.min(need.max(pixels.div_ceil(8)));
+            }
+            let counts = adaptive::allocation(&self.film, &self.cost, budget, left);
+            let chosen: u64 = counts.iter().map(|&k| k as u64).sum();
+            if chosen == 0 {
+                break;
+            }
+            // The pass's time, predicted from the seconds per unit of modelled cost so far.
+            let spent = adaptive::cost_units(
+                self.taken - self.taken0,
+                self.cost.iter().sum::<u64>() - self.cost0,
+            );
+            let predicted = self.limits.seconds()
+                * adaptive::predicted_fraction(&self.film, &counts, &self.cost, spent);
+            if self.limits.over_time(predicted) || self.limits.stop_requested() {
+                self.interrupted = true;
+                break;
+            }
+            let limits = self.limits;
+            let cut = move || limits.cut();
+            match adaptive::run_pass(
+                self.scene,
+                self.opts.seed,
+                self.plan.strata,
+                &mut self.film,
+                &counts,
+                &mut self.cost,
+                self.plan.origin(),
+                &cut,
+            ) {
+                Some(n) => self.nonfinite += n,
+                None => {
+                    self.interrupted = true;
+                    break;
+                }
+            }
+            self.taken += chosen;
+            let mean_spp = self.taken / pixels.max(1);
+            self.bar.set_position(mean_spp);
+            self.report_progress(mean_spp as u32);
+            let secs = self.limits.seconds().max(1e-9);
+            let since = (self.taken - self.taken0) as f64;
+            let mut msg = format!("{:.2} Msamples/s (adaptive)", since / secs / 1e6);
+            if let Some(target) = self.opts.target_error {
+                est = target_estimate(&self.film);
+                let eta = still_needed(est, target, self.taken as f64) * secs / since.max(1.0);
+                msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
+                if est <= target {
+                    self.reached_target = true;
+                }
+            }
+            self.bar.set_message(msg);
+            let at = (mean_spp as u32).max(self.done);
+            self.checkpoints.periodic(&self.film, at, &self.cost)?;
+        }
+        if self.opts.adaptive {
+            self.done = (self.taken / pixels.max(1)) as u32;
+        }
+        Ok(())
+    }
+}
+
+/// See [`super::render`].
+pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput> {
+    let pool = thread_pool(opts.threads)?;
+    let plan = Plan::new(scene, opts)?;
+    let bar = progress_bar(plan.passes(), opts.progress);
+    crate::stats::reset();
+    let start = Instant::now();
+    let (film, first) = starting_film(opts, &plan)?;
+    let cost = match &opts.resume {
+        Some((_, _, Some(l))) => l.clone(),
+        _ => vec![
+            0u64;
+            if opts.adaptive {
+                plan.pixels() as usize
+            } else {
+                0
+            }
+        ],
+    };
+    // Samples in the film (a resumed adaptive render has a different count per pixel).
+    let taken: u64 = film.pixels().iter().map(|p| p.n as u64).sum();
+    let cost0 = cost.iter().sum();
+    let mut run = Run {
+        scene,
+        opts,
+        plan: &plan,
+        limits: Limits { opts, start },
+        checkpoints: Checkpoints {
+            scene,
+            opts,
+            plan: &plan,
+            last: Instant::now(),
+        },
+        bar,
+        film,
+        cost,
+        taken,
+        taken0: taken,
+        cost0,
+        done: first,
+        nonfinite: 0,
+        interrupted: false,
+        reached_target: false,
+    };
+    let passes = pool.install(|| -> crate::Result<()> {
+        run.uniform_passes()?;
+        run.adaptive_passes()
+    });
+    run.bar.finish_and_clear();
+    passes?;
+    // Stopped, on target or complete: the checkpoint holds the final state (a complete one
+    // lets the render be continued to more samples).
+    run.checkpoints.save(&run.film, run.done, &run.cost)?;
+    Ok(RenderOutput {
+        film: run.film,
+        spp: run.done,
+        seconds: start.elapsed().as_secs_f64(),
+        samples: run.taken - run.taken0,
+        nonfinite: run.nonfinite,
+        interrupted: run.interrupted,
+        stats: crate::stats::totals(),
+        reached_target: run.reached_target,
+    })
+}
