@@ -867,7 +867,10 @@ fn cloud_majorants_follow_its_height_slabs() {
     let (lo_all, hi_all) = c.density_bounds(c.p0.y, c.p1.y);
     // The noise term vanishes at height 1 (this box reaches 1.2), the altitude term makes the
     // bottom dense.
-    assert!(segs.iter().any(|s| s.sigma_maj.x < st.x * hi_all), "{segs:?}");
+    assert!(
+        segs.iter().any(|s| s.sigma_maj.x < st.x * hi_all),
+        "{segs:?}"
+    );
     let bottom = segs[segs.len() - 1];
     assert!(bottom.sigma_min.x > st.x * lo_all, "{bottom:?}");
     // A level ray keeps one segment.

@@ -138,7 +138,7 @@ impl PathTracer {
         segs: &mut Vec<Segment>,
     ) -> Rgb {
         let ray = Ray { o: p, d: wi };
-        if surface::occluded(&scene.surfaces, &ray, EPS, dist) {
+        if surface::occluded(&scene.surfaces, &scene.surface_groups, &ray, EPS, dist) {
             return Rgb::ZERO;
         }
         if scene.media.is_empty() {
@@ -293,7 +293,13 @@ impl PathTracer {
         let mut first_event: Option<(f64, Rgb)> = None;
         let media = scene.media.as_slice();
         loop {
-            let hit = surface::nearest(&scene.surfaces, &ray, EPS, f64::INFINITY);
+            let hit = surface::nearest(
+                &scene.surfaces,
+                &scene.surface_groups,
+                &ray,
+                EPS,
+                f64::INFINITY,
+            );
             let tmax = hit.map_or(f64::INFINITY, |h| h.t);
             let mut scattered: Option<(Vec3, crate::phase::Phase, f64, Rgb)> = None;
             let mut terminated = false;

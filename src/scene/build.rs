@@ -703,7 +703,7 @@ fn build_inner(
             }
         });
     }
-    let surfaces = d
+    let surfaces: Vec<crate::surface::Surface> = d
         .surfaces
         .iter()
         .map(|s| match s {
@@ -800,6 +800,7 @@ fn build_inner(
         integrator,
         media,
         lights,
+        surface_groups: crate::surface::groups(&surfaces),
         surfaces,
         background: Rgb::from(d.background.color),
         tone: ToneSettings {

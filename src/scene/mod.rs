@@ -57,6 +57,8 @@ pub struct Scene {
     pub media: Vec<Medium>,
     pub lights: Vec<crate::light::Light>,
     pub surfaces: Vec<crate::surface::Surface>,
+    /// Runs of `surfaces` under bounding boxes ([`crate::surface::groups`]; empty: none).
+    pub surface_groups: Vec<crate::surface::Group>,
     pub background: Rgb,
     pub tone: ToneSettings,
     /// The frame this scene shows (1 unless built for another frame by [`SceneTemplate`]).

@@ -121,25 +121,102 @@ impl Geometry {
     }
 }
 
-/// The nearest hit among `surfaces` in `(tmin, tmax)`, with the normal turned to face the ray.
-pub fn nearest(surfaces: &[Surface], ray: &Ray, tmin: f64, tmax: f64) -> Option<Hit> {
+/// A run of consecutive surfaces under one box: a ray that misses the box skips the run. Mesh
+/// triangles come in runs of up to [`GROUP`]; every other surface is a run of its own with no box
+/// (planes are unbounded, spheres and boxes are their own bounds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Group {
+    /// `None`: test the run's surfaces without a box.
+    pub bounds: Option<Aabb>,
+    pub start: usize,
+    pub end: usize,
+}
+
+/// Most triangles in one [`Group`].
+pub const GROUP: usize = 8;
+
+/// The runs of `surfaces` (see [`Group`]), covering them in order.
+pub fn groups(surfaces: &[Surface]) -> Vec<Group> {
+    let mut out: Vec<Group> = Vec::new();
+    for (i, s) in surfaces.iter().enumerate() {
+        let tri = match s.geometry {
+            Geometry::Triangle { p0, p1, p2 }
+                if (p0.is_finite() && p1.is_finite() && p2.is_finite()) =>
+            {
+                Some(Aabb::new(p0.min(p1).min(p2), p0.max(p1).max(p2)))
+            }
+            _ => None,
+        };
+        match (tri, out.last_mut()) {
+            (Some(b), Some(g)) if g.bounds.is_some() && g.end == i && g.end - g.start < GROUP => {
+                g.bounds = g.bounds.map(|a| a.union(&b));
+                g.end = i + 1;
+            }
+            (bounds, _) => out.push(Group {
+                bounds,
+                start: i,
+                end: i + 1,
+            }),
+        }
+    }
+    out
+}
+
+/// The nearest hit among `surfaces` (in runs `groups`, see [`groups`]; empty: no runs) in
+/// `(tmin, tmax)`, with the normal turned to face the ray.
+pub fn nearest(
+    surfaces: &[Surface],
+    groups: &[Group],
+    ray: &Ray,
+    tmin: f64,
+    tmax: f64,
+) -> Option<Hit> {
     let mut best: Option<Hit> = None;
     let mut limit = tmax;
-    for (index, s) in surfaces.iter().enumerate() {
-        if let Some((t, n)) = s.geometry.intersect(ray, tmin, limit) {
-            limit = t;
+    let mut visit = |index: usize, s: &Surface, limit: &mut f64| {
+        if let Some((t, n)) = s.geometry.intersect(ray, tmin, *limit) {
+            *limit = t;
             let normal = if n.dot(ray.d) > 0.0 { -n } else { n };
             best = Some(Hit { t, normal, index });
+        }
+    };
+    if groups.is_empty() {
+        for (i, s) in surfaces.iter().enumerate() {
+            visit(i, s, &mut limit);
+        }
+    } else {
+        for g in groups {
+            if let Some(b) = g.bounds {
+                if b.intersect(ray, tmin, limit).is_none() {
+                    continue;
+                }
+            }
+            for (i, s) in surfaces[g.start..g.end].iter().enumerate() {
+                visit(g.start + i, s, &mut limit);
+            }
         }
     }
     best
 }
 
-/// Whether anything blocks the ray over `(tmin, tmax)`.
-pub fn occluded(surfaces: &[Surface], ray: &Ray, tmin: f64, tmax: f64) -> bool {
-    surfaces
-        .iter()
-        .any(|s| s.geometry.intersect(ray, tmin, tmax).is_some())
+/// Whether anything among `surfaces` (in runs `groups`, see [`nearest`]) blocks the ray over
+/// `(tmin, tmax)`.
+pub fn occluded(surfaces: &[Surface], groups: &[Group], ray: &Ray, tmin: f64, tmax: f64) -> bool {
+    if groups.is_empty() {
+        return surfaces
+            .iter()
+            .any(|s| s.geometry.intersect(ray, tmin, tmax).is_some());
+    }
+    groups.iter().any(|g| {
+        let reached = match g.bounds {
+            None => true,
+            Some(b) => b.intersect(ray, tmin, tmax).is_some(),
+        };
+        reached
+            && surfaces[g.start..g.end]
+                .iter()
+                .any(|s| s.geometry.intersect(ray, tmin, tmax).is_some())
+    })
 }
 
 #[cfg(test)]
@@ -165,11 +242,11 @@ mod tests {
             },
         ];
         let down = Ray::new(Vec3::new(0.0, 5.0, 0.0), -Vec3::Y);
-        let h = nearest(&surfaces, &down, 0.0, f64::INFINITY).unwrap();
+        let h = nearest(&surfaces, &[], &down, 0.0, f64::INFINITY).unwrap();
         assert_eq!((h.index, h.t), (1, 3.0));
         assert_eq!(h.normal, Vec3::Y);
         let side = Ray::new(Vec3::new(5.0, 1.0, 0.5), -Vec3::X);
-        let h = nearest(&surfaces, &side, 0.0, f64::INFINITY).unwrap();
+        let h = nearest(&surfaces, &[], &side, 0.0, f64::INFINITY).unwrap();
         assert_eq!((h.t, h.normal), (4.0, Vec3::X));
         let tri = Geometry::Triangle {
             p0: Vec3::new(0.0, 0.0, 0.0),
@@ -187,9 +264,61 @@ mod tests {
             .is_none());
         assert!(!occluded(
             &surfaces,
+            &[],
             &Ray::new(Vec3::new(5.0, 1.0, 0.5), Vec3::X),
             0.0,
             1e9
         ));
+    }
+
+    #[test]
+    fn runs_under_boxes_give_the_hits_of_a_plain_loop() {
+        let mut r = crate::sampler::Sampler::from_seed(5);
+        let mut u3 = || Vec3::new(r.next_f64(), r.next_f64(), r.next_f64()) * 4.0 - 2.0;
+        let mut surfaces = vec![Surface {
+            geometry: Geometry::Plane {
+                point: Vec3::new(0.0, -1.5, 0.0),
+                normal: Vec3::Y,
+            },
+            albedo: Rgb::ONE,
+        }];
+        for _ in 0..40 {
+            let c = u3();
+            let (a, b) = (u3() * 0.2, u3() * 0.2);
+            surfaces.push(Surface {
+                geometry: Geometry::Triangle {
+                    p0: c,
+                    p1: c + a,
+                    p2: c + b,
+                },
+                albedo: Rgb::ONE,
+            });
+        }
+        let g = groups(&surfaces);
+        assert_eq!(g.len(), 1 + 40usize.div_ceil(GROUP));
+        assert!(g.windows(2).all(|w| w[0].end == w[1].start));
+        let (mut hits, mut skipped) = (0, 0);
+        for _ in 0..20_000 {
+            let ray = Ray::new(u3() * 2.0, u3());
+            let tmax = 5.0;
+            let plain = nearest(&surfaces, &[], &ray, 1e-9, tmax);
+            assert_eq!(nearest(&surfaces, &g, &ray, 1e-9, tmax), plain);
+            assert_eq!(
+                occluded(&surfaces, &g, &ray, 1e-9, tmax),
+                occluded(&surfaces, &[], &ray, 1e-9, tmax)
+            );
+            hits += usize::from(plain.is_some_and(|h| h.index > 0));
+            skipped += g
+                .iter()
+                .filter(|x| {
+                    x.bounds
+                        .is_some_and(|b| b.intersect(&ray, 1e-9, tmax).is_none())
+                })
+                .count();
+        }
+        assert!(
+            hits > 100 && skipped > 20_000,
+            "{hits} triangle hits, {skipped} runs skipped"
+        );
     }
 }

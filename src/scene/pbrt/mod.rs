@@ -154,6 +154,7 @@ pub fn translate(ir: &PbrtScene, file: &Path, lenient: bool) -> Result<PbrtLoade
         }),
         media,
         lights,
+        surface_groups: crate::surface::groups(&surfaces),
         surfaces,
         background: Rgb::ZERO,
         tone: ToneSettings::default(),
