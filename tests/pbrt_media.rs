@@ -849,32 +849,3 @@ fn blackbody_uniformgrid_is_weighted_by_the_lescale_tent() {
         );
     }
 }
-
-#[test]
-fn cloud_majorants_follow_its_height_slabs() {
-    let media = load_media(&cloud_text());
-    let c = cloud_of(&media);
-    // Straight down through the box (world y from 1.4 to -1): one segment per slab, contiguous,
-    // tighter than the one-segment bound at both ends of the height range.
-    let ray = Ray::new(Vec3::new(0.1, 3.0, 0.2), Vec3::new(0.0, -1.0, 0.0));
-    let mut segs: Vec<Segment> = Vec::new();
-    brume::tracking::Media::majorants(&media[..], &ray, 0.0, 10.0, &mut segs);
-    assert_eq!(segs.len(), brume::medium::CLOUD_SLABS, "{segs:?}");
-    for w in segs.windows(2) {
-        assert_eq!(w[0].t1, w[1].t0);
-    }
-    let st = c.sigma_a + c.sigma_s;
-    let (lo_all, hi_all) = c.density_bounds(c.p0.y, c.p1.y);
-    // The noise term vanishes at height 1 (this box reaches 1.2), the altitude term makes the
-    // bottom dense.
-    assert!(
-        segs.iter().any(|s| s.sigma_maj.x < st.x * hi_all),
-        "{segs:?}"
-    );
-    let bottom = segs[segs.len() - 1];
-    assert!(bottom.sigma_min.x > st.x * lo_all, "{bottom:?}");
-    // A level ray keeps one segment.
-    let level = Ray::new(Vec3::new(-3.0, 0.3, 0.0), Vec3::new(1.0, 0.0, 0.0));
-    brume::tracking::Media::majorants(&media[..], &level, 0.0, 10.0, &mut segs);
-    assert_eq!(segs.len(), 1);
-}

@@ -17,8 +17,7 @@
 //! `g(t) − ½ = (t − ½)(1 − 2s(t)) ≤ 0` because `s` is increasing with `s(½) = ½`, so `|N| ≤ 3/2`.
 //! Hence |f| ≤ (3/2)·(1 − 2⁻⁵), and over a ray piece whose `p_y` lies in `[y0, y1]`,
 //! `d ≤ min(1, min(1, 4.5·|density|·|f|max·max|1 − y|) + 2·max(0, ½ − y0))` and
-//! `d ≥ min(1, 2·max(0, ½ − y1))`. The box is cut into [`SLABS`] horizontal slabs and a ray gets
-//! one segment per slab it crosses, each with the bounds of its own height range.
+//! `d ≥ min(1, 2·max(0, ½ − y1))`. One segment per ray (the box interval).
 //!
 //! Parameters (`[[medium]] type = "pbrt_cloud"`, or pbrt's `"cloud"`):
 //! - `p0`, `p1` (point, medium space, defaults (0,0,0) and (1,1,1), p0 < p1): the box;
@@ -363,10 +362,7 @@ impl CloudMedium {
         }
     }
 
-    /// Segments over the ray's interval inside the box, one per horizontal slab of the box
-    /// ([`SLABS`] of them) that the ray crosses, each bounded by its own height range: the bounds
-    /// depend on height only, so thin slabs make them tighter (the lower bound is what residual
-    /// ratio tracking subtracts in the dense bottom half; the upper bound falls near the top).
+    /// One segment over the ray's interval inside the box, bounded by its height range.
     pub fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {
         let mray = Ray {
             o: self.world_to_medium.transform_point3(ray.o),
@@ -389,6 +385,7 @@ impl CloudMedium {
                 mray.o.y + mray.d.y * t
             }
         };
+        let (ya, yb) = (y_at(t0), y_at(t1));
         // The box clamps the heights (guards against rounding and infinite t).
         let clampy = |y: f64| {
             if y.is_nan() {
@@ -397,45 +394,17 @@ impl CloudMedium {
                 y.clamp(self.p0.y, self.p1.y)
             }
         };
+        let (ya, yb) = (clampy(ya), clampy(yb));
+        let (lo, hi) = self.density_bounds(ya.min(yb), ya.max(yb));
         let st = self.sigma_a + self.sigma_s;
-        let mut push = |ta: f64, tb: f64| {
-            let (ya, yb) = (clampy(y_at(ta)), clampy(y_at(tb)));
-            let (lo, hi) = self.density_bounds(ya.min(yb), ya.max(yb));
-            out.push(Segment {
-                t0: ta,
-                t1: tb,
-                sigma_maj: st * hi,
-                sigma_min: st * lo,
-            });
-        };
-        let h = (self.p1.y - self.p0.y) / SLABS as f64;
-        let (ya, yb) = (clampy(y_at(t0)), clampy(y_at(t1)));
-        if mray.d.y == 0.0 || !(t1 - t0).is_finite() || h.is_nan() || h <= 0.0 {
-            push(t0, t1);
-            return;
-        }
-        // Slab boundaries strictly inside the ray's height range, in ray order.
-        let k = |y: f64| ((y - self.p0.y) / h).clamp(0.0, SLABS as f64);
-        let (ka, kb) = (k(ya), k(yb));
-        let (first, last) = (ka.min(kb).floor() as i64 + 1, ka.max(kb).ceil() as i64 - 1);
-        let mut ta = t0;
-        for i in 0..(last - first + 1).max(0) {
-            let j = if mray.d.y > 0.0 { first + i } else { last - i };
-            let y = self.p0.y + j as f64 * h;
-            let t = ((y - mray.o.y) / mray.d.y).clamp(ta, t1);
-            if t > ta {
-                push(ta, t);
-                ta = t;
-            }
-        }
-        if t1 > ta {
-            push(ta, t1);
-        }
+        out.push(Segment {
+            t0,
+            t1,
+            sigma_maj: st * hi,
+            sigma_min: st * lo,
+        });
     }
 }
-
-/// Horizontal slabs the cloud's box is cut into for its majorants.
-pub const SLABS: usize = 16;
 
 #[cfg(test)]
 mod tests {

@@ -12,9 +12,7 @@ mod height_fog;
 mod homogeneous;
 mod rgb_grid;
 
-pub use cloud::{
-    noise as cloud_noise, CloudMedium, NOISE_BOUND as CLOUD_NOISE_BOUND, SLABS as CLOUD_SLABS,
-};
+pub use cloud::{noise as cloud_noise, CloudMedium, NOISE_BOUND as CLOUD_NOISE_BOUND};
 pub use grid::{BlackbodyTable, GridEmission, GridMedium};
 pub use height_fog::HeightFog;
 pub use homogeneous::Homogeneous;
