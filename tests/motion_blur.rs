@@ -315,3 +315,106 @@ fn the_bundled_vdb_sequence_renders_with_motion_blur_and_frames_differ() {
     };
     assert!(g.motion.is_some() && s.shutter.is_some());
 }
+
+/// The plume sequence's density (one file per frame) with a velocity from `velocity_file`.
+fn plume_template(density_file: &str, velocity_file: &str) -> brume::scene::SceneTemplate {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let t = format!(
+        r#"[camera]
+type = "orthographic"
+position = [0.5, 1, 4]
+look_at = [0.5, 1, 0]
+width = 2
+shutter = [-0.25, 0.25]
+[film]
+resolution = [4, 4]
+[grids.density]
+type = "vdb"
+file = "{density_file}"
+[grids.vel]
+type = "vdb"
+file = "{velocity_file}"
+[[medium]]
+type = "grid"
+density = "density"
+velocity = "vel"
+"#
+    );
+    brume::scene::SceneTemplate::from_str(&t, &dir.join("v.toml")).unwrap()
+}
+
+#[test]
+fn a_velocity_grid_without_a_pattern_is_loaded_once_per_sequence() {
+    use brume::scene::{GridCache, LoadOptions};
+    let t = plume_template("data/plume/plume.####.vdb", "data/plume/plume.0001.vdb");
+    let mut cache = GridCache::default();
+    let mut velocities = Vec::new();
+    for f in 1..=3 {
+        let (s, report) = t.build_at(f, &LoadOptions::default(), &mut cache).unwrap();
+        let Medium::Grid(g) = &s.media[0] else {
+            panic!()
+        };
+        let v = g.motion.as_ref().unwrap().velocity.as_ref().unwrap();
+        velocities.push(v.components.clone());
+        // The components are reported (and counted against the budget) every frame.
+        let names: Vec<&str> = report.grids.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(names, ["density", "vel.x", "vel.y", "vel.z"], "frame {f}");
+        let vel_bytes: u64 = report.grids[1..].iter().map(|r| r.bytes).sum();
+        assert!(vel_bytes > 0 && report.budget_used >= vel_bytes + report.grids[0].bytes);
+    }
+    // 3 densities (one per frame) + the velocity once; the velocity reused twice.
+    assert_eq!((cache.loads, cache.hits), (4, 2));
+    for c in 0..3 {
+        assert!(std::sync::Arc::ptr_eq(&velocities[0][c], &velocities[2][c]));
+    }
+    // A patterned velocity is read per frame.
+    let t = plume_template("data/plume/plume.####.vdb", "data/plume/plume.####.vdb");
+    let mut cache = GridCache::default();
+    for f in 1..=3 {
+        t.build_at(f, &LoadOptions::default(), &mut cache).unwrap();
+    }
+    assert_eq!((cache.loads, cache.hits), (6, 0));
+}
+
+#[test]
+fn a_velocity_grid_beyond_the_memory_budget_is_refused_naming_it() {
+    use brume::scene::{GridCache, LoadOptions};
+    let t = plume_template("data/plume/plume.####.vdb", "data/plume/plume.0001.vdb");
+    let (_, report) = t
+        .build_at(1, &LoadOptions::default(), &mut GridCache::default())
+        .unwrap();
+    // Room for the density's load (its peak estimate) but not for the velocity beside it.
+    let (density, vel_x) = (&report.grids[0], &report.grids[1]);
+    let limit = density.estimate.max(density.bytes + 1);
+    assert!(limit - density.bytes < vel_x.estimate, "{report:?}");
+    let opts = LoadOptions {
+        max_memory: Some(limit),
+        ..Default::default()
+    };
+    let e = t
+        .build_at(1, &opts, &mut GridCache::default())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("plume.0001.vdb") && e.contains("grid 'vel'") && e.contains("budget"),
+        "{e}"
+    );
+    // The same holds when the velocity comes from the cache (a later frame).
+    let t = plume_template("data/plume/plume.0001.vdb", "data/plume/plume.0001.vdb");
+    let mut cache = GridCache::default();
+    t.build_at(1, &LoadOptions::default(), &mut cache).unwrap();
+    let opts = LoadOptions {
+        max_memory: Some(density.bytes + vel_x.bytes / 2),
+        ..Default::default()
+    };
+    let e = t
+        .build_at(2, &opts, &mut cache)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("grids.vel") && e.contains("grid `vel.x`") && e.contains("--max-memory"),
+        "{e}"
+    );
+}

@@ -238,9 +238,17 @@ fn grid_uses(d: &SceneDesc) -> HashMap<String, (Requirement, String)> {
     };
     for (i, m) in d.media.iter().enumerate() {
         if let MediumDesc::Grid {
-            density, emission, ..
+            density,
+            emission,
+            velocity,
+            ..
         } = m
         {
+            if let Some(VelocityDesc::Split(names)) = velocity {
+                for n in names {
+                    add(n, Requirement::Finite, format!("medium[{i}] velocity"));
+                }
+            }
             add(
                 density,
                 Requirement::NonNegative,
@@ -369,6 +377,159 @@ impl GridCache {
     }
 }
 
+/// Loads a build's grids: each once per build, against the build's memory budget, taken from
+/// the cache when an earlier build (a sequence's previous frame) loaded the same source.
+pub(crate) struct GridLoader<'a> {
+    d: &'a SceneDesc,
+    uses: HashMap<String, (Requirement, String)>,
+    file: &'a Path,
+    opts: &'a LoadOptions,
+    cache: &'a mut GridCache,
+    budget: MemoryBudget,
+    reports: Vec<GridReport>,
+    /// This build's grids by cache key.
+    grids: HashMap<String, Arc<Grid>>,
+}
+
+impl<'a> GridLoader<'a> {
+    fn scene_err(&self, key: String, message: String) -> Error {
+        Error::Scene {
+            file: self.file.to_path_buf(),
+            line: None,
+            key,
+            message,
+        }
+    }
+
+    /// The source and use of grid table `name` (`key`: the scene key naming it, for errors).
+    fn source(
+        &self,
+        name: &str,
+        key: &str,
+    ) -> Result<(&'a GridSourceDesc, Requirement, String, String)> {
+        let d: &'a SceneDesc = self.d;
+        let src = d
+            .grids
+            .get(name)
+            .ok_or_else(|| self.scene_err(key.to_string(), format!("no grid named `{name}`")))?;
+        let (req, purpose) = self
+            .uses
+            .get(name)
+            .cloned()
+            .unwrap_or((Requirement::Any, "data".to_string()));
+        let cache_key = GridCache::key(name, src, req, self.opts.sanitize);
+        Ok((src, req, purpose, cache_key))
+    }
+
+    /// Take `cache_key` from this build or the cache (committing its bytes to the budget);
+    /// `None` when neither holds it.
+    fn reuse(&mut self, name: &str, cache_key: &str) -> Result<Option<Arc<Grid>>> {
+        if let Some(g) = self.grids.get(cache_key) {
+            return Ok(Some(g.clone()));
+        }
+        let Some((g, report, files)) = self.cache.grids.get(cache_key) else {
+            return Ok(None);
+        };
+        for f in files {
+            crate::inputs::note(f);
+        }
+        // Kept from the previous frame: it still counts against this frame's budget.
+        let (g, report) = (g.clone(), report.clone());
+        self.budget
+            .check(&format!("grid `{}`", report.name), report.bytes)
+            .map_err(|e| self.scene_err(format!("grids.{name}"), e.to_string()))?;
+        self.budget.commit(report.bytes);
+        self.reports.push(report);
+        self.cache.used.insert(cache_key.to_string());
+        self.grids.insert(cache_key.to_string(), g.clone());
+        Ok(Some(g))
+    }
+
+    /// Keep a freshly loaded grid in this build and the cache.
+    fn keep(
+        &mut self,
+        cache_key: String,
+        loaded: Loaded,
+        name: String,
+        files: Vec<std::path::PathBuf>,
+    ) -> Arc<Grid> {
+        let report = GridReport {
+            name,
+            bytes: loaded.grid.memory_bytes() as u64,
+            estimate: loaded.estimate,
+            sanitized: loaded.sanitized,
+        };
+        self.reports.push(report.clone());
+        let g = Arc::new(loaded.grid);
+        self.cache
+            .grids
+            .insert(cache_key.clone(), (g.clone(), report, files));
+        self.cache.used.insert(cache_key.clone());
+        self.grids.insert(cache_key, g.clone());
+        g
+    }
+
+    /// Grid table `name` (`key`: the scene key naming it, for errors).
+    pub(crate) fn get(&mut self, name: &str, key: String) -> Result<Arc<Grid>> {
+        let (src, req, purpose, cache_key) = self.source(name, &key)?;
+        if let Some(g) = self.reuse(name, &cache_key)? {
+            self.cache.hits += 1;
+            return Ok(g);
+        }
+        let (file, sanitize) = (self.file, self.opts.sanitize);
+        let budget = &mut self.budget;
+        let (loaded, files) = crate::inputs::record(|| {
+            load_grid_checked(name, src, file, req, sanitize, &purpose, budget)
+        });
+        let loaded = loaded.map_err(|e| match e {
+            // A missing or unreadable file names the scene key that names it.
+            e @ Error::Io { .. } => self.scene_err(format!("grids.{name}.file"), e.to_string()),
+            e @ Error::Format { .. } => e,
+            e => self.scene_err(format!("grids.{name}"), e.to_string()),
+        })?;
+        self.cache.loads += 1;
+        Ok(self.keep(cache_key, loaded, name.to_string(), files))
+    }
+
+    /// The three component grids of the vector grid table `name` (a velocity), read together
+    /// by `read` (given the source, the value policy and the budget) and cached like any grid:
+    /// loaded once while its source does not change. Counts one load (or one hit).
+    pub(crate) fn components(
+        &mut self,
+        name: &str,
+        key: &str,
+        read: impl FnOnce(&GridSourceDesc, bool, &mut MemoryBudget) -> Result<[Loaded; 3]>,
+    ) -> Result<[Arc<Grid>; 3]> {
+        let (src, _, _, base) = self.source(name, key)?;
+        let keys: [String; 3] = std::array::from_fn(|c| format!("{base}\u{0}component {c}"));
+        if keys
+            .iter()
+            .all(|k| self.grids.contains_key(k) || self.cache.grids.contains_key(k))
+        {
+            let mut out = Vec::with_capacity(3);
+            for k in &keys {
+                out.push(self.reuse(name, k)?.expect("present"));
+            }
+            self.cache.hits += 1;
+            return Ok(out.try_into().expect("three components"));
+        }
+        let sanitize = self.opts.sanitize;
+        let budget = &mut self.budget;
+        let (loaded, files) = crate::inputs::record(|| read(src, sanitize, budget));
+        let loaded = loaded.map_err(|e| match e {
+            e @ Error::Io { .. } => self.scene_err(format!("grids.{name}.file"), e.to_string()),
+            e @ Error::Format { .. } | e @ Error::Scene { .. } => e,
+            e => self.scene_err(format!("grids.{name}"), e.to_string()),
+        })?;
+        self.cache.loads += 1;
+        let mut out = Vec::with_capacity(3);
+        for ((k, l), axis) in keys.into_iter().zip(loaded).zip(["x", "y", "z"]) {
+            out.push(self.keep(k, l, format!("{name}.{axis}"), files.clone()));
+        }
+        Ok(out.try_into().expect("three components"))
+    }
+}
+
 /// Builds the scene: grids are checked against the policy of their use and, with the film,
 /// against one memory budget; unchanged grids are taken from `cache`, and this build's grids
 /// are left in it.
@@ -443,16 +604,15 @@ fn build_inner(
             None => None,
         },
     };
-    let mut budget = limit.map_or_else(MemoryBudget::system_default, MemoryBudget::new);
+    let budget = limit.map_or_else(MemoryBudget::system_default, MemoryBudget::new);
     let uses = grid_uses(&d);
-    let mut reports: Vec<GridReport> = Vec::new();
     let camera = build_camera(&d.camera, file)?;
     let meter = matches!(
         camera,
         Camera::RadianceMeter { .. } | Camera::IrradianceMeter { .. }
     );
     let viz_desc = d.integrator.clone();
-    let integrator = match d.integrator {
+    let integrator = match viz_desc.clone() {
         IntegratorDesc::EmissionAbsorption { .. }
         | IntegratorDesc::Isosurface { .. }
         | IntegratorDesc::Xray { .. }
@@ -486,61 +646,15 @@ fn build_inner(
         key,
         message,
     };
-    // Grids are loaded only when a medium names them, and once each.
-    let mut grids: HashMap<String, Arc<Grid>> = Default::default();
-    let mut get_grid = |name: &str, key: String| -> Result<Arc<Grid>> {
-        if let Some(g) = grids.get(name) {
-            return Ok(g.clone());
-        }
-        let src = d
-            .grids
-            .get(name)
-            .ok_or_else(|| scene_err(key.clone(), format!("no grid named `{name}`")))?;
-        let (req, purpose) = uses
-            .get(name)
-            .cloned()
-            .unwrap_or((Requirement::Any, "data".to_string()));
-        let cache_key = GridCache::key(name, src, req, opts.sanitize);
-        if let Some((g, report, files)) = cache.grids.get(&cache_key) {
-            for f in files {
-                crate::inputs::note(f);
-            }
-            // Kept from the previous frame: it still counts against this frame's budget.
-            budget
-                .check(&format!("grid `{name}`"), report.bytes)
-                .map_err(|e| scene_err(format!("grids.{name}"), e.to_string()))?;
-            budget.commit(report.bytes);
-            let g = g.clone();
-            reports.push(report.clone());
-            cache.used.insert(cache_key);
-            cache.hits += 1;
-            grids.insert(name.to_string(), g.clone());
-            return Ok(g);
-        }
-        let (loaded, files) = crate::inputs::record(|| {
-            load_grid_checked(name, src, file, req, opts.sanitize, &purpose, &mut budget)
-        });
-        let loaded = loaded.map_err(|e| match e {
-            // A missing or unreadable file names the scene key that names it.
-            e @ Error::Io { .. } => scene_err(format!("grids.{name}.file"), e.to_string()),
-            e @ Error::Format { .. } => e,
-            e => scene_err(format!("grids.{name}"), e.to_string()),
-        })?;
-        let report = GridReport {
-            name: name.to_string(),
-            bytes: loaded.grid.memory_bytes() as u64,
-            estimate: loaded.estimate,
-            sanitized: loaded.sanitized,
-        };
-        reports.push(report.clone());
-        let g = Arc::new(loaded.grid);
-        cache.loads += 1;
-        cache
-            .grids
-            .insert(cache_key.clone(), (g.clone(), report, files));
-        cache.used.insert(cache_key);
-        grids.insert(name.to_string(), g.clone());
-        Ok(g)
+    let mut loader = GridLoader {
+        d: &d,
+        uses,
+        file,
+        opts,
+        cache,
+        budget,
+        reports: Vec::new(),
+        grids: HashMap::new(),
     };
     let mut media = Vec::with_capacity(d.media.len());
     for (i, m) in d.media.iter().enumerate() {
@@ -573,14 +687,14 @@ fn build_inner(
                 majorant,
                 ..
             } => {
-                let grid = get_grid(density, format!("medium[{i}].density"))?;
+                let grid = loader.get(density, format!("medium[{i}].density"))?;
                 let emission = match emission {
                     None => GridEmission::None,
                     Some(EmissionDesc::Constant { radiance }) => {
                         GridEmission::Constant(Rgb::from(*radiance))
                     }
                     Some(EmissionDesc::Grid { grid, scale }) => GridEmission::Grid {
-                        grid: get_grid(grid, format!("medium[{i}].emission.grid"))?,
+                        grid: loader.get(grid, format!("medium[{i}].emission.grid"))?,
                         scale: Rgb::from(*scale),
                     },
                     Some(EmissionDesc::Blackbody {
@@ -591,7 +705,8 @@ fn build_inner(
                         cutoff,
                         normalized,
                     }) => GridEmission::Blackbody {
-                        grid: get_grid(temperature, format!("medium[{i}].emission.temperature"))?,
+                        grid: loader
+                            .get(temperature, format!("medium[{i}].emission.temperature"))?,
                         scale: *scale,
                         offset: *offset,
                         temperature_scale: *temperature_scale,
@@ -624,13 +739,29 @@ fn build_inner(
                 sigma_s: Rgb::from(*sigma_s),
                 phase: ph(p)?,
             }),
-            MediumDesc::RgbGrid { .. } | MediumDesc::PbrtCloud { .. } => {
-                build_pbrt_medium(i, m, ph(m_phase(m))?, &mut get_grid, file)?
-            }
+            MediumDesc::RgbGrid { .. } | MediumDesc::PbrtCloud { .. } => build_pbrt_medium(
+                i,
+                m,
+                ph(m_phase(m))?,
+                &mut |n: &str, k: String| loader.get(n, k),
+                file,
+            )?,
         });
     }
-    let shutter = super::motion::attach(&d, at_times, &camera, &mut media, &mut get_grid, file)?;
-    let integrator = build_viz(&d, viz_desc, integrator, &media, file, &mut get_grid)?;
+    let shutter = super::motion::attach(&d, at_times, &camera, &mut media, &mut loader, file)?;
+    let integrator = build_viz(
+        &d,
+        viz_desc,
+        integrator,
+        &media,
+        file,
+        &mut |n: &str, k: String| loader.get(n, k),
+    )?;
+    let GridLoader {
+        mut budget,
+        reports,
+        ..
+    } = loader;
     let (width, height) = if meter {
         (1, 1)
     } else {

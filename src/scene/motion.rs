@@ -40,10 +40,11 @@
 //! velocity = "vel"
 //! ```
 
-use super::build::resolve;
+use super::build::{resolve, GridLoader};
 use super::desc::{CameraDesc, GridSourceDesc, MediumDesc, SceneDesc, VelocityDesc, VelocityUnits};
 use crate::camera::Camera;
-use crate::grid::policy::{Requirement, ValuePolicy};
+use crate::grid::budget::MemoryBudget;
+use crate::grid::policy::{Loaded, Requirement, ValuePolicy};
 use crate::grid::velocity::{dilate, Motion, Velocity};
 use crate::grid::Grid;
 use crate::math::Ray;
@@ -115,7 +116,7 @@ pub(crate) fn attach(
     at_times: &[(f64, SceneDesc)],
     camera: &Camera,
     media: &mut [Medium],
-    get_grid: &mut dyn FnMut(&str, String) -> Result<Arc<Grid>>,
+    loader: &mut GridLoader,
     file: &Path,
 ) -> Result<Option<Shutter>> {
     let Some(([open, close], fps)) = shutter_of(&d.camera) else {
@@ -145,7 +146,7 @@ pub(crate) fn attach(
         };
         let velocity = match velocity {
             None => None,
-            Some(v) => Some(load_velocity(d, i, v, get_grid, file)?),
+            Some(v) => Some(load_velocity(d, i, v, loader, file)?),
         };
         let per_frame = match velocity_units {
             VelocityUnits::Second => velocity_scale / fps,
@@ -192,21 +193,17 @@ pub(crate) fn attach(
     }))
 }
 
-/// The velocity of medium `i`: three component grids and the map to world directions.
+/// The velocity of medium `i`: three component grids and the map to world directions. Every
+/// component goes through the build's [`GridLoader`]: the memory budget and the sequence's grid
+/// cache (a velocity file without a frame pattern is read once for the whole sequence).
 fn load_velocity(
     d: &SceneDesc,
     i: usize,
     v: &VelocityDesc,
-    get_grid: &mut dyn FnMut(&str, String) -> Result<Arc<Grid>>,
+    loader: &mut GridLoader,
     file: &Path,
 ) -> Result<Velocity> {
     let key = format!("medium[{i}].velocity");
-    let err = |message: String| Error::Scene {
-        file: file.to_path_buf(),
-        line: None,
-        key: key.clone(),
-        message,
-    };
     let linear = |name: &str| {
         d.grids
             .get(name)
@@ -216,7 +213,7 @@ fn load_velocity(
         VelocityDesc::Split(names) => {
             let mut comps = Vec::with_capacity(3);
             for (c, n) in names.iter().enumerate() {
-                comps.push(get_grid(n, format!("{key}[{c}]"))?);
+                comps.push(loader.get(n, format!("{key}[{c}]"))?);
             }
             let components: [Arc<Grid>; 3] = comps.try_into().expect("three components");
             Ok(Velocity {
@@ -225,94 +222,109 @@ fn load_velocity(
             })
         }
         VelocityDesc::One(name) => {
-            let src = d
-                .grids
-                .get(name)
-                .ok_or_else(|| err(format!("no grid named `{name}`")))?;
-            let GridSourceDesc::Vdb {
-                file: f,
-                grid,
-                storage,
-                sanitize,
-                ..
-            } = src
-            else {
-                return Err(err(format!(
-                    "`{name}` is not a VDB grid holding vectors; give three scalar component \
-                     grids instead: velocity = [\"vx\", \"vy\", \"vz\"]"
-                )));
-            };
-            let path = resolve(file, f);
-            let vf = crate::vdb::VdbFile::open(&path)?;
-            let gname = grid.as_deref().unwrap_or(name);
-            let has = |n: &str| vf.grids().iter().any(|g| g.name == n);
-            let policy = ValuePolicy::new(Requirement::Finite, *sanitize);
-            let mut budget = crate::grid::budget::MemoryBudget::system_default();
-            let mut comps: Vec<Grid> = Vec::with_capacity(3);
-            if has(gname) {
-                let g = vf.read_grid(gname)?;
-                if !matches!(
-                    g.value_type,
-                    crate::vdb::ValueType::Vec3s | crate::vdb::ValueType::Vec3d
-                ) {
-                    return Err(err(format!(
-                        "grid `{gname}` of {} holds scalars, not vectors; name three component \
-                         grids: velocity = [\"vx\", \"vy\", \"vz\"]",
-                        path.display()
-                    )));
-                }
-                let staggered = g.class == "staggered";
-                for c in 0..3 {
-                    let mut comp = crate::vdb::to_grid_checked(
-                        &g,
-                        crate::vdb::Component::Axis(c),
-                        *storage,
-                        &path,
-                        policy,
-                        "velocity",
-                        &mut budget,
-                    )?
-                    .grid;
-                    if staggered {
-                        Velocity::offset_component(&mut comp, Velocity::staggered_offset(c))?;
-                    }
-                    comps.push(comp);
-                }
-            } else if ["x", "y", "z"].iter().all(|a| has(&format!("{gname}.{a}"))) {
-                for a in ["x", "y", "z"] {
-                    let n = format!("{gname}.{a}");
-                    let g = vf.read_grid(&n)?;
-                    comps.push(
-                        crate::vdb::to_grid_checked(
-                            &g,
-                            crate::vdb::Component::Scalar,
-                            *storage,
-                            &path,
-                            policy,
-                            "velocity",
-                            &mut budget,
-                        )?
-                        .grid,
-                    );
-                }
-            } else {
-                return Err(err(format!(
-                    "{} has no grid `{gname}` nor `{gname}.x`, `{gname}.y`, `{gname}.z`",
-                    path.display()
-                )));
-            }
-            let place = src.placement();
-            let mut out = Vec::with_capacity(3);
-            for mut g in comps {
-                if !place.is_identity() {
-                    g.place(place.affine())?;
-                }
-                out.push(Arc::new(g));
-            }
+            let components = loader.components(name, &key, |src, sanitize_all, budget| {
+                read_vdb_velocity(name, src, &key, file, sanitize_all, budget)
+            })?;
             Ok(Velocity {
-                components: out.try_into().expect("three components"),
+                components,
                 linear: linear(name),
             })
         }
     }
+}
+
+/// Read the vector grid of the VDB table `name` (a Vec3 grid, Blender's staggered one, or
+/// Houdini's split `NAME.x`, `NAME.y`, `NAME.z`) as three placed scalar grids, each checked
+/// against `budget` before it is built.
+fn read_vdb_velocity(
+    name: &str,
+    src: &GridSourceDesc,
+    key: &str,
+    file: &Path,
+    sanitize_all: bool,
+    budget: &mut MemoryBudget,
+) -> Result<[Loaded; 3]> {
+    let err = |message: String| Error::Scene {
+        file: file.to_path_buf(),
+        line: None,
+        key: key.to_string(),
+        message,
+    };
+    let GridSourceDesc::Vdb {
+        file: f,
+        grid,
+        storage,
+        sanitize,
+        ..
+    } = src
+    else {
+        return Err(err(format!(
+            "`{name}` is not a VDB grid holding vectors; give three scalar component \
+             grids instead: velocity = [\"vx\", \"vy\", \"vz\"]"
+        )));
+    };
+    let path = resolve(file, f);
+    let mut vf = crate::vdb::VdbFile::open(&path)?;
+    let gname = grid.as_deref().unwrap_or(name);
+    let has = |n: &str| vf.grids().iter().any(|g| g.name == n);
+    let policy = ValuePolicy::new(Requirement::Finite, *sanitize || sanitize_all);
+    let purpose = "velocity";
+    let mut comps: Vec<Loaded> = Vec::with_capacity(3);
+    if has(gname) {
+        vf.set_memory_budget(budget.remaining());
+        let g = vf.read_grid(gname)?;
+        if !matches!(
+            g.value_type,
+            crate::vdb::ValueType::Vec3s | crate::vdb::ValueType::Vec3d
+        ) {
+            return Err(err(format!(
+                "grid `{gname}` of {} holds scalars, not vectors; name three component \
+                 grids: velocity = [\"vx\", \"vy\", \"vz\"]",
+                path.display()
+            )));
+        }
+        let staggered = g.class == "staggered";
+        for c in 0..3 {
+            let mut comp = crate::vdb::to_grid_checked(
+                &g,
+                crate::vdb::Component::Axis(c),
+                *storage,
+                &path,
+                policy,
+                purpose,
+                budget,
+            )?;
+            if staggered {
+                Velocity::offset_component(&mut comp.grid, Velocity::staggered_offset(c))?;
+            }
+            comps.push(comp);
+        }
+    } else if ["x", "y", "z"].iter().all(|a| has(&format!("{gname}.{a}"))) {
+        for a in ["x", "y", "z"] {
+            let n = format!("{gname}.{a}");
+            vf.set_memory_budget(budget.remaining());
+            let g = vf.read_grid(&n)?;
+            comps.push(crate::vdb::to_grid_checked(
+                &g,
+                crate::vdb::Component::Scalar,
+                *storage,
+                &path,
+                policy,
+                purpose,
+                budget,
+            )?);
+        }
+    } else {
+        return Err(err(format!(
+            "{} has no grid `{gname}` nor `{gname}.x`, `{gname}.y`, `{gname}.z`",
+            path.display()
+        )));
+    }
+    let place = src.placement();
+    if !place.is_identity() {
+        for l in &mut comps {
+            l.grid.place(place.affine())?;
+        }
+    }
+    Ok(comps.try_into().ok().expect("three components"))
 }
