@@ -418,3 +418,29 @@ fn a_velocity_grid_beyond_the_memory_budget_is_refused_naming_it() {
         "{e}"
     );
 }
+
+#[test]
+fn the_shading_gradient_is_advected_with_the_density() {
+    let t = text(
+        0.0,
+        "shutter = [0, 1]",
+        "velocity = [\"vx\", \"zero\", \"zero\"]\nvelocity_units = \"frame\"",
+    );
+    let s = brume::scene::Scene::from_str(&t, Path::new("m.toml")).unwrap();
+    let Medium::Grid(g) = &s.media[0] else {
+        panic!()
+    };
+    let p = DVec3::new(0.68, 0.05, 0.0); // at the box's +x face once it moved
+    brume::grid::velocity::set_time(0.5);
+    let moved = s.media[0].density_gradient(p);
+    brume::grid::velocity::set_time(0.0);
+    let still = s.media[0].density_gradient(p);
+    // The data's gradient at p − v·t, with v = (V, 0, 0) per frame.
+    let want = g.density.gradient_world(p - DVec3::new(V * 0.5, 0.0, 0.0)) * g.sigma_t_scale();
+    // (The velocity is stored as f32.)
+    assert!(
+        (moved - want).length() <= 1e-6 * want.length(),
+        "{moved} vs {want}"
+    );
+    assert!(want.length() > 0.1 && (moved - still).length() > 0.1 * want.length());
+}

@@ -142,6 +142,21 @@ impl Motion {
         }
     }
 
+    /// The gradient of the moving data at a lookup point, from `g`, the data's world gradient at
+    /// the source point, at shutter time `t`: turned back by the keyframed placement's linear
+    /// part (`M(t)ᵀ·g`, the chain rule through `M(t)`). The velocity's own gradient term
+    /// (`−k·t·(∇v)ᵀ·g`) is dropped: it needs the velocity's derivatives, and it is a relative
+    /// change of `k·t·|∇v|` — the strain of the flow over the shutter, the same order as the
+    /// advection's own first-order error — which only tilts a shading normal slightly.
+    #[inline]
+    pub fn gradient_at(&self, g: DVec3, t: f64) -> DVec3 {
+        if self.transforms.is_empty() {
+            g
+        } else {
+            self.transform_at(t).matrix3.transpose() * g
+        }
+    }
+
     /// [`Motion::source_point_at`] at this thread's shutter time.
     #[inline]
     pub fn source_point(&self, p: DVec3) -> DVec3 {
@@ -196,6 +211,13 @@ pub fn dilate(density: &Grid, bound: DVec3) -> Grid {
     if let Some(g) = dilate_voxels(density, r_index) {
         return g;
     }
+    dilate_bricks(density, r_index)
+}
+
+/// The brick-level fallback of [`dilate`] for a displacement of up to `r_index` index units:
+/// brick `b` becomes a constant brick holding the largest value within
+/// `ceil((r_index + 1)/8) + 1` bricks of it (and the tile or background value beneath it).
+fn dilate_bricks(density: &Grid, r_index: f64) -> Grid {
     let k = ((r_index + 1.0) / 8.0).ceil() as i32 + 1;
     let mut maxima: Vec<(IVec3, f32)> = Vec::new();
     density.map.for_each(|b, _| {
@@ -364,6 +386,129 @@ mod tests {
                 "{t}: {err} vs {predicted}"
             );
         }
+    }
+
+    /// Every value the advected lookup returns at `p` for a time in `shutter` lies below the
+    /// corners of the cell of `p` in `big` (so below the ranges built from it).
+    fn assert_bounds(density: &Grid, big: &Grid, m: &Motion, shutter: [f64; 2], seed: u64) {
+        // The points around the voxels (not the large tiles, whose value is constant).
+        let (a, b) = density.bbox.expect("voxels");
+        let to_world = |i: IVec3| density.transform().index_to_world_point(i.as_dvec3());
+        let (lo, hi) = (to_world(a) - 0.5, to_world(b) + 0.5);
+        let mut checked = 0;
+        for i in 0..6000 {
+            let h = |k: u64| {
+                (crate::sampler::mix64(seed ^ (i * 7 + k)) >> 11) as f64 / (1u64 << 53) as f64
+            };
+            let p = lo + DVec3::new(h(1), h(2), h(3)) * (hi - lo);
+            let t = shutter[0] + (shutter[1] - shutter[0]) * h(4);
+            let moved = density.sample_world(m.source_point_at(p, t));
+            checked += (moved > 0.0) as usize;
+            let idx = big.transform().world_to_index_point(p).floor().as_ivec3();
+            let bound = big
+                .corners(idx)
+                .iter()
+                .copied()
+                .fold(f32::INFINITY, f32::min);
+            assert!(bound >= moved, "{p} t = {t}: {moved} > {bound}");
+        }
+        assert!(checked > 300, "too few points see the density: {checked}");
+    }
+
+    #[test]
+    fn brick_dilation_bounds_every_advected_lookup() {
+        // A swirling, sheared velocity and a keyframed turn + shift, taken through the
+        // brick-level fallback directly (and through `dilate` with a large tile, which forces
+        // it); the density has sharp features so a loose stencil would show.
+        let d = uniform("d", 40, |p| {
+            let a = (-(p - DVec3::new(1.3, 2.0, 2.0)).length_squared() * 30.0).exp();
+            let b = if (p - DVec3::splat(2.6)).abs().max_element() < 0.25 {
+                2.0
+            } else {
+                0.0
+            };
+            (a + b) as f32
+        });
+        let c = DVec3::splat(2.0);
+        let comp = |i: usize| {
+            Arc::new(uniform("v", 40, move |p| {
+                let q = p - c;
+                [-0.6 * q.y + 0.3, 0.6 * q.x, 0.4 * q.x * q.y][i] as f32
+            }))
+        };
+        let turn = |deg: f64, x: f64| {
+            DAffine3::from_translation(DVec3::new(x, 0.0, 0.0))
+                * DAffine3::from_rotation_z(deg.to_radians())
+        };
+        let m = Motion {
+            velocity: Some(Velocity {
+                components: [comp(0), comp(1), comp(2)],
+                linear: DMat3::IDENTITY,
+            }),
+            per_frame: 0.5,
+            transforms: vec![
+                (-0.5, turn(-4.0, -0.1)),
+                (0.0, turn(0.0, 0.0)),
+                (0.5, turn(6.0, 0.15)),
+            ],
+        };
+        let shutter = [-0.5, 0.5];
+        let bound = m.displacement_bound(shutter, &d.world_bbox());
+        assert!(bound.min_element() > 0.05, "{bound}");
+        let w = d.transform.world_to_index_matrix();
+        let abs = DMat3::from_cols(w.x_axis.abs(), w.y_axis.abs(), w.z_axis.abs());
+        let r_index = (abs * bound).max_element();
+        let big = dilate_bricks(&d, r_index);
+        // Constant bricks only: the fallback did run.
+        assert!(big.tiles.is_empty());
+        let mut leaves = 0;
+        big.map
+            .for_each(|b, _| leaves += matches!(big.brick_kind(b), BrickKind::Leaf(_)) as usize);
+        assert_eq!(leaves, 0);
+        assert_bounds(&d, &big, &m, shutter, 1);
+        // A large tile (a 128³ node of 0.5) makes `dilate` take the brick path too.
+        let mut b = GridBuilder::new("tiled", 0.0, d.transform);
+        for (x, y, z) in
+            (0..40).flat_map(|x| (0..40).flat_map(move |y| (0..40).map(move |z| (x, y, z))))
+        {
+            b.set_voxel(IVec3::new(x, y, z), d.value(IVec3::new(x, y, z)));
+        }
+        b.fill_tile(IVec3::new(-128, 0, 0), super::super::NODE, 0.5);
+        let tiled = b.build(Storage::F32);
+        assert!(!tiled.tiles.is_empty());
+        let big = dilate(&tiled, bound);
+        assert_bounds(&tiled, &big, &m, shutter, 2);
+    }
+
+    #[test]
+    fn the_gradient_is_pulled_back_through_the_placement() {
+        // d(M(t)·p) has the gradient M(t)ᵀ·∇d(M(t)·p): compare with central differences.
+        // A linear field: trilinear lookups and their central differences are exact.
+        let d = uniform("d", 32, |p| {
+            (1.0 + 0.3 * p.x - 0.2 * p.y + 0.1 * p.z) as f32
+        });
+        let m = Motion {
+            velocity: None,
+            per_frame: 1.0,
+            transforms: vec![
+                (0.0, DAffine3::IDENTITY),
+                (1.0, DAffine3::from_rotation_z(0.5)),
+            ],
+        };
+        let t = 0.8;
+        let p = DVec3::new(1.9, 1.2, 1.55);
+        let f = |p: DVec3| d.sample_world(m.source_point_at(p, t)) as f64;
+        let e = 0.05;
+        let fd = DVec3::new(
+            f(p + DVec3::X * e) - f(p - DVec3::X * e),
+            f(p + DVec3::Y * e) - f(p - DVec3::Y * e),
+            f(p + DVec3::Z * e) - f(p - DVec3::Z * e),
+        ) / (2.0 * e);
+        let g = m.gradient_at(d.gradient_world(m.source_point_at(p, t)), t);
+        assert!((g - fd).length() < 1e-4 * fd.length(), "{g} vs {fd}");
+        // Without the pull-back the direction would be off by the turn.
+        let raw = d.gradient_world(m.source_point_at(p, t));
+        assert!((raw - fd).length() > 0.1 * fd.length());
     }
 
     #[test]

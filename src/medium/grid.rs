@@ -264,6 +264,19 @@ impl GridMedium {
         }
     }
 
+    /// The world gradient of the density a lookup at `p` sees: for a moving medium, the data's
+    /// gradient at the advected source point, pulled back through the keyframed placement
+    /// ([`Motion::gradient_at`](crate::grid::velocity::Motion::gradient_at)); for gradient shading.
+    pub fn density_gradient(&self, p: Vec3) -> Vec3 {
+        match &self.motion {
+            None => self.density.gradient_world(p),
+            Some(m) => {
+                let t = crate::grid::velocity::time();
+                m.gradient_at(self.density.gradient_world(m.source_point_at(p, t)), t)
+            }
+        }
+    }
+
     /// Mean over channels of σt at density 1 (turns density gradients into σt gradients).
     pub fn sigma_t_scale(&self) -> f64 {
         crate::math::average(self.sigma_a + self.sigma_s)

@@ -160,7 +160,7 @@ impl Medium {
     #[inline]
     pub fn density_gradient(&self, p: Vec3) -> Vec3 {
         match self {
-            Medium::Grid(m) => m.density.gradient_world(p) * m.sigma_t_scale(),
+            Medium::Grid(m) => m.density_gradient(p) * m.sigma_t_scale(),
             Medium::Homogeneous(_) | Medium::HeightFog(_) => Vec3::ZERO,
             Medium::RgbGrid(_) | Medium::Cloud(_) => Vec3::ZERO,
         }
