@@ -40,13 +40,14 @@ fn main() {
     scene.width = (scene.width / 4).max(scene.width.min(16));
     scene.height = (scene.height / 4).max(scene.height.min(16));
     let mut pixels = Vec::new();
+    let mut scratch = brume::render::SampleScene::default();
     for y in 0..scene.height {
         for x in 0..scene.width {
             let l0 = brume::stats::thread_lookups();
             let t0 = Instant::now();
             let (mut s1, mut s2) = ([0.0f64; 3], [0.0f64; 3]);
             for s in 0..n {
-                let v = pixel_sample(&scene, 7, x, y, s, n);
+                let v = pixel_sample(&scene, &mut scratch, 7, x, y, s, n);
                 for (k, c) in [v.rgb.x, v.rgb.y, v.rgb.z].into_iter().enumerate() {
                     s1[k] += c;
                     s2[k] += c * c;

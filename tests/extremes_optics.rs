@@ -461,7 +461,7 @@ fn black_environment_texels_have_zero_pdf_and_give_no_nan() {
         .collect();
     let env = Light::Environment(Environment {
         radiance: Rgb::ONE,
-        map: Some(EnvMap::new(w, 4, texels).unwrap()),
+        map: Some(std::sync::Arc::new(EnvMap::new(w, 4, texels).unwrap())),
     });
     for (n, expect) in [
         ([0.0, 1.0, 0.0], std::f64::consts::PI),

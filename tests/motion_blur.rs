@@ -364,8 +364,8 @@ fn a_velocity_grid_without_a_pattern_is_loaded_once_per_sequence() {
     }
     // 3 densities (one per frame) + the velocity once; the velocity reused twice.
     assert_eq!((cache.loads, cache.hits), (4, 2));
-    for c in 0..3 {
-        assert!(std::sync::Arc::ptr_eq(&velocities[0][c], &velocities[2][c]));
+    for (a, b) in velocities[0].iter().zip(&velocities[2]) {
+        assert!(std::sync::Arc::ptr_eq(a, b));
     }
     // A patterned velocity is read per frame.
     let t = plume_template("data/plume/plume.####.vdb", "data/plume/plume.####.vdb");
@@ -443,4 +443,145 @@ fn the_shading_gradient_is_advected_with_the_density() {
         "{moved} vs {want}"
     );
     assert!(want.length() > 0.1 && (moved - still).length() > 0.1 * want.length());
+}
+
+/// A scattering slab lit from the side by a directional light over a black background;
+/// `light` completes the light's table, `extra` ends the file.
+fn lit(camera: &str, light: &str, extra: &str) -> String {
+    format!(
+        r#"[render]
+seed = 5
+[integrator]
+type = "path"
+max_depth = 4
+[camera]
+type = "orthographic"
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+width = 2.4
+{camera}
+[film]
+resolution = [{W}, {H}]
+[[medium]]
+type = "homogeneous"
+shape = {{ type = "box", min = [-0.8, -0.8, -0.4], max = [0.8, 0.8, 0.4] }}
+sigma_a = 0.3
+sigma_s = 2.0
+[[light]]
+type = "directional"
+{light}
+{extra}
+"#
+    )
+}
+
+#[test]
+fn a_light_ramping_within_the_shutter_equals_its_mean_intensity() {
+    let _g = STATS.lock().unwrap_or_else(|e| e.into_inner());
+    // Irradiance 0 → (4, 2, 1) linearly over the shutter [0, 1] of frame 1: its mean is
+    // (2, 1, ½), and radiance is linear in it (the frame's own value is 0: black).
+    let ramp = lit(
+        "shutter = [0, 1]",
+        "direction = [-1, -0.3, -0.2]\nirradiance = [0, 0, 0]",
+        "[[animate]]\nkey = \"light[0].irradiance\"\nkeys = [[1, [0, 0, 0]], [2, [4, 2, 1]]]",
+    );
+    let s = common::scenes::scene(&ramp);
+    assert!(s.shutter.as_ref().unwrap().values.is_some());
+    let mean = lit(
+        "",
+        "direction = [-1, -0.3, -0.2]\nirradiance = [2, 1, 0.5]",
+        "",
+    );
+    let (got, want) = (film(&ramp, 512).0, film(&mean, 512).0);
+    for c in 0..3 {
+        let px = |f: &brume::film::Film| -> Vec<(f64, f64)> {
+            (0..H)
+                .flat_map(|y| (0..W).map(move |x| (x, y)))
+                .map(|(x, y)| (f.mean(x, y).0[c], f.std_error(x, y)[c]))
+                .collect()
+        };
+        assert_matches("irradiance ramp", &px(&got), &px(&want));
+    }
+    // The light is seen at all (a black image would match trivially).
+    assert!(want.mean(6, 1).0.x > 0.05, "{:?}", want.mean(6, 1));
+    // The direction turning within the shutter: the sample's light at time t is the light
+    // built from the interpolated direction.
+    let turn = lit(
+        "shutter = [0, 1]",
+        "direction = [-1, 0, 0]\nirradiance = 2",
+        "[[animate]]\nkey = \"light[0].direction\"\nkeys = [[1, [-1, 0, 0]], [2, [0, -1, 0]]]",
+    );
+    let s = common::scenes::scene(&turn);
+    let mut scratch = brume::render::SampleScene::default();
+    let at = scratch.at(&s, 0.5);
+    let want = brume::light::Light::Directional(brume::light::Directional::new(
+        DVec3::new(-0.5, -0.5, 0.0),
+        brume::math::Rgb::splat(2.0),
+        0.0,
+    ));
+    assert_eq!(at.lights[0], want);
+}
+
+#[test]
+fn a_density_scale_ramping_within_the_shutter_is_the_average_of_stills() {
+    let _g = STATS.lock().unwrap_or_else(|e| e.into_inner());
+    // medium[0].scale over the shutter [−½, ½] of frame 1: 1 until the frame, then down to 0
+    // at t = ½ (and 1 before the first key), against 16 stills at the midpoint times.
+    // Transmittance is not linear in the scale, so this checks that each sample sees the scale
+    // of its own time, not a mean.
+    let scale_at = |t: f64| if t <= 0.0 { 1.0 } else { 1.0 - 2.0 * t };
+    let ramp = text(
+        0.0,
+        "shutter = [-0.5, 0.5]",
+        "[[animate]]\nkey = \"medium[0].scale\"\nkeys = [[1, 1.0], [1.5, 0.0]]",
+    );
+    let s = common::scenes::scene(&ramp);
+    let Medium::Grid(g) = &s.media[0] else {
+        panic!()
+    };
+    // The built medium bounds every time of the shutter (σa at the largest scale, 1).
+    assert!((g.sigma_a.x - 2.5).abs() < 1e-9, "{:?}", g.sigma_a);
+    let n = 16;
+    let mut want = vec![(0.0, 0.0); (W * H) as usize];
+    for j in 0..n {
+        let scale = scale_at(-0.5 + (j as f64 + 0.5) / n as f64);
+        let (f, _) = film(&text(0.0, "", &format!("scale = {scale:?}")), 256);
+        for (a, (m, se)) in want.iter_mut().zip(means(&f)) {
+            a.0 += m / n as f64;
+            a.1 += se * se / (n * n) as f64;
+        }
+    }
+    let want: Vec<(f64, f64)> = want.into_iter().map(|(m, v)| (m, v.sqrt())).collect();
+    let (f, stats) = film(&ramp, 4096);
+    let got = means(&f);
+    assert_matches("scale ramp", &got, &want);
+    assert_eq!(stats.violations, 0, "majorant violations: {stats:?}");
+    // Not the frame's value: the still at scale 1 differs by far more than noise.
+    let (still, _) = film(&text(0.0, "", ""), 4096);
+    let worst = means(&still)
+        .iter()
+        .zip(&got)
+        .map(|((a, sa), (b, sb))| (a - b).abs() / (sa * sa + sb * sb).sqrt().max(1e-9))
+        .fold(0.0, f64::max);
+    assert!(worst > 10.0, "the ramp is not seen: {worst:.1}σ");
+}
+
+#[test]
+fn a_shutter_without_changing_values_renders_as_before() {
+    let _g = STATS.lock().unwrap_or_else(|e| e.into_inner());
+    // Keys that do not change within the shutter (constant beyond the last key) and a shutter
+    // on a still scene: no per-sample values, and the image of the scene as written.
+    let keyed = lit(
+        "shutter = [0, 1]",
+        "direction = [-1, -0.3, -0.2]\nirradiance = [2, 1, 0.5]",
+        "[[animate]]\nkey = \"light[0].irradiance\"\nkeys = [[-3, [0, 0, 0]], [0, [2, 1, 0.5]]]",
+    );
+    let s = common::scenes::scene(&keyed);
+    assert!(s.shutter.as_ref().unwrap().values.is_none());
+    let plain = lit(
+        "shutter = [0, 1]",
+        "direction = [-1, -0.3, -0.2]\nirradiance = [2, 1, 0.5]",
+        "",
+    );
+    assert_eq!(film(&keyed, 8).0.pixels(), film(&plain, 8).0.pixels());
 }

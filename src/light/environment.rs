@@ -25,7 +25,8 @@ use std::f64::consts::PI;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Environment {
     pub radiance: Rgb,
-    pub map: Option<EnvMap>,
+    /// Shared, so copies of a scene (a sample's values within the shutter) do not copy it.
+    pub map: Option<std::sync::Arc<EnvMap>>,
 }
 
 /// Direction → (u, v).
@@ -113,7 +114,9 @@ mod tests {
             .collect();
         let env = Environment {
             radiance: Rgb::ONE,
-            map: Some(EnvMap::new(w, h, texels.clone()).unwrap()),
+            map: Some(std::sync::Arc::new(
+                EnvMap::new(w, h, texels.clone()).unwrap(),
+            )),
         };
         let mut exact = 0.0;
         for (i, t) in texels.iter().enumerate() {

@@ -23,7 +23,7 @@
 //! **Bias.** How many samples a pixel gets depends on its own values, so the mean of a pixel
 //! is not exactly unbiased (docs/scene-format.md, “Adaptive sampling”).
 
-use super::pixel_sample;
+use super::{pixel_sample, SampleScene};
 use crate::film::{Film, SampleValue};
 use crate::scene::Scene;
 use rayon::prelude::*;
@@ -144,14 +144,14 @@ pub fn run_pass(
         .collect();
     let results: Option<Vec<(Vec<SampleValue>, u64)>> = work
         .par_iter()
-        .map(|&(i, n, k)| {
+        .map_init(SampleScene::default, |scratch, &(i, n, k)| {
             if cut() {
                 return None;
             }
             let (x, y) = (i % w, i / w);
             let before = crate::stats::thread_lookups();
             let values = (n..n + k)
-                .map(|s| pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total))
+                .map(|s| pixel_sample(scene, scratch, seed, x + origin.0, y + origin.1, s, total))
                 .collect();
             Some((values, crate::stats::thread_lookups() - before))
         })

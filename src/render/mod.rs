@@ -11,6 +11,7 @@ mod adaptive;
 use crate::film::{Film, SampleValue};
 use crate::math;
 use crate::sampler::{mix64, Sampler};
+pub use crate::scene::motion::SampleScene;
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -188,9 +189,18 @@ fn shutter_u(seed: u64, x: u32, y: u32, s: u32, total: u32) -> f64 {
     (cell as f64 + jitter) / total as f64
 }
 
-/// One camera sample of pixel `(x, y)`.
+/// One camera sample of pixel `(x, y)`. `scratch` is the worker's copy of the scene for values
+/// keyframed within the shutter (untouched unless the scene has some).
 #[inline]
-pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32) -> SampleValue {
+pub fn pixel_sample(
+    scene: &Scene,
+    scratch: &mut SampleScene,
+    seed: u64,
+    x: u32,
+    y: u32,
+    s: u32,
+    total: u32,
+) -> SampleValue {
     let mut sampler = Sampler::for_pixel(seed, x, y, s);
     if let crate::camera::Camera::IrradianceMeter { position, normal } = scene.camera {
         return scene
@@ -199,15 +209,19 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
     }
     let (u, v) = subpixel(seed, x, y, s, total, &mut sampler);
     let (fx, fy) = (x as f64 + u, y as f64 + v);
-    let ray = match &scene.shutter {
-        None => scene.camera.ray(fx, fy, scene.width, scene.height),
+    match &scene.shutter {
+        None => {
+            let ray = scene.camera.ray(fx, fy, scene.width, scene.height);
+            scene.integrator.radiance(scene, &ray, &mut sampler)
+        }
         Some(sh) => {
             let t = sh.time(shutter_u(seed, x, y, s, total));
             crate::grid::velocity::set_time(t);
-            sh.ray(t, fx, fy, scene.width, scene.height)
+            let ray = sh.ray(t, fx, fy, scene.width, scene.height);
+            let scene = scratch.at(scene, t);
+            scene.integrator.radiance(scene, &ray, &mut sampler)
         }
-    };
-    scene.integrator.radiance(scene, &ray, &mut sampler)
+    }
 }
 
 /// One uniform pass: one more sample in every pixel, tiles in parallel. A pixel's next sample
@@ -233,7 +247,7 @@ fn run_pass(
     let current: &Film = film;
     let results: Option<Vec<TileSamples>> = (0..tiles_x * tiles_y)
         .into_par_iter()
-        .map(|t| {
+        .map_init(SampleScene::default, |scratch, t| {
             if cut() {
                 return None;
             }
@@ -243,7 +257,8 @@ fn run_pass(
                 for x in x0..(x0 + TILE).min(w) {
                     let s = current.next_sample(x, y);
                     let before = crate::stats::thread_lookups();
-                    let value = pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total);
+                    let value =
+                        pixel_sample(scene, scratch, seed, x + origin.0, y + origin.1, s, total);
                     v.push((value, crate::stats::thread_lookups() - before));
                 }
             }

@@ -547,6 +547,43 @@ pub fn build_cached_at(
     out
 }
 
+/// A directional, point or spot light from its description (`None` for an environment light,
+/// whose map is loaded by the build).
+pub(crate) fn analytic_light(l: &LightDesc) -> Option<Light> {
+    Some(match l {
+        LightDesc::Directional {
+            direction,
+            irradiance,
+            angular_radius,
+        } => Light::Directional(Directional::new(
+            v3(*direction),
+            Rgb::from(*irradiance),
+            angular_radius.to_radians(),
+        )),
+        LightDesc::Point {
+            position,
+            intensity,
+        } => Light::Point(Point {
+            position: v3(*position),
+            intensity: Rgb::from(*intensity),
+        }),
+        LightDesc::Spot {
+            position,
+            look_at,
+            intensity,
+            cone_angle,
+            cone_delta,
+        } => Light::Spot(Spot::new(
+            v3(*position),
+            v3(*look_at),
+            Rgb::from(*intensity),
+            cone_angle.to_radians(),
+            cone_delta.to_radians(),
+        )),
+        LightDesc::Environment { .. } => return None,
+    })
+}
+
 /// The camera of a description.
 pub(crate) fn build_camera(c: &CameraDesc, file: &Path) -> Result<Camera> {
     let frame = |position: &[f64; 3], look_at: &[f64; 3], up: &[f64; 3]| {
@@ -586,12 +623,14 @@ pub(crate) fn build_camera(c: &CameraDesc, file: &Path) -> Result<Camera> {
 }
 
 fn build_inner(
-    d: SceneDesc,
+    mut d: SceneDesc,
     at_times: &[(f64, SceneDesc)],
     file: &Path,
     opts: &LoadOptions,
     cache: &mut GridCache,
 ) -> Result<(Scene, LoadReport)> {
+    // Values keyframed within the shutter; the media are built to bound all of them.
+    let values = super::motion::shutter_values(&mut d, at_times);
     let limit = match opts.max_memory {
         Some(b) => Some(b),
         None => match &d.render.max_memory {
@@ -774,36 +813,11 @@ fn build_inner(
     budget.commit(film);
     let mut lights = Vec::with_capacity(d.lights.len());
     for (i, l) in d.lights.iter().enumerate() {
+        if let Some(light) = analytic_light(l) {
+            lights.push(light);
+            continue;
+        }
         lights.push(match l {
-            LightDesc::Directional {
-                direction,
-                irradiance,
-                angular_radius,
-            } => Light::Directional(Directional::new(
-                v3(*direction),
-                Rgb::from(*irradiance),
-                angular_radius.to_radians(),
-            )),
-            LightDesc::Point {
-                position,
-                intensity,
-            } => Light::Point(Point {
-                position: v3(*position),
-                intensity: Rgb::from(*intensity),
-            }),
-            LightDesc::Spot {
-                position,
-                look_at,
-                intensity,
-                cone_angle,
-                cone_delta,
-            } => Light::Spot(Spot::new(
-                v3(*position),
-                v3(*look_at),
-                Rgb::from(*intensity),
-                cone_angle.to_radians(),
-                cone_delta.to_radians(),
-            )),
             LightDesc::Environment {
                 radiance,
                 map,
@@ -821,10 +835,10 @@ fn build_inner(
                             .check(&format!("the environment map {}", path.display()), bytes)
                             .map_err(|e| scene_err(key.clone(), e.to_string()))?;
                         budget.commit(bytes);
-                        Some(
+                        Some(Arc::new(
                             EnvMap::load(&path, *mapping)
                                 .map_err(|e| scene_err(key, e.to_string()))?,
-                        )
+                        ))
                     }
                 };
                 Light::Environment(Environment {
@@ -832,6 +846,7 @@ fn build_inner(
                     map,
                 })
             }
+            _ => unreachable!("analytic lights are built above"),
         });
     }
     let surfaces = d
@@ -910,6 +925,7 @@ fn build_inner(
             ));
         }
     }
+    let shutter = shutter.map(|s| super::motion::Shutter { values, ..s });
     let report = LoadReport {
         grids: reports,
         budget_limit: budget.limit(),

@@ -41,13 +41,20 @@
 //! ```
 
 use super::build::{resolve, GridLoader};
-use super::desc::{CameraDesc, GridSourceDesc, MediumDesc, SceneDesc, VelocityDesc, VelocityUnits};
+use super::desc::{
+    CameraDesc, EmissionDesc, GridSourceDesc, LightDesc, MediumDesc, RgbDesc, SceneDesc,
+    VelocityDesc, VelocityUnits,
+};
+use super::Scene;
 use crate::camera::Camera;
 use crate::grid::budget::MemoryBudget;
 use crate::grid::policy::{Loaded, Requirement, ValuePolicy};
 use crate::grid::velocity::{dilate, Motion, Velocity};
 use crate::grid::Grid;
+use crate::light::Light;
 use crate::math::Ray;
+use crate::math::Rgb;
+use crate::medium::GridEmission;
 use crate::medium::Medium;
 use crate::{Error, Result};
 use glam::DMat3;
@@ -64,6 +71,477 @@ pub struct Shutter {
     pub close: f64,
     /// The camera at increasing shutter times; one entry when it does not move.
     pub cameras: Vec<(f64, Camera)>,
+    /// Keyframed lights, media coefficients and background within the shutter; `None` when
+    /// none of them changes (the scene is then rendered as built, with no per-sample work).
+    pub values: Option<Arc<ShutterValues>>,
+}
+
+/// The keyframed values (other than placement and the camera) that change within the shutter,
+/// tabulated at the shutter times; each camera sample sees them interpolated linearly at its
+/// time (see [`ShutterValues::apply`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShutterValues {
+    times: Vec<f64>,
+    /// Directional, point and spot lights (rebuilt from the interpolated description) and
+    /// environment lights (their radiance): `(light index, the description at each time)`.
+    lights: Vec<(usize, Vec<LightDesc>)>,
+    /// `(medium index, its coefficients at each time)`.
+    media: Vec<(usize, Vec<MediumValues>)>,
+    /// The background colour at each time, when it changes.
+    background: Option<Vec<[f64; 3]>>,
+}
+
+/// The numbers of a medium that may change within the shutter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum MediumValues {
+    /// σa, σs (times `scale`) and the emission's numbers: constant radiance or grid scale (RGB),
+    /// or blackbody `[scale, offset, temperature_scale, cutoff]` (first four of the six).
+    Grid {
+        sigma_a: [f64; 3],
+        sigma_s: [f64; 3],
+        emission: [f64; 4],
+    },
+    Homogeneous {
+        sigma_a: [f64; 3],
+        sigma_s: [f64; 3],
+        emission: [f64; 3],
+    },
+    /// `[density, falloff, ground]`, σa, σs.
+    HeightFog {
+        shape: [f64; 3],
+        sigma_a: [f64; 3],
+        sigma_s: [f64; 3],
+    },
+}
+
+fn lerp3(a: [f64; 3], b: [f64; 3], f: f64) -> [f64; 3] {
+    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * f)
+}
+
+fn lerp(a: f64, b: f64, f: f64) -> f64 {
+    a + (b - a) * f
+}
+
+fn mul3(a: [f64; 3], k: f64) -> [f64; 3] {
+    a.map(|x| x * k)
+}
+
+impl MediumValues {
+    /// The values of a medium description (`None` for kinds whose values cannot change within
+    /// the shutter: `rgb_grid`, `pbrt_cloud`).
+    fn of(m: &MediumDesc) -> Option<MediumValues> {
+        Some(match m {
+            MediumDesc::Grid {
+                sigma_a,
+                sigma_s,
+                scale,
+                emission,
+                ..
+            } => MediumValues::Grid {
+                sigma_a: mul3(sigma_a.0, *scale),
+                sigma_s: mul3(sigma_s.0, *scale),
+                emission: match emission {
+                    None => [0.0; 4],
+                    Some(EmissionDesc::Constant { radiance: c })
+                    | Some(EmissionDesc::Grid { scale: c, .. }) => [c.0[0], c.0[1], c.0[2], 0.0],
+                    Some(EmissionDesc::Blackbody {
+                        scale,
+                        offset,
+                        temperature_scale,
+                        cutoff,
+                        ..
+                    }) => [*scale, *offset, *temperature_scale, *cutoff],
+                },
+            },
+            MediumDesc::Homogeneous {
+                sigma_a,
+                sigma_s,
+                emission,
+                ..
+            } => MediumValues::Homogeneous {
+                sigma_a: sigma_a.0,
+                sigma_s: sigma_s.0,
+                emission: emission.0,
+            },
+            MediumDesc::HeightFog {
+                density,
+                falloff,
+                ground,
+                sigma_a,
+                sigma_s,
+                ..
+            } => MediumValues::HeightFog {
+                shape: [*density, *falloff, *ground],
+                sigma_a: sigma_a.0,
+                sigma_s: sigma_s.0,
+            },
+            MediumDesc::RgbGrid { .. } | MediumDesc::PbrtCloud { .. } => return None,
+        })
+    }
+
+    fn lerp(a: &MediumValues, b: &MediumValues, f: f64) -> MediumValues {
+        match (a, b) {
+            (
+                MediumValues::Grid {
+                    sigma_a: a0,
+                    sigma_s: a1,
+                    emission: a2,
+                },
+                MediumValues::Grid {
+                    sigma_a: b0,
+                    sigma_s: b1,
+                    emission: b2,
+                },
+            ) => MediumValues::Grid {
+                sigma_a: lerp3(*a0, *b0, f),
+                sigma_s: lerp3(*a1, *b1, f),
+                emission: std::array::from_fn(|i| lerp(a2[i], b2[i], f)),
+            },
+            (
+                MediumValues::Homogeneous {
+                    sigma_a: a0,
+                    sigma_s: a1,
+                    emission: a2,
+                },
+                MediumValues::Homogeneous {
+                    sigma_a: b0,
+                    sigma_s: b1,
+                    emission: b2,
+                },
+            ) => MediumValues::Homogeneous {
+                sigma_a: lerp3(*a0, *b0, f),
+                sigma_s: lerp3(*a1, *b1, f),
+                emission: lerp3(*a2, *b2, f),
+            },
+            (
+                MediumValues::HeightFog {
+                    shape: a0,
+                    sigma_a: a1,
+                    sigma_s: a2,
+                },
+                MediumValues::HeightFog {
+                    shape: b0,
+                    sigma_a: b1,
+                    sigma_s: b2,
+                },
+            ) => MediumValues::HeightFog {
+                shape: lerp3(*a0, *b0, f),
+                sigma_a: lerp3(*a1, *b1, f),
+                sigma_s: lerp3(*a2, *b2, f),
+            },
+            // A medium's kind is a string, never keyframed: both ends have the same kind.
+            _ => *a,
+        }
+    }
+
+    /// Write these values into `m` (the medium they were taken from).
+    fn write(&self, m: &mut Medium) {
+        match (self, m) {
+            (
+                MediumValues::Grid {
+                    sigma_a,
+                    sigma_s,
+                    emission,
+                },
+                Medium::Grid(g),
+            ) => {
+                g.sigma_a = Rgb::from_array(*sigma_a);
+                g.sigma_s = Rgb::from_array(*sigma_s);
+                match &mut g.emission {
+                    GridEmission::None => {}
+                    GridEmission::Constant(c) | GridEmission::Grid { scale: c, .. } => {
+                        *c = Rgb::new(emission[0], emission[1], emission[2])
+                    }
+                    GridEmission::Blackbody {
+                        scale,
+                        offset,
+                        temperature_scale,
+                        cutoff,
+                        ..
+                    } => {
+                        [*scale, *offset, *temperature_scale, *cutoff] = *emission;
+                    }
+                }
+            }
+            (
+                MediumValues::Homogeneous {
+                    sigma_a,
+                    sigma_s,
+                    emission,
+                },
+                Medium::Homogeneous(h),
+            ) => {
+                h.coeffs.sigma_a = Rgb::from_array(*sigma_a);
+                h.coeffs.sigma_s = Rgb::from_array(*sigma_s);
+                h.coeffs.emission = Rgb::from_array(*emission);
+            }
+            (
+                MediumValues::HeightFog {
+                    shape,
+                    sigma_a,
+                    sigma_s,
+                },
+                Medium::HeightFog(h),
+            ) => {
+                [h.density, h.falloff, h.ground] = *shape;
+                h.sigma_a = Rgb::from_array(*sigma_a);
+                h.sigma_s = Rgb::from_array(*sigma_s);
+            }
+            _ => {}
+        }
+    }
+}
+
+/// The description of light `a`'s kind interpolated towards `b` (same kind: a light's `type`
+/// is never keyframed).
+fn lerp_light(a: &LightDesc, b: &LightDesc, f: f64) -> LightDesc {
+    let c = |x: &RgbDesc, y: &RgbDesc| RgbDesc(lerp3(x.0, y.0, f));
+    match (a, b) {
+        (
+            LightDesc::Directional {
+                direction: d0,
+                irradiance: e0,
+                angular_radius: r0,
+            },
+            LightDesc::Directional {
+                direction: d1,
+                irradiance: e1,
+                angular_radius: r1,
+            },
+        ) => LightDesc::Directional {
+            direction: lerp3(*d0, *d1, f),
+            irradiance: c(e0, e1),
+            angular_radius: lerp(*r0, *r1, f),
+        },
+        (
+            LightDesc::Point {
+                position: p0,
+                intensity: i0,
+            },
+            LightDesc::Point {
+                position: p1,
+                intensity: i1,
+            },
+        ) => LightDesc::Point {
+            position: lerp3(*p0, *p1, f),
+            intensity: c(i0, i1),
+        },
+        (
+            LightDesc::Spot {
+                position: p0,
+                look_at: l0,
+                intensity: i0,
+                cone_angle: a0,
+                cone_delta: e0,
+            },
+            LightDesc::Spot {
+                position: p1,
+                look_at: l1,
+                intensity: i1,
+                cone_angle: a1,
+                cone_delta: e1,
+            },
+        ) => LightDesc::Spot {
+            position: lerp3(*p0, *p1, f),
+            look_at: lerp3(*l0, *l1, f),
+            intensity: c(i0, i1),
+            cone_angle: lerp(*a0, *a1, f),
+            cone_delta: lerp(*e0, *e1, f),
+        },
+        (
+            LightDesc::Environment {
+                radiance: r0,
+                map,
+                mapping,
+            },
+            LightDesc::Environment { radiance: r1, .. },
+        ) => LightDesc::Environment {
+            radiance: c(r0, r1),
+            map: map.clone(),
+            mapping: *mapping,
+        },
+        _ => a.clone(),
+    }
+}
+
+impl ShutterValues {
+    /// The values that change over `at_times` (the scene at the tabulated shutter times);
+    /// `None` when nothing does.
+    fn new(d: &SceneDesc, at_times: &[(f64, SceneDesc)]) -> Option<ShutterValues> {
+        if at_times.len() < 2 {
+            return None;
+        }
+        let mut lights = Vec::new();
+        for (i, l) in d.lights.iter().enumerate() {
+            let table: Vec<LightDesc> = at_times
+                .iter()
+                .map(|(_, dt)| dt.lights.get(i).cloned().unwrap_or_else(|| l.clone()))
+                .collect();
+            if table.iter().any(|x| x != &table[0]) {
+                lights.push((i, table));
+            }
+        }
+        let mut media = Vec::new();
+        for (i, m) in d.media.iter().enumerate() {
+            let Some(here) = MediumValues::of(m) else {
+                continue;
+            };
+            let table: Vec<MediumValues> = at_times
+                .iter()
+                .map(|(_, dt)| dt.media.get(i).and_then(MediumValues::of).unwrap_or(here))
+                .collect();
+            if table.iter().any(|x| x != &table[0]) {
+                media.push((i, table));
+            }
+        }
+        let colours: Vec<[f64; 3]> = at_times
+            .iter()
+            .map(|(_, dt)| dt.background.color.0)
+            .collect();
+        let background = colours.iter().any(|c| c != &colours[0]).then_some(colours);
+        if lights.is_empty() && media.is_empty() && background.is_none() {
+            return None;
+        }
+        Some(ShutterValues {
+            times: at_times.iter().map(|(t, _)| *t).collect(),
+            lights,
+            media,
+            background,
+        })
+    }
+
+    /// The neighbouring tabulated entries of time `t` and the weight of the second.
+    #[inline]
+    fn at(&self, t: f64) -> (usize, usize, f64) {
+        let n = self.times.len();
+        let i = self.times.partition_point(|ti| *ti <= t).clamp(1, n - 1);
+        let (t0, t1) = (self.times[i - 1], self.times[i]);
+        let f = if t1 > t0 {
+            ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (i - 1, i, f)
+    }
+
+    /// Set `scene`'s changing values to their values at shutter time `t` (linear between the
+    /// tabulated times). `scene` is a copy of the built scene: grid media keep their ranges,
+    /// which hold density bounds that the medium scales by its σ of the moment, so majorants
+    /// stay exact bounds at every time.
+    pub fn apply(&self, t: f64, scene: &mut Scene) {
+        let (a, b, f) = self.at(t);
+        for (i, table) in &self.lights {
+            let desc = lerp_light(&table[a], &table[b], f);
+            let Some(light) = scene.lights.get_mut(*i) else {
+                continue;
+            };
+            match (light, &desc) {
+                (Light::Environment(e), LightDesc::Environment { radiance, .. }) => {
+                    e.radiance = Rgb::from(*radiance)
+                }
+                (light, desc) => {
+                    if let Some(l) = super::build::analytic_light(desc) {
+                        *light = l;
+                    }
+                }
+            }
+        }
+        for (i, table) in &self.media {
+            if let Some(m) = scene.media.get_mut(*i) {
+                MediumValues::lerp(&table[a], &table[b], f).write(m);
+            }
+        }
+        if let Some(c) = &self.background {
+            scene.background = Rgb::from_array(lerp3(c[a], c[b], f));
+        }
+    }
+
+    /// Make the media built from `media` (the frame's descriptions) bound every time of the
+    /// shutter: σa and σs (and a height fog's density) the largest over the tabulated times,
+    /// per channel, so whatever the build derives from them (majorant levels, step checks)
+    /// holds at any time. Rendering sets each sample's own values ([`ShutterValues::apply`]).
+    fn widen(&self, media: &mut [MediumDesc]) {
+        let max3 = |a: &mut RgbDesc, b: [f64; 3]| {
+            for (x, y) in a.0.iter_mut().zip(b) {
+                *x = x.max(y);
+            }
+        };
+        for (i, table) in &self.media {
+            let Some(m) = media.get_mut(*i) else { continue };
+            for v in table {
+                match (&mut *m, v) {
+                    (
+                        MediumDesc::Grid {
+                            sigma_a: a,
+                            sigma_s: s,
+                            scale,
+                            ..
+                        },
+                        MediumValues::Grid {
+                            sigma_a, sigma_s, ..
+                        },
+                    ) => {
+                        // σ·scale is what the medium holds.
+                        *a = RgbDesc(mul3(a.0, *scale));
+                        *s = RgbDesc(mul3(s.0, *scale));
+                        *scale = 1.0;
+                        max3(a, *sigma_a);
+                        max3(s, *sigma_s);
+                    }
+                    (
+                        MediumDesc::Homogeneous {
+                            sigma_a: a,
+                            sigma_s: s,
+                            ..
+                        },
+                        MediumValues::Homogeneous {
+                            sigma_a, sigma_s, ..
+                        },
+                    ) => {
+                        max3(a, *sigma_a);
+                        max3(s, *sigma_s);
+                    }
+                    (
+                        MediumDesc::HeightFog {
+                            density,
+                            sigma_a: a,
+                            sigma_s: s,
+                            ..
+                        },
+                        MediumValues::HeightFog {
+                            shape,
+                            sigma_a,
+                            sigma_s,
+                        },
+                    ) => {
+                        *density = density.max(shape[0]);
+                        max3(a, *sigma_a);
+                        max3(s, *sigma_s);
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+}
+
+/// Scratch for one worker's camera samples: a copy of the scene whose changing values are set
+/// to each sample's shutter time. Made lazily: a scene without such values never copies.
+#[derive(Default)]
+pub struct SampleScene(Option<Scene>);
+
+impl SampleScene {
+    /// The scene a camera sample at shutter time `t` sees: `base` itself, or this worker's
+    /// copy with [`ShutterValues`] applied at `t`.
+    #[inline]
+    pub fn at<'a>(&'a mut self, base: &'a Scene, t: f64) -> &'a Scene {
+        let Some(values) = base.shutter.as_ref().and_then(|s| s.values.as_ref()) else {
+            return base;
+        };
+        let s = self.0.get_or_insert_with(|| base.clone());
+        values.apply(t, s);
+        s
+    }
 }
 
 impl Shutter {
@@ -190,7 +668,21 @@ pub(crate) fn attach(
         open,
         close,
         cameras,
+        values: None,
     }))
+}
+
+/// With a shutter: the keyframed values that change within it (lights, medium coefficients,
+/// background; see [`ShutterValues`]); the media descriptions of `d` are widened to bound every
+/// time of the shutter before the media are built from them.
+pub(crate) fn shutter_values(
+    d: &mut SceneDesc,
+    at_times: &[(f64, SceneDesc)],
+) -> Option<Arc<ShutterValues>> {
+    shutter_of(&d.camera)?;
+    let v = ShutterValues::new(d, at_times)?;
+    v.widen(&mut d.media);
+    Some(Arc::new(v))
 }
 
 /// The velocity of medium `i`: three component grids and the map to world directions. Every
@@ -326,5 +818,7 @@ fn read_vdb_velocity(
             l.grid.place(place.affine())?;
         }
     }
-    Ok(comps.try_into().ok().expect("three components"))
+    comps
+        .try_into()
+        .map_err(|_| err("expected three velocity components".into()))
 }

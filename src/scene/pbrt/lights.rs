@@ -153,6 +153,6 @@ fn image_light(
         .map_err(|e| located(location, format!("{what}: {e}")))?;
     Ok(Environment {
         radiance: Rgb::splat(k),
-        map: Some(map),
+        map: Some(std::sync::Arc::new(map)),
     })
 }
