@@ -6,8 +6,17 @@
 //! rendered; stratified over a pixel's samples, from a stream of its own so that a shutter adds
 //! no change to the other random numbers). Keyframed values (`[[animate]]`) are evaluated at
 //! nine times across the shutter and interpolated linearly between them: the camera (its rays'
-//! origins and directions) and each grid medium's density placement (`translate`, `rotate`,
-//! `scale`, `up_axis`).
+//! origins and directions), each grid medium's density placement (`translate`, `rotate`,
+//! `scale`, `up_axis`), and [`ShutterValues`]: lights, the coefficients of grid, homogeneous
+//! and height-fog media (density `scale`, σa, σs, emission numbers) and the background.
+//! Those are set once per camera sample, before tracing, on the render worker's own copy of
+//! the scene ([`SampleScene`]); a scene whose values do not change within the shutter has
+//! none, and renders the built scene itself. A grid medium's majorants are its range
+//! hierarchy's density bounds times its σ of the moment, so they bound every time; the
+//! medium is built with σa, σs at their largest over the shutter so that anything derived
+//! from them at build time bounds every time too. Values that cannot change within the
+//! shutter (integer keys, grid sources, `velocity_scale`, phase functions, surfaces, …; see
+//! `docs/scene-format.md`) take the frame's value.
 //!
 //! Parameters:
 //! - `[camera] shutter` (`[open, close]`, frames, `open ≤ close`, default none: no motion
