@@ -813,40 +813,37 @@ fn build_inner(
     budget.commit(film);
     let mut lights = Vec::with_capacity(d.lights.len());
     for (i, l) in d.lights.iter().enumerate() {
-        if let Some(light) = analytic_light(l) {
-            lights.push(light);
+        let LightDesc::Environment {
+            radiance,
+            map,
+            mapping,
+        } = l
+        else {
+            lights.extend(analytic_light(l));
             continue;
-        }
-        lights.push(match l {
-            LightDesc::Environment {
-                radiance,
+        };
+        lights.push({
+            let map = match map {
+                None => None,
+                Some(p) => {
+                    let path = resolve(file, p);
+                    let key = format!("light[{i}].map");
+                    // Counted against the budget from its header, before decoding.
+                    let bytes = crate::light::env_map_bytes(&path)
+                        .map_err(|e| scene_err(key.clone(), e.to_string()))?;
+                    budget
+                        .check(&format!("the environment map {}", path.display()), bytes)
+                        .map_err(|e| scene_err(key.clone(), e.to_string()))?;
+                    budget.commit(bytes);
+                    Some(Arc::new(
+                        EnvMap::load(&path, *mapping).map_err(|e| scene_err(key, e.to_string()))?,
+                    ))
+                }
+            };
+            Light::Environment(Environment {
+                radiance: Rgb::from(*radiance),
                 map,
-                mapping,
-            } => {
-                let map = match map {
-                    None => None,
-                    Some(p) => {
-                        let path = resolve(file, p);
-                        let key = format!("light[{i}].map");
-                        // Counted against the budget from its header, before decoding.
-                        let bytes = crate::light::env_map_bytes(&path)
-                            .map_err(|e| scene_err(key.clone(), e.to_string()))?;
-                        budget
-                            .check(&format!("the environment map {}", path.display()), bytes)
-                            .map_err(|e| scene_err(key.clone(), e.to_string()))?;
-                        budget.commit(bytes);
-                        Some(Arc::new(
-                            EnvMap::load(&path, *mapping)
-                                .map_err(|e| scene_err(key, e.to_string()))?,
-                        ))
-                    }
-                };
-                Light::Environment(Environment {
-                    radiance: Rgb::from(*radiance),
-                    map,
-                })
-            }
-            _ => unreachable!("analytic lights are built above"),
+            })
         });
     }
     let surfaces = d

@@ -547,7 +547,17 @@ impl SampleScene {
         let Some(values) = base.shutter.as_ref().and_then(|s| s.values.as_ref()) else {
             return base;
         };
-        let s = self.0.get_or_insert_with(|| base.clone());
+        // A copy of another scene (the scratch reused across scenes) is replaced.
+        let mine = |s: &Scene| {
+            s.shutter
+                .as_ref()
+                .and_then(|sh| sh.values.as_ref())
+                .is_some_and(|v| Arc::ptr_eq(v, values))
+        };
+        if !self.0.as_ref().is_some_and(mine) {
+            self.0 = Some(base.clone());
+        }
+        let s = self.0.as_mut().expect("set above");
         values.apply(t, s);
         s
     }
