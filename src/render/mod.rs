@@ -18,6 +18,7 @@ use pass::{add_sample, run_pass};
 
 use crate::film::{Film, SampleValue};
 use crate::sampler::{mix64, Sampler};
+pub use crate::scene::motion::SampleScene;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, AtomicU32};
 use std::sync::Arc;
@@ -193,9 +194,18 @@ fn shutter_u(seed: u64, x: u32, y: u32, s: u32, total: u32) -> f64 {
     (cell as f64 + jitter) / total as f64
 }
 
-/// One camera sample of pixel `(x, y)`.
+/// One camera sample of pixel `(x, y)`. `scratch` is the worker's copy of the scene for values
+/// keyframed within the shutter (untouched unless the scene has some).
 #[inline]
-pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32) -> SampleValue {
+pub fn pixel_sample(
+    scene: &Scene,
+    scratch: &mut SampleScene,
+    seed: u64,
+    x: u32,
+    y: u32,
+    s: u32,
+    total: u32,
+) -> SampleValue {
     let mut sampler = Sampler::for_pixel(seed, x, y, s);
     if let crate::camera::Camera::IrradianceMeter { position, normal } = scene.camera {
         return scene
@@ -204,15 +214,19 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
     }
     let (u, v) = subpixel(seed, x, y, s, total, &mut sampler);
     let (fx, fy) = (x as f64 + u, y as f64 + v);
-    let ray = match &scene.shutter {
-        None => scene.camera.ray(fx, fy, scene.width, scene.height),
+    match &scene.shutter {
+        None => {
+            let ray = scene.camera.ray(fx, fy, scene.width, scene.height);
+            scene.integrator.radiance(scene, &ray, &mut sampler)
+        }
         Some(sh) => {
             let t = sh.time(shutter_u(seed, x, y, s, total));
             crate::grid::velocity::set_time(t);
-            sh.ray(t, fx, fy, scene.width, scene.height)
+            let ray = sh.ray(t, fx, fy, scene.width, scene.height);
+            let scene = scratch.at(scene, t);
+            scene.integrator.radiance(scene, &ray, &mut sampler)
         }
-    };
-    scene.integrator.radiance(scene, &ray, &mut sampler)
+    }
 }
 
 /// Towards `--target-error`: with the estimate `est` after `count` samples (or passes), the

@@ -2,7 +2,7 @@
 //! parallel, then their samples added into the film in parallel, one band of tile rows per task
 //! (each pixel still takes its samples in sample order, so the sums are those of a serial add).
 
-use super::{pixel_sample, TileSamples, TILE};
+use super::{pixel_sample, SampleScene, TileSamples, TILE};
 use crate::film::{Film, SampleValue};
 use crate::math;
 use crate::scene::Scene;
@@ -31,7 +31,7 @@ pub(super) fn run_pass(
     let current: &Film = film;
     let results: Option<Vec<TileSamples>> = (0..tiles_x * tiles_y)
         .into_par_iter()
-        .map(|t| {
+        .map_init(SampleScene::default, |scratch, t| {
             if cut() {
                 return None;
             }
@@ -41,7 +41,8 @@ pub(super) fn run_pass(
                 for x in x0..(x0 + TILE).min(w) {
                     let s = current.next_sample(x, y);
                     let before = crate::stats::thread_lookups();
-                    let value = pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total);
+                    let value =
+                        pixel_sample(scene, scratch, seed, x + origin.0, y + origin.1, s, total);
                     v.push((value, crate::stats::thread_lookups() - before));
                 }
             }
