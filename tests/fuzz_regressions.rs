@@ -20,6 +20,7 @@ fn film_file() -> Vec<u8> {
         width: 1,
         height: 1,
         window: [0, 0, 1, 1],
+        frame_size: None,
         seed: 1,
         strata_spp: 1,
         samples: [0, 1],

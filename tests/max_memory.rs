@@ -366,8 +366,8 @@ fn pbrt_included_text_counts_towards_the_budget() {
     std::fs::write(&scene, top).unwrap();
     let budget = MemoryBudget::new(1 << 20);
     let err = brume::scene::pbrt::load_within(&scene, false, Some(&budget))
-        .err()
-        .expect("64 KiB of included text fits in 1 MiB")
+        .map(|_| ())
+        .expect_err("64 KiB of included text fits in 1 MiB")
         .to_string();
     assert!(
         err.contains("s.pbrt:4")
@@ -395,8 +395,8 @@ fn pbrt_included_text_counts_towards_the_budget() {
     )
     .unwrap();
     let err = brume::scene::pbrt::load_within(&fan, false, Some(&MemoryBudget::new(4 << 20)))
-        .err()
-        .expect("80 KiB of included text fits in 4 MiB")
+        .map(|_| ())
+        .expect_err("80 KiB of included text fits in 4 MiB")
         .to_string();
     assert!(
         err.contains("small.pbrt: the scene text with its Includes"),

@@ -5,17 +5,23 @@
 //! Determinism: the sample `s` of pixel `(x, y)` depends only on `(seed, x, y, s)`, and each
 //! pixel's samples are summed in sample order, so the image is bit-identical whatever the thread
 //! count or the tile schedule.
+//!
+//! This module holds the options, the output and what one camera sample is (sub-pixel strata,
+//! shutter time); `pass` runs one uniform pass, `adaptive` the adaptive passes, and `run` the
+//! loop that drives them (plan, starting film, checkpoints, limits, the two phases).
 
 mod adaptive;
+mod pass;
+mod run;
+
+use pass::{add_sample, run_pass};
 
 use crate::film::{Film, SampleValue};
-use crate::math;
 use crate::sampler::{mix64, Sampler};
+pub use crate::scene::motion::SampleScene;
 use crate::scene::Scene;
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32};
 use std::sync::Arc;
-use std::time::Instant;
 
 /// Most worker threads a render starts (`threads` above it is clamped; the CLI clamps to the
 /// cores available).
@@ -188,9 +194,18 @@ fn shutter_u(seed: u64, x: u32, y: u32, s: u32, total: u32) -> f64 {
     (cell as f64 + jitter) / total as f64
 }
 
-/// One camera sample of pixel `(x, y)`.
+/// One camera sample of pixel `(x, y)`. `scratch` is the worker's copy of the scene for values
+/// keyframed within the shutter (untouched unless the scene has some).
 #[inline]
-pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32) -> SampleValue {
+pub fn pixel_sample(
+    scene: &Scene,
+    scratch: &mut SampleScene,
+    seed: u64,
+    x: u32,
+    y: u32,
+    s: u32,
+    total: u32,
+) -> SampleValue {
     let mut sampler = Sampler::for_pixel(seed, x, y, s);
     if let crate::camera::Camera::IrradianceMeter { position, normal } = scene.camera {
         return scene
@@ -199,84 +214,18 @@ pub fn pixel_sample(scene: &Scene, seed: u64, x: u32, y: u32, s: u32, total: u32
     }
     let (u, v) = subpixel(seed, x, y, s, total, &mut sampler);
     let (fx, fy) = (x as f64 + u, y as f64 + v);
-    let ray = match &scene.shutter {
-        None => scene.camera.ray(fx, fy, scene.width, scene.height),
+    match &scene.shutter {
+        None => {
+            let ray = scene.camera.ray(fx, fy, scene.width, scene.height);
+            scene.integrator.radiance(scene, &ray, &mut sampler)
+        }
         Some(sh) => {
             let t = sh.time(shutter_u(seed, x, y, s, total));
             crate::grid::velocity::set_time(t);
-            sh.ray(t, fx, fy, scene.width, scene.height)
+            let ray = sh.ray(t, fx, fy, scene.width, scene.height);
+            let scene = scratch.at(scene, t);
+            scene.integrator.radiance(scene, &ray, &mut sampler)
         }
-    };
-    scene.integrator.radiance(scene, &ray, &mut sampler)
-}
-
-/// One uniform pass: one more sample in every pixel, tiles in parallel. A pixel's next sample
-/// index is the number of samples it already has, so uniform passes use index = pass. With
-/// `cost`, each pixel's medium lookups are added to it (the adaptive allocation's cost per
-/// sample). Film pixel `(x, y)` is image pixel `(x, y) + origin`.
-///
-/// `cut` is asked before every tile (time limit, Ctrl-C): once it says stop, the remaining tiles
-/// are skipped and the whole pass is discarded (`None`, the film untouched), so a stop takes
-/// effect within one tile's time and the image keeps whole passes only.
-fn run_pass(
-    scene: &Scene,
-    seed: u64,
-    total: u32,
-    film: &mut Film,
-    mut cost: Option<&mut [u64]>,
-    origin: (u32, u32),
-    cut: &(dyn Fn() -> bool + Sync),
-) -> Option<u64> {
-    let (w, h) = (film.width, film.height);
-    let tiles_x = w.div_ceil(TILE);
-    let tiles_y = h.div_ceil(TILE);
-    let current: &Film = film;
-    let results: Option<Vec<TileSamples>> = (0..tiles_x * tiles_y)
-        .into_par_iter()
-        .map(|t| {
-            if cut() {
-                return None;
-            }
-            let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
-            let mut v = Vec::with_capacity((TILE * TILE) as usize);
-            for y in y0..(y0 + TILE).min(h) {
-                for x in x0..(x0 + TILE).min(w) {
-                    let s = current.next_sample(x, y);
-                    let before = crate::stats::thread_lookups();
-                    let value = pixel_sample(scene, seed, x + origin.0, y + origin.1, s, total);
-                    v.push((value, crate::stats::thread_lookups() - before));
-                }
-            }
-            crate::stats::flush();
-            Some((t, v))
-        })
-        .collect();
-    let mut nonfinite = 0;
-    for (t, values) in results? {
-        let (x0, y0) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
-        let mut it = values.into_iter();
-        for y in y0..(y0 + TILE).min(h) {
-            for x in x0..(x0 + TILE).min(w) {
-                let (v, lookups) = it.next().unwrap_or_default();
-                if let Some(c) = cost.as_deref_mut() {
-                    c[(y * w + x) as usize] += lookups;
-                }
-                nonfinite += add_sample(film, x, y, v);
-            }
-        }
-    }
-    Some(nonfinite)
-}
-
-/// Add one sample to pixel `(x, y)`; a non-finite one is added as zero. Returns 1 for a
-/// non-finite sample, else 0 (the count [`RenderOutput::nonfinite`] reports).
-fn add_sample(film: &mut Film, x: u32, y: u32, v: SampleValue) -> u64 {
-    if math::is_finite(v.rgb) && v.alpha.is_finite() {
-        film.add(x, y, v);
-        0
-    } else {
-        film.add(x, y, SampleValue::default());
-        1
     }
 }
 
@@ -298,294 +247,9 @@ pub fn target_estimate(film: &Film) -> f64 {
     }
 }
 
-/// Render `scene` under `opts`.
+/// Render `scene` under `opts` (the loop is in module `run`).
 pub fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = opts.threads {
-        // Thousands of workers take seconds to start and cannot go faster than the cores.
-        builder = builder.num_threads(n.clamp(1, MAX_THREADS));
-    }
-    let pool = builder
-        .build()
-        .map_err(|e| crate::Error::Invalid(format!("cannot start worker threads: {e}")))?;
-    let total = opts.spp.max(1);
-    let [cx0, cy0, cx1, cy1] = crop_window(opts.crop, scene.width, scene.height)?;
-    let (fw, fh, origin) = (cx1 - cx0, cy1 - cy0, (cx0, cy0));
-    let strata = opts.strata_spp.unwrap_or(total).max(1);
-    let (first_sample, end_sample) = opts.samples.unwrap_or((0, total));
-    if first_sample >= end_sample || end_sample > total || (opts.adaptive && opts.samples.is_some())
-    {
-        return Err(crate::Error::Invalid(format!(
-            "samples {first_sample}..{end_sample}: need A < B ≤ spp ({total}), and a uniform render"
-        )));
-    }
-    // Passes of this render (one sample per pixel each).
-    let passes = end_sample - first_sample;
-    let pixels = fw as u64 * fh as u64;
-    let bar = if opts.progress {
-        let b = indicatif::ProgressBar::new(passes as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} spp  {msg}  ETA {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    crate::stats::reset();
-    let start = Instant::now();
-    let (mut film, first) = match &opts.resume {
-        Some((f, d, lookups)) => {
-            if lookups.is_some() != opts.adaptive {
-                return Err(crate::Error::Invalid(format!(
-                    "the checkpoint is from {} render; resume it {} --adaptive",
-                    if lookups.is_some() {
-                        "an adaptive"
-                    } else {
-                        "a uniform"
-                    },
-                    if lookups.is_some() { "with" } else { "without" }
-                )));
-            }
-            if lookups
-                .as_ref()
-                .is_some_and(|l| l.len() != f.pixels().len())
-            {
-                return Err(crate::Error::Invalid(
-                    "the checkpoint's lookup counts do not match its film".into(),
-                ));
-            }
-            if f.width != fw || f.height != fh {
-                return Err(crate::Error::Invalid(format!(
-                    "the checkpoint is {}×{} but the render is {fw}×{fh}",
-                    f.width, f.height
-                )));
-            }
-            (f.clone(), *d)
-        }
-        None if opts.aovs => (Film::new(fw, fh).with_aovs().starting_at(first_sample), 0),
-        None => (Film::new(fw, fh).starting_at(first_sample), 0),
-    };
-    let mut nonfinite = 0;
-    let mut done = first;
-    // Adaptive sampling: a uniform floor of 2·BATCHES spp (so every pixel has an error
-    // estimate), then passes over the pixels below their share of the budget (see
-    // [`adaptive::allocation`]), until the sample budget spp × pixels is spent.
-    let adaptive_floor = total.min(2 * crate::film::BATCHES as u32);
-    // Medium lookups per pixel, summed over its samples (adaptive sampling only).
-    let mut cost = match &opts.resume {
-        Some((_, _, Some(l))) => l.clone(),
-        _ => vec![0u64; if opts.adaptive { pixels as usize } else { 0 }],
-    };
-    // Samples in the film (a resumed adaptive render has a different count per pixel).
-    let mut taken: u64 = film.pixels().iter().map(|p| p.n as u64).sum();
-    let (taken0, cost0): (u64, u64) = (taken, cost.iter().sum());
-    let mut last_checkpoint = Instant::now();
-    let mut checkpoint_error: Option<crate::Error> = None;
-    let save = |film: &Film, done: u32, cost: &[u64]| -> crate::Result<()> {
-        match &opts.checkpoint {
-            Some(path) => crate::film::write_checkpoint(
-                path,
-                film,
-                &crate::film::CheckpointMeta {
-                    kind: crate::film::FileKind::Checkpoint,
-                    brume_version: env!("CARGO_PKG_VERSION").into(),
-                    width: film.width,
-                    height: film.height,
-                    window: [cx0, cy0, cx1, cy1],
-                    seed: opts.seed,
-                    strata_spp: strata,
-                    samples: [first_sample, first_sample + done],
-                    done,
-                    scene_hash: opts.scene_hash,
-                    inputs: opts.inputs.clone(),
-                    frame: None,
-                    scene_file: String::new(),
-                    tone: None,
-                    aov_layers: Vec::new(),
-                    seconds: 0.0,
-                    total_samples: 0,
-                    aovs: film.has_aovs(),
-                    adaptive: opts.adaptive,
-                },
-                opts.adaptive.then_some(cost),
-            ),
-            None => Ok(()),
-        }
-    };
-    // Write a checkpoint when the interval has passed since the last one.
-    let mut periodic = |film: &Film, done: u32, cost: &[u64]| -> crate::Result<()> {
-        if opts.checkpoint.is_some()
-            && last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_interval
-        {
-            save(film, done, cost)?;
-            last_checkpoint = Instant::now();
-        }
-        Ok(())
-    };
-    let stop_requested = || {
-        opts.stop
-            .as_ref()
-            .is_some_and(|f| f.load(Ordering::Relaxed))
-    };
-    // Asked inside passes (per tile, per adaptive pixel): a stop or the time limit cuts the
-    // pass, which is then discarded.
-    let cut = || {
-        stop_requested()
-            || opts
-                .time_limit
-                .is_some_and(|l| start.elapsed().as_secs_f64() >= l)
-    };
-    let report_progress = |spp: u32| {
-        if let Some(p) = &opts.progress_spp {
-            p.store(spp, Ordering::Relaxed);
-        }
-    };
-    let mut interrupted = false;
-    let mut reached_target = false;
-    pool.install(|| {
-        for s in first..passes {
-            if s > first {
-                let elapsed = start.elapsed().as_secs_f64();
-                let per_pass = elapsed / (s - first) as f64;
-                let over_time = opts.time_limit.is_some_and(|l| elapsed + per_pass > l);
-                if over_time || stop_requested() {
-                    interrupted = true;
-                    break;
-                }
-            }
-            if opts.adaptive && s >= adaptive_floor {
-                break;
-            }
-            match run_pass(
-                scene,
-                opts.seed,
-                strata,
-                &mut film,
-                opts.adaptive.then_some(&mut cost[..]),
-                origin,
-                &cut,
-            ) {
-                Some(n) => nonfinite += n,
-                None => {
-                    interrupted = true;
-                    break;
-                }
-            }
-            taken += pixels;
-            done = s + 1;
-            if let Err(e) = periodic(&film, done, &cost) {
-                checkpoint_error = Some(e);
-                break;
-            }
-            let secs = start.elapsed().as_secs_f64().max(1e-9);
-            bar.set_position(done as u64);
-            report_progress(done);
-            let mut msg = format!(
-                "{:.2} Msamples/s",
-                (done as u64 * pixels) as f64 / secs / 1e6
-            );
-            if let Some(target) = opts.target_error {
-                if done as usize >= 2 * crate::film::BATCHES {
-                    let est = target_estimate(&film);
-                    // Predict the passes, and so the time, still needed to reach the target.
-                    let eta = still_needed(est, target, done as f64) * secs / done as f64;
-                    msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
-                    if est <= target {
-                        reached_target = true;
-                        bar.set_message(msg);
-                        break;
-                    }
-                }
-            }
-            bar.set_message(msg);
-        }
-        let budget = total as u64 * pixels;
-        // The estimate after the last pass (adaptive passes with a target).
-        let mut est = match opts.target_error {
-            Some(_) if opts.adaptive => target_estimate(&film),
-            _ => f64::NAN,
-        };
-        while opts.adaptive
-            && !interrupted
-            && !reached_target
-            && taken < budget
-            && done >= adaptive_floor
-        {
-            // With a target, a pass takes at most the samples the 1/√samples law predicts are
-            // still needed (at least an eighth of a pass), so the target is not overshot by a
-            // whole growth step.
-            let mut left = budget - taken;
-            if let Some(target) = opts.target_error.filter(|_| est.is_finite()) {
-                let need = still_needed(est, target, taken as f64).ceil() as u64;
-                left = left.min(need.max(pixels.div_ceil(8)));
-            }
-            let counts = adaptive::allocation(&film, &cost, budget, left);
-            let chosen: u64 = counts.iter().map(|&k| k as u64).sum();
-            if chosen == 0 {
-                break;
-            }
-            // The pass's time, predicted from the seconds per unit of modelled cost so far.
-            let elapsed = start.elapsed().as_secs_f64();
-            let spent = adaptive::cost_units(taken - taken0, cost.iter().sum::<u64>() - cost0);
-            let predicted = elapsed * adaptive::predicted_fraction(&film, &counts, &cost, spent);
-            if opts.time_limit.is_some_and(|l| elapsed + predicted > l) || stop_requested() {
-                interrupted = true;
-                break;
-            }
-            match adaptive::run_pass(
-                scene, opts.seed, strata, &mut film, &counts, &mut cost, origin, &cut,
-            ) {
-                Some(n) => nonfinite += n,
-                None => {
-                    interrupted = true;
-                    break;
-                }
-            }
-            taken += chosen;
-            bar.set_position(taken / pixels.max(1));
-            report_progress((taken / pixels.max(1)) as u32);
-            let secs = start.elapsed().as_secs_f64().max(1e-9);
-            let since = (taken - taken0) as f64;
-            let mut msg = format!("{:.2} Msamples/s (adaptive)", since / secs / 1e6);
-            if let Some(target) = opts.target_error {
-                est = target_estimate(&film);
-                let eta = still_needed(est, target, taken as f64) * secs / since.max(1.0);
-                msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
-                if est <= target {
-                    reached_target = true;
-                }
-            }
-            bar.set_message(msg);
-            let mean_spp = (taken / pixels.max(1)) as u32;
-            if let Err(e) = periodic(&film, mean_spp.max(done), &cost) {
-                checkpoint_error = Some(e);
-                break;
-            }
-        }
-        if opts.adaptive {
-            done = (taken / pixels.max(1)) as u32;
-        }
-    });
-    bar.finish_and_clear();
-    if let Some(e) = checkpoint_error {
-        return Err(e);
-    }
-    // Stopped, on target or complete: the checkpoint holds the final state (a complete one
-    // lets the render be continued to more samples).
-    save(&film, done, &cost)?;
-    Ok(RenderOutput {
-        film,
-        spp: done,
-        seconds: start.elapsed().as_secs_f64(),
-        samples: taken - taken0,
-        nonfinite,
-        interrupted,
-        stats: crate::stats::totals(),
-        reached_target,
-    })
+    run::render(scene, opts)
 }
 
 #[cfg(test)]
