@@ -27,6 +27,8 @@ pub struct Segments<'a> {
     inv: DVec3,
     /// Whether the ray moves towards +∞ on each axis.
     pos: glam::BVec3,
+    /// Whether the ray moves at all on each axis.
+    moving: glam::BVec3,
     c: IVec3,
     /// The clamp box of `c` (inclusive, 2-voxel units).
     cmin: IVec3,
@@ -52,6 +54,7 @@ impl<'a> Segments<'a> {
             d: d / 2.0,
             inv: DVec3::ZERO,
             pos: glam::BVec3::FALSE,
+            moving: glam::BVec3::FALSE,
             c: IVec3::ZERO,
             cmin: rg.bmin * 4,
             cmax: rg.bmax * 4 + 3,
@@ -80,6 +83,7 @@ impl<'a> Segments<'a> {
         s.c = crate::math::floor_ivec3(p).clamp(s.cmin, s.cmax);
         s.inv = DVec3::select(s.d.cmpne(DVec3::ZERO), s.d.recip(), DVec3::ZERO);
         s.pos = s.d.cmpgt(DVec3::ZERO);
+        s.moving = s.d.cmpne(DVec3::ZERO);
         s
     }
 
@@ -105,7 +109,7 @@ impl<'a> Segments<'a> {
             self.steps += 1;
             let b = self.c >> 2i32;
             let ((min, max), sh) = match self.fine {
-                Some((fb_b, fb)) if fb_b == b => fb.lookup(self.c),
+                Some((fb_b, fb)) if same(fb_b, b) => fb.lookup(self.c),
                 _ => match self.rg.coarse(b) {
                     Coarse::Range(r, sh) => (r, sh),
                     Coarse::Fine(fb) => {
@@ -118,24 +122,25 @@ impl<'a> Segments<'a> {
             let hi = lo + (1 << sh);
             // Exit time per axis through the face the ray moves towards (∞ on a still axis).
             let face = IVec3::select(self.pos, hi, lo).as_dvec3();
-            let ta = (face - self.o) * self.inv;
-            let ta = DVec3::select(self.inv.cmpne(DVec3::ZERO), ta, DVec3::INFINITY);
+            let ta = DVec3::select(self.moving, (face - self.o) * self.inv, DVec3::INFINITY);
             let t_exit = ta.min_element().max(self.t);
             let t1 = t_exit.min(self.t_end);
             let t0 = self.t;
             if t_exit < self.t_end {
-                let mut c = self.c;
-                for a in 0..3 {
-                    if ta[a] <= t_exit {
-                        c[a] = if self.pos.test(a) { hi[a] } else { lo[a] - 1 };
-                    } else if sh > 0 {
-                        // Inside a box of several cells the other axes are re-derived from
-                        // the exit point; a single cell keeps them.
-                        let f = crate::math::floor_i32(self.o[a] + self.d[a] * t_exit);
-                        c[a] = f.clamp(lo[a], hi[a] - 1);
-                    }
-                }
-                if c.cmplt(self.cmin).any() || c.cmpgt(self.cmax).any() {
+                // Axes whose face is hit at the exit step across it; inside a box of several
+                // cells the other axes are re-derived from the exit point, a single cell keeps
+                // them. Per-axis selects, not branches: which axis exits is unpredictable.
+                let across = IVec3::select(self.pos, hi, lo - 1);
+                let kept = if sh > 0 {
+                    // Clamped before the floor (the same for integer bounds): float min/max
+                    // have no branches, integer ones become branches in this loop.
+                    let p = (self.o + self.d * t_exit).clamp(lo.as_dvec3(), (hi - 1).as_dvec3());
+                    crate::math::floor_ivec3(p)
+                } else {
+                    self.c
+                };
+                let c = pick(ta.cmple(DVec3::splat(t_exit)), across, kept);
+                if outside(c, self.cmin, self.cmax) {
                     // Left the hierarchy: only rounding separates us from `t_end`.
                     self.t = self.t_end;
                     return Some(Segment {
@@ -154,6 +159,27 @@ impl<'a> Segments<'a> {
         }
         None
     }
+}
+
+/// `a` where `m` holds, else `b`, by bit masks (glam's `select` compiles to a branch per axis).
+#[inline(always)]
+fn pick(m: glam::BVec3, a: IVec3, b: IVec3) -> IVec3 {
+    let m = IVec3::new(-(m.x as i32), -(m.y as i32), -(m.z as i32));
+    (a & m) | (b & !m)
+}
+
+/// `a == b` with one branch (the derived `==` branches per axis).
+#[inline(always)]
+fn same(a: IVec3, b: IVec3) -> bool {
+    ((a.x ^ b.x) | (a.y ^ b.y) | (a.z ^ b.z)) == 0
+}
+
+/// Whether `c` lies outside the inclusive box `[lo, hi]`, with one branch.
+#[inline(always)]
+fn outside(c: IVec3, lo: IVec3, hi: IVec3) -> bool {
+    let below = (c.x < lo.x) | (c.y < lo.y) | (c.z < lo.z);
+    let above = (c.x > hi.x) | (c.y > hi.y) | (c.z > hi.z);
+    below | above
 }
 
 impl Iterator for Segments<'_> {
