@@ -1,8 +1,9 @@
 //! Compare two EXR files channel by channel: `cargo run --release --example exrdiff A.exr B.exr`.
 //!
-//! Prints, per channel, how many samples differ and the largest absolute and relative
-//! difference; exits 0 when every channel is bit-identical (the check behind "identical image"
-//! claims for speed-ups), 1 otherwise. Attributes (render time, brume's version) are ignored.
+//! Prints, per channel, how many samples differ, the largest absolute and relative difference
+//! and the mean squared difference (an image's MSE against a reference); exits 0 when every
+//! channel is bit-identical (the check behind "identical image" claims for speed-ups), 1
+//! otherwise. Attributes (render time, brume's version) are ignored.
 
 use brume::film::read_exr;
 use std::path::Path;
@@ -36,8 +37,9 @@ fn main() -> ExitCode {
             continue;
         };
         let mut differ = 0usize;
-        let (mut abs, mut rel) = (0.0f64, 0.0f64);
+        let (mut abs, mut rel, mut sq) = (0.0f64, 0.0f64, 0.0f64);
         for (&x, &y) in va.iter().zip(vb) {
+            sq += (x as f64 - y as f64).powi(2);
             if x.to_bits() != y.to_bits() {
                 differ += 1;
                 let d = (x as f64 - y as f64).abs();
@@ -47,8 +49,10 @@ fn main() -> ExitCode {
         }
         same &= differ == 0;
         println!(
-            "{name}: {differ} of {} samples differ, max |Δ| {abs:.3e}, max relative {rel:.3e}",
-            va.len()
+            "{name}: {differ} of {} samples differ, max |Δ| {abs:.3e}, max relative {rel:.3e}, \
+             mean squared difference {:.4e}",
+            va.len(),
+            sq / va.len().max(1) as f64
         );
     }
     for (name, _) in &ib.channels {
