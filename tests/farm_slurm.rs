@@ -1,5 +1,5 @@
-//! The farm plan on a real Slurm cluster: a 2-frame × 2-part plan submitted with
-//! `brume farm plan --format slurm --submit`, waited for, and each merged frame checked
+//! The farm plan on a real Slurm cluster: a 2-frame plan of 2 tiles × 2 sample ranges, submitted
+//! with `brume farm plan --format slurm --submit`, waited for, and each merged frame checked
 //! bit-identical to a local `brume render` of the same frame.
 //!
 //! Needs a running Slurm cluster (`scripts/slurm-up.sh` starts a one-node one; `.ci/run` does it
@@ -100,7 +100,9 @@ fn a_slurm_farm_render_is_bit_identical_to_local_renders() {
     let o = brume()
         .args(["farm", "plan"])
         .arg(&scene)
-        .args(["--frames", "1-2", "--split", "2", "--spp", "6"])
+        .args([
+            "--frames", "1-2", "--split", "2", "--tiles", "2x1", "--spp", "6",
+        ])
         .args(["--format", "slurm", "--cpus-per-task", "1", "--mem", "500M"])
         .args(["--throttle", "4", "--retries", "1", "--time", "10:00"])
         .arg("--out-dir")
@@ -156,8 +158,8 @@ fn a_slurm_farm_render_is_bit_identical_to_local_renders() {
             })
             .collect::<String>()
     };
-    // A log per render task and per merge.
-    assert_eq!(logs.len(), 6, "logs: {}", log_text());
+    // A log per render task (2 frames × 2 tiles × 2 sample ranges) and per merge.
+    assert_eq!(logs.len(), 10, "logs: {}", log_text());
 
     for frame in [1, 2] {
         let merged = farm.join("frames").join(format!("smoke.{frame:04}.exr"));
