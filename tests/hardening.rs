@@ -504,6 +504,40 @@ fn fixed_length_arrays_refuse_extra_elements() {
         &o,
         "key `film.resolution`: expected an array of 2 elements, got 3",
     );
+    // Every other fixed-size array too, in tagged tables and inline tables: file, line and key.
+    let scene = tiny_scene("1.0").replace("position = [0, 0, 4]", "position = [0, 0, 4, 9]");
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = run_in(&d, &["render", "s.toml"], QUICK);
+    assert_error(
+        &o,
+        "s.toml:7: key `camera.position`: expected an array of 3 elements, got 4",
+    );
+    let scene = tiny_scene("1.0").replace("center = [0, 0, 0]", "center = [0, 0]");
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = run_in(&d, &["render", "s.toml"], QUICK);
+    assert_error(
+        &o,
+        "s.toml:14: key `medium[0].shape.center`: expected an array of 3 elements, got 2",
+    );
+    // And the rows of a transfer-function file.
+    std::fs::write(
+        d.join("s.toml"),
+        slow_scene().replace(
+            "transfer = { colormap = \"inferno\", range = [0.0, 1.0], opacity = [[0, 0.001], [1, 0.001]] }",
+            "transfer = { file = \"tf.toml\" }",
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("tf.toml"),
+        "points = [\n  [0, 0, 0, 0, 0],\n  [1, 1, 1, 1, 1, 7],\n]\n",
+    )
+    .unwrap();
+    let o = run_in(&d, &["render", "s.toml"], QUICK);
+    assert_error(
+        &o,
+        "tf.toml:3: key `points[1]`: expected an array of 5 elements, got 6",
+    );
 }
 
 /// A whole `.vdb` file with one float grid `g` whose only content is an active root tile

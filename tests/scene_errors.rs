@@ -118,3 +118,173 @@ fn an_unknown_variant_names_its_tag_key() {
     assert_eq!(line, Some(14));
     assert!(msg.contains("unknown variant `lamp`"), "{msg}");
 }
+
+/// A scene with a fixed-size array of every kind of table: plain tables, tagged tables, inline
+/// tables inside tagged ones, arrays of tables, `Option<[T; N]>` keys and `[[animate]]` pairs.
+const ARRAYS: &str = r#"name = "t"
+[camera]
+type = "perspective"
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+fov = 40
+shutter = [0, 0.5]
+
+[film]
+resolution = [8, 8]
+
+[grids.g]
+type = "procedural"
+field = { type = "gaussians", blobs = [{ centre = [0, 0, 0], sigma = 0.3, weight = 1 }] }
+bake = { min = [-1, -1, -1], max = [1, 1, 1], resolution = [4, 4, 4] }
+translate = [0, 0.5, 0]
+
+[grids.r]
+type = "raw"
+file = "r.raw"
+dims = [2, 2, 2]
+kind = "u8"
+
+[[medium]]
+type = "homogeneous"
+shape = { type = "sphere", center = [0, 0, 0], radius = 1 }
+sigma_a = 1
+
+[[medium]]
+type = "rgb_grid"
+sigma_s = ["g", "g", "g"]
+
+[[light]]
+type = "directional"
+direction = [0, -1, 0]
+
+[[surface]]
+type = "box"
+min = [-2, -2, -2]
+max = [2, -1.5, 2]
+
+[volume]
+grid = "g"
+transfer = { colormap = "grey", range = [0, 1], opacity = [[0, 0], [1, 1]] }
+
+[[animate]]
+key = "camera.fov"
+keys = [[1, 30], [2, 40]]
+
+[integrator]
+type = "path"
+"#;
+
+#[test]
+fn fixed_length_arrays_refuse_extra_and_missing_elements_at_every_key() {
+    // The unchanged scene is valid (the raw grid is never loaded: no medium names it).
+    if let Err(e) = Scene::from_str(ARRAYS, Path::new("dir/good.toml")) {
+        panic!("{e}");
+    }
+    // (text replaced, its replacement, the key named, the line, elements expected, given)
+    let cases: &[(&str, &str, &str, usize, usize, usize)] = &[
+        ("[0, 0, 5]", "[0, 0, 5, 1]", "camera.position", 4, 3, 4),
+        (
+            "look_at = [0, 0, 0]",
+            "look_at = [0, 0]",
+            "camera.look_at",
+            5,
+            3,
+            2,
+        ),
+        ("[0, 0.5]", "[0, 0.5, 1]", "camera.shutter", 7, 2, 3),
+        ("[8, 8]", "[480, 320, 3]", "film.resolution", 10, 2, 3),
+        ("[8, 8]", "[8]", "film.resolution", 10, 2, 1),
+        (
+            "centre = [0, 0, 0]",
+            "centre = [0, 0]",
+            "grids.g.field.blobs[0].centre",
+            14,
+            3,
+            2,
+        ),
+        (
+            "[4, 4, 4]",
+            "[4, 4, 4, 4]",
+            "grids.g.bake.resolution",
+            15,
+            3,
+            4,
+        ),
+        (
+            "[0, 0.5, 0]",
+            "[0, 0.5, 0, 0]",
+            "grids.g.translate",
+            16,
+            3,
+            4,
+        ),
+        ("[2, 2, 2]", "[2, 2, 2, 2]", "grids.r.dims", 21, 3, 4),
+        (
+            "center = [0, 0, 0]",
+            "center = []",
+            "medium[0].shape.center",
+            26,
+            3,
+            0,
+        ),
+        (
+            "[\"g\", \"g\", \"g\"]",
+            "[\"g\", \"g\"]",
+            "medium[1].sigma_s",
+            31,
+            3,
+            2,
+        ),
+        (
+            "[0, -1, 0]",
+            "[0, -1, 0, 0]",
+            "light[0].direction",
+            35,
+            3,
+            4,
+        ),
+        ("[2, -1.5, 2]", "[2, -1.5]", "surface[0].max", 40, 3, 2),
+        (
+            "range = [0, 1]",
+            "range = [0, 1, 2]",
+            "volume.transfer.range",
+            44,
+            2,
+            3,
+        ),
+        (
+            "[1, 1]]",
+            "[1, 1, 1]]",
+            "volume.transfer.opacity[1]",
+            44,
+            2,
+            3,
+        ),
+        ("[2, 40]]", "[2, 40, 50]]", "animate[0].keys[1]", 48, 2, 3),
+    ];
+    let mut wrong = Vec::new();
+    for &(from, to, key, line, n, got) in cases {
+        assert!(ARRAYS.contains(from), "{from}");
+        let text = ARRAYS.replacen(from, to, 1);
+        let want = format!("expected an array of {n} elements, got {got}");
+        let got = match Scene::from_str(&text, Path::new("dir/bad.toml")) {
+            Err(Error::Scene {
+                line: l,
+                key: k,
+                message,
+                ..
+            }) => {
+                if k == key && l == Some(line) && message.contains(&want) {
+                    continue;
+                }
+                format!("key {k} at line {l:?}: {message}")
+            }
+            Err(e) => e.to_string(),
+            Ok(_) => "accepted".to_string(),
+        };
+        wrong.push(format!(
+            "{to}: want {key} at line {line}: {want}; got {got}"
+        ));
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}

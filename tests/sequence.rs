@@ -458,7 +458,10 @@ fn set_overrides_every_kind_of_value() {
         ("medium[4].scale=1", "has 1 entry"),
         ("camera.fov.x=1", "not a table"),
         ("camera=1", "table"),
-        ("camera.position=[1, 2]", "length"),
+        (
+            "camera.position=[1, 2]",
+            "expected an array of 3 elements, got 2",
+        ),
     ] {
         let e = with_sets(&[set]).unwrap_err().to_string();
         assert!(

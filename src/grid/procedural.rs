@@ -28,6 +28,7 @@ use super::policy::{Loaded, ValueCheck, ValuePolicy};
 use super::raw::finish;
 use super::{Grid, Storage, Transform};
 use crate::sampler::mix64;
+use crate::scene::desc::exact_array;
 use crate::{Error, Result};
 use glam::{DAffine3, DMat3, DVec3};
 use rayon::prelude::*;
@@ -37,8 +38,11 @@ use serde::Deserialize;
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Bake {
+    #[serde(deserialize_with = "exact_array::min::deserialize")]
     pub min: [f64; 3],
+    #[serde(deserialize_with = "exact_array::max::deserialize")]
     pub max: [f64; 3],
+    #[serde(deserialize_with = "exact_array::resolution::deserialize")]
     pub resolution: [usize; 3],
     #[serde(default)]
     pub storage: Storage,
@@ -48,6 +52,7 @@ pub struct Bake {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Gaussian {
+    #[serde(deserialize_with = "exact_array::centre::deserialize")]
     pub centre: [f64; 3],
     pub sigma: f64,
     pub weight: f64,
@@ -58,11 +63,14 @@ pub struct Gaussian {
 #[serde(tag = "type", deny_unknown_fields, rename_all = "snake_case")]
 pub enum Shape {
     Sphere {
+        #[serde(deserialize_with = "exact_array::centre::deserialize")]
         centre: [f64; 3],
         radius: f64,
     },
     Box {
+        #[serde(deserialize_with = "exact_array::centre::deserialize")]
         centre: [f64; 3],
+        #[serde(deserialize_with = "exact_array::half_size::deserialize")]
         half_size: [f64; 3],
     },
 }
@@ -114,7 +122,9 @@ pub enum Field {
         density: f64,
     },
     Cloud {
+        #[serde(deserialize_with = "exact_array::centre::deserialize")]
         centre: [f64; 3],
+        #[serde(deserialize_with = "exact_array::radii::deserialize")]
         radii: [f64; 3],
         #[serde(default = "one")]
         density: f64,
@@ -126,6 +136,7 @@ pub enum Field {
         noise: Noise,
     },
     SphereSdf {
+        #[serde(deserialize_with = "exact_array::centre::deserialize")]
         centre: [f64; 3],
         radius: f64,
     },

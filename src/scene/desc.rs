@@ -92,6 +92,7 @@ pub struct AnimateDesc {
     /// Key path of the value, e.g. `camera.position`, `light[0].direction`, `medium[0].scale`.
     pub key: String,
     /// `[[frame, value], ...]`, frames increasing; a value is a number or an array of numbers.
+    #[serde(deserialize_with = "exact_array::pairs")]
     pub keys: Vec<(f64, AnimValue)>,
     #[serde(default)]
     pub interpolation: Interpolation,
@@ -208,6 +209,7 @@ pub enum IntegratorDesc {
     },
     /// Line integral of the `[volume]` grid (a radiograph).
     Xray {
+        #[serde(default, deserialize_with = "exact_array::window::option")]
         window: Option<[f64; 2]>,
         #[serde(default)]
         colormap: crate::transfer::Colormap,
@@ -215,6 +217,7 @@ pub enum IntegratorDesc {
     },
     /// Maximum intensity projection of the `[volume]` grid.
     Mip {
+        #[serde(default, deserialize_with = "exact_array::window::option")]
         window: Option<[f64; 2]>,
         #[serde(default)]
         colormap: crate::transfer::Colormap,
@@ -281,13 +284,16 @@ pub struct VolumeDesc {
 #[serde(deny_unknown_fields)]
 pub struct TransferDesc {
     /// `[[value, r, g, b, opacity], ...]`.
+    #[serde(default, deserialize_with = "exact_array::points::option_vec")]
     pub points: Option<Vec<[f64; 5]>>,
     /// A `.toml` or `.csv` file of points, relative to the scene file.
     pub file: Option<PathBuf>,
     pub colormap: Option<crate::transfer::Colormap>,
     /// `[lo, hi]` for `colormap`.
+    #[serde(default, deserialize_with = "exact_array::range::option")]
     pub range: Option<[f64; 2]>,
     /// `[[value, opacity], ...]` for `colormap`.
+    #[serde(default, deserialize_with = "exact_array::opacity::option_vec")]
     pub opacity: Option<Vec<[f64; 2]>>,
 }
 
@@ -337,29 +343,39 @@ fn default_fov() -> f64 {
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum CameraDesc {
     Perspective {
+        #[serde(deserialize_with = "exact_array::position::deserialize")]
         position: [f64; 3],
+        #[serde(deserialize_with = "exact_array::look_at::deserialize")]
         look_at: [f64; 3],
-        #[serde(default = "default_up")]
+        #[serde(
+            default = "default_up",
+            deserialize_with = "exact_array::up::deserialize"
+        )]
         up: [f64; 3],
         /// Vertical field of view, degrees.
         #[serde(default = "default_fov")]
         fov: f64,
         /// Shutter `[open, close]`, frames relative to the frame (motion blur, default none).
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::shutter::option")]
         shutter: Option<[f64; 2]>,
         /// Frames per second (for velocities in units per second).
         #[serde(default = "default_fps")]
         fps: f64,
     },
     Orthographic {
+        #[serde(deserialize_with = "exact_array::position::deserialize")]
         position: [f64; 3],
+        #[serde(deserialize_with = "exact_array::look_at::deserialize")]
         look_at: [f64; 3],
-        #[serde(default = "default_up")]
+        #[serde(
+            default = "default_up",
+            deserialize_with = "exact_array::up::deserialize"
+        )]
         up: [f64; 3],
         /// Horizontal extent of the view, world units.
         width: f64,
         /// Shutter `[open, close]`, frames relative to the frame (motion blur, default none).
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::shutter::option")]
         shutter: Option<[f64; 2]>,
         /// Frames per second (for velocities in units per second).
         #[serde(default = "default_fps")]
@@ -367,12 +383,16 @@ pub enum CameraDesc {
     },
     /// Radiance along one ray; the film is 1×1.
     RadianceMeter {
+        #[serde(deserialize_with = "exact_array::position::deserialize")]
         position: [f64; 3],
+        #[serde(deserialize_with = "exact_array::direction::deserialize")]
         direction: [f64; 3],
     },
     /// Irradiance at a point on a surface facing `normal`; the film is 1×1.
     IrradianceMeter {
+        #[serde(deserialize_with = "exact_array::position::deserialize")]
         position: [f64; 3],
+        #[serde(deserialize_with = "exact_array::normal::deserialize")]
         normal: [f64; 3],
     },
 }
@@ -383,7 +403,7 @@ pub enum CameraDesc {
 pub struct FilmDesc {
     #[serde(
         default = "default_resolution",
-        deserialize_with = "exact_array::deserialize"
+        deserialize_with = "exact_array::resolution::deserialize"
     )]
     pub resolution: [u32; 2],
     /// Preview exposure in stops.
@@ -431,10 +451,13 @@ impl Default for BackgroundDesc {
 pub enum ShapeDesc {
     #[serde(rename = "box")]
     Cuboid {
+        #[serde(deserialize_with = "exact_array::min::deserialize")]
         min: [f64; 3],
+        #[serde(deserialize_with = "exact_array::max::deserialize")]
         max: [f64; 3],
     },
     Sphere {
+        #[serde(deserialize_with = "exact_array::center::deserialize")]
         center: [f64; 3],
         radius: f64,
     },
@@ -495,7 +518,9 @@ pub enum MediumDesc {
     },
     /// Per-voxel RGB σa, σs (three grids each, `[r, g, b]`), optional RGB emission grids.
     RgbGrid {
+        #[serde(default, deserialize_with = "exact_array::sigma_a::option")]
         sigma_a: Option<[String; 3]>,
+        #[serde(default, deserialize_with = "exact_array::sigma_s::option")]
         sigma_s: Option<[String; 3]>,
         #[serde(default = "one")]
         scale: f64,
@@ -507,9 +532,9 @@ pub enum MediumDesc {
     },
     /// pbrt-v4's procedural cloud in the box `[p0, p1]`, placed by `p ↦ stretch ⊙ p + translate`.
     PbrtCloud {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::p0::deserialize")]
         p0: [f64; 3],
-        #[serde(default = "ones3")]
+        #[serde(default = "ones3", deserialize_with = "exact_array::p1::deserialize")]
         p1: [f64; 3],
         #[serde(default = "one")]
         density: f64,
@@ -523,9 +548,12 @@ pub enum MediumDesc {
         sigma_s: RgbDesc,
         #[serde(default)]
         phase: PhaseDesc,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::translate::deserialize")]
         translate: [f64; 3],
-        #[serde(default = "ones3")]
+        #[serde(
+            default = "ones3",
+            deserialize_with = "exact_array::stretch::deserialize"
+        )]
         stretch: [f64; 3],
     },
 }
@@ -534,6 +562,7 @@ pub enum MediumDesc {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RgbEmissionDesc {
+    #[serde(deserialize_with = "exact_array::grids::deserialize")]
     pub grids: [String; 3],
     #[serde(default = "one_rgb")]
     pub scale: RgbDesc,
@@ -565,21 +594,25 @@ pub enum GridSourceDesc {
         #[serde(default)]
         scale: ScaleDesc,
         /// Degrees about x, then y, then z (world axes).
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::rotate::deserialize")]
         rotate: [f64; 3],
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::translate::deserialize")]
         translate: [f64; 3],
     },
     /// A raw scan: `file`, `dims`, `kind` (u8, u16, i16, f32), `endian`, `spacing`, `origin`.
     Raw {
         file: PathBuf,
+        #[serde(deserialize_with = "exact_array::dims::deserialize")]
         dims: [usize; 3],
         kind: crate::grid::raw::ScalarKind,
         #[serde(default)]
         endian: crate::grid::raw::Endian,
-        #[serde(default = "ones3")]
+        #[serde(
+            default = "ones3",
+            deserialize_with = "exact_array::spacing::deserialize"
+        )]
         spacing: [f64; 3],
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::origin::deserialize")]
         origin: [f64; 3],
         #[serde(default)]
         header_bytes: u64,
@@ -593,9 +626,9 @@ pub enum GridSourceDesc {
         #[serde(default)]
         scale: ScaleDesc,
         /// Degrees about x, then y, then z (world axes).
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::rotate::deserialize")]
         rotate: [f64; 3],
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::translate::deserialize")]
         translate: [f64; 3],
     },
     /// An NRRD file (`.nrrd` or `.nhdr`).
@@ -611,18 +644,21 @@ pub enum GridSourceDesc {
         #[serde(default)]
         scale: ScaleDesc,
         /// Degrees about x, then y, then z (world axes).
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::rotate::deserialize")]
         rotate: [f64; 3],
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::translate::deserialize")]
         translate: [f64; 3],
     },
     /// An in-memory array (numpy from Python): `data` is its key in the
     /// [`crate::grid::array::Arrays`] given with the scene; `origin`, `spacing` as for `raw`.
     Array {
         data: crate::grid::array::ArrayRef,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::origin::deserialize")]
         origin: [f64; 3],
-        #[serde(default = "ones3")]
+        #[serde(
+            default = "ones3",
+            deserialize_with = "exact_array::spacing::deserialize"
+        )]
         spacing: [f64; 3],
         #[serde(default)]
         storage: crate::grid::Storage,
@@ -634,9 +670,9 @@ pub enum GridSourceDesc {
         #[serde(default)]
         scale: ScaleDesc,
         /// Degrees about x, then y, then z (world axes).
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::rotate::deserialize")]
         rotate: [f64; 3],
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::translate::deserialize")]
         translate: [f64; 3],
     },
     /// A grid of an OpenVDB file (`grid` defaults to the table's name).
@@ -653,9 +689,9 @@ pub enum GridSourceDesc {
         #[serde(default)]
         scale: ScaleDesc,
         /// Degrees about x, then y, then z (world axes).
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::rotate::deserialize")]
         rotate: [f64; 3],
-        #[serde(default)]
+        #[serde(default, deserialize_with = "exact_array::translate::deserialize")]
         translate: [f64; 3],
     },
 }
@@ -775,7 +811,7 @@ impl<'de> Deserialize<'de> for ScaleDesc {
 #[serde(untagged)]
 pub enum VelocityDesc {
     One(String),
-    Split([String; 3]),
+    Split(#[serde(deserialize_with = "exact_array::velocity::deserialize")] [String; 3]),
 }
 
 /// Units of a velocity grid's values.
@@ -861,6 +897,7 @@ fn default_cone_delta() -> f64 {
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum LightDesc {
     Directional {
+        #[serde(deserialize_with = "exact_array::direction::deserialize")]
         direction: [f64; 3],
         #[serde(default = "one_rgb")]
         irradiance: RgbDesc,
@@ -869,12 +906,15 @@ pub enum LightDesc {
         angular_radius: f64,
     },
     Point {
+        #[serde(deserialize_with = "exact_array::position::deserialize")]
         position: [f64; 3],
         #[serde(default = "one_rgb")]
         intensity: RgbDesc,
     },
     Spot {
+        #[serde(deserialize_with = "exact_array::position::deserialize")]
         position: [f64; 3],
+        #[serde(deserialize_with = "exact_array::look_at::deserialize")]
         look_at: [f64; 3],
         #[serde(default = "one_rgb")]
         intensity: RgbDesc,
@@ -906,21 +946,27 @@ fn up() -> [f64; 3] {
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SurfaceDesc {
     Plane {
-        #[serde(default = "origin")]
+        #[serde(
+            default = "origin",
+            deserialize_with = "exact_array::point::deserialize"
+        )]
         point: [f64; 3],
-        #[serde(default = "up")]
+        #[serde(default = "up", deserialize_with = "exact_array::normal::deserialize")]
         normal: [f64; 3],
         #[serde(default = "half_rgb")]
         albedo: RgbDesc,
     },
     #[serde(rename = "box")]
     Cuboid {
+        #[serde(deserialize_with = "exact_array::min::deserialize")]
         min: [f64; 3],
+        #[serde(deserialize_with = "exact_array::max::deserialize")]
         max: [f64; 3],
         #[serde(default = "half_rgb")]
         albedo: RgbDesc,
     },
     Sphere {
+        #[serde(deserialize_with = "exact_array::center::deserialize")]
         center: [f64; 3],
         radius: f64,
         #[serde(default = "half_rgb")]
@@ -928,20 +974,167 @@ pub enum SurfaceDesc {
     },
 }
 
-/// A fixed-size array that refuses extra elements (`resolution = [480, 320, 3]`): serde's own
-/// `[T; N]` stops reading after N and the TOML reader does not complain about the rest.
+/// Fixed-size arrays that refuse extra and missing elements (`resolution = [480, 320, 3]`,
+/// `position = [0, 0]`): serde's own `[T; N]` stops reading after N and the TOML reader does not
+/// complain about the rest. Every fixed-size array key of the scene format goes through here:
+/// `exact_array::KEY::deserialize` for `[T; N]`, `::option` for `Option<[T; N]>`, `::vec` for
+/// `Vec<[T; N]>`, `::option_vec` for `Option<Vec<[T; N]>>`, and [`pairs`] for the
+/// `[frame, value]` pairs of `[[animate]]`. The error ([`message`]) carries the key's name, so
+/// [`crate::scene::parse_toml`] can point at the key even inside a tagged table (where serde
+/// loses the path), and shows "expected an array of N elements, got M".
 pub mod exact_array {
     use serde::{Deserialize, Deserializer};
 
-    pub fn deserialize<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+    /// The error for an array `key` of `got` elements where `n` are expected.
+    pub fn message(key: &str, n: usize, got: usize) -> String {
+        format!("array `{key}`: expected an array of {n} elements, got {got}")
+    }
+
+    /// A [`message`] taken apart: the key's name, the elements given and the text to show.
+    pub fn parse_message(m: &str) -> Option<(&str, usize, &str)> {
+        let rest = m.strip_prefix("array `")?;
+        let (key, shown) = rest.split_once("`: ")?;
+        let got = shown.rsplit("got ").next()?.trim().parse().ok()?;
+        Some((key, got, shown))
+    }
+
+    fn exact<T, const N: usize, E: serde::de::Error>(key: &str, v: Vec<T>) -> Result<[T; N], E> {
+        let len = v.len();
+        v.try_into().map_err(|_| E::custom(message(key, N, len)))
+    }
+
+    pub fn array<'de, D, T, const N: usize>(key: &str, d: D) -> Result<[T; N], D::Error>
     where
         D: Deserializer<'de>,
         T: Deserialize<'de>,
     {
-        let v: Vec<T> = Vec::deserialize(d)?;
-        let len = v.len();
-        v.try_into().map_err(|_| {
-            serde::de::Error::custom(format!("expected an array of {N} elements, got {len}"))
-        })
+        exact(key, Vec::deserialize(d)?)
+    }
+
+    pub fn option<'de, D, T, const N: usize>(key: &str, d: D) -> Result<Option<[T; N]>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        Option::<Vec<T>>::deserialize(d)?
+            .map(|v| exact(key, v))
+            .transpose()
+    }
+
+    pub fn vec<'de, D, T, const N: usize>(key: &str, d: D) -> Result<Vec<[T; N]>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        Vec::<Vec<T>>::deserialize(d)?
+            .into_iter()
+            .map(|v| exact(key, v))
+            .collect()
+    }
+
+    pub fn option_vec<'de, D, T, const N: usize>(
+        key: &str,
+        d: D,
+    ) -> Result<Option<Vec<[T; N]>>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        Option::<Vec<Vec<T>>>::deserialize(d)?
+            .map(|rows| rows.into_iter().map(|v| exact(key, v)).collect())
+            .transpose()
+    }
+
+    /// One module per fixed-size array key, holding the four readers for that key's name.
+    macro_rules! keys {
+        ($($key:ident)*) => {$(
+            pub mod $key {
+                use serde::{Deserialize, Deserializer};
+
+                pub fn deserialize<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+                where
+                    D: Deserializer<'de>,
+                    T: Deserialize<'de>,
+                {
+                    super::array(stringify!($key), d)
+                }
+
+                pub fn option<'de, D, T, const N: usize>(d: D) -> Result<Option<[T; N]>, D::Error>
+                where
+                    D: Deserializer<'de>,
+                    T: Deserialize<'de>,
+                {
+                    super::option(stringify!($key), d)
+                }
+
+                pub fn vec<'de, D, T, const N: usize>(d: D) -> Result<Vec<[T; N]>, D::Error>
+                where
+                    D: Deserializer<'de>,
+                    T: Deserialize<'de>,
+                {
+                    super::vec(stringify!($key), d)
+                }
+
+                pub fn option_vec<'de, D, T, const N: usize>(
+                    d: D,
+                ) -> Result<Option<Vec<[T; N]>>, D::Error>
+                where
+                    D: Deserializer<'de>,
+                    T: Deserialize<'de>,
+                {
+                    super::option_vec(stringify!($key), d)
+                }
+            }
+        )*};
+    }
+
+    keys!(
+        center centre dims direction grids half_size look_at max min normal opacity origin p0 p1
+        point points position radii range resolution rotate shutter sigma_a sigma_s spacing
+        stretch translate up velocity window
+    );
+
+    /// A `[a, b]` pair of `[[animate]]` `keys`, read as a sequence of exactly two elements.
+    struct Pair<A, B>(A, B);
+
+    impl<'de, A: Deserialize<'de>, B: Deserialize<'de>> Deserialize<'de> for Pair<A, B> {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            use serde::de::{Error, IgnoredAny, SeqAccess, Visitor};
+            use std::marker::PhantomData;
+            struct V<A, B>(PhantomData<(A, B)>);
+            impl<'de, A: Deserialize<'de>, B: Deserialize<'de>> Visitor<'de> for V<A, B> {
+                type Value = Pair<A, B>;
+                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                    f.write_str("an array [frame, value]")
+                }
+                fn visit_seq<S: SeqAccess<'de>>(self, mut seq: S) -> Result<Pair<A, B>, S::Error> {
+                    let short = |got| S::Error::custom(message("keys", 2, got));
+                    let a = seq.next_element::<A>()?.ok_or_else(|| short(0))?;
+                    let b = seq.next_element::<B>()?.ok_or_else(|| short(1))?;
+                    let mut got = 2;
+                    while seq.next_element::<IgnoredAny>()?.is_some() {
+                        got += 1;
+                    }
+                    if got != 2 {
+                        return Err(S::Error::custom(message("keys", 2, got)));
+                    }
+                    Ok(Pair(a, b))
+                }
+            }
+            d.deserialize_seq(V(PhantomData))
+        }
+    }
+
+    /// `[[frame, value], ...]`: pairs of exactly two elements.
+    pub fn pairs<'de, D, A, B>(d: D) -> Result<Vec<(A, B)>, D::Error>
+    where
+        D: Deserializer<'de>,
+        A: Deserialize<'de>,
+        B: Deserialize<'de>,
+    {
+        Ok(Vec::<Pair<A, B>>::deserialize(d)?
+            .into_iter()
+            .map(|p| (p.0, p.1))
+            .collect())
     }
 }

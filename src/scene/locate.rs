@@ -261,6 +261,26 @@ fn refine(text: &str, key_path: &str, message: &str) -> Option<(String, usize)> 
             format!("{key_path}.{rel}")
         }
     };
+    // A fixed-size array of the wrong length names its key: the first array of that length
+    // under that name (the item itself when serde kept the whole path).
+    if let Some((name, got, _)) = crate::scene::desc::exact_array::parse_message(message) {
+        let mut all = Vec::new();
+        leaves(item, "", &mut all);
+        let hit = all.iter().find_map(|(p, off, v)| {
+            // An element of the item itself (`opacity[1]`) joins without a dot.
+            let full = if p.starts_with('[') {
+                format!("{key_path}{p}")
+            } else {
+                join(p)
+            };
+            let full = full.trim_end_matches('.');
+            let last = full.rsplit('.').next().unwrap_or(full);
+            let last = last.split('[').next().unwrap_or(last);
+            let right = matches!(v, toml_edit::Value::Array(a) if a.len() == got);
+            (right && last == name).then(|| (full.to_string(), *off))
+        })?;
+        return Some((hit.0, line_of(text, hit.1?)));
+    }
     for u in ["unknown field `", "duplicate field `"] {
         if let Some(start) = message.find(u) {
             let rest = &message[start + u.len()..];
@@ -297,6 +317,11 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(file: &Path, text: &str) -> Re
         }
         let inner = e.into_inner();
         let message = inner.message().trim().to_string();
+        // A fixed-size array's message names its key only for finding it.
+        let shown = match crate::scene::desc::exact_array::parse_message(&message) {
+            Some((_, _, shown)) => shown.to_string(),
+            None => with_suggestion(&message),
+        };
         let (key, line) = match refine(text, &path, &message) {
             // A key path never ends in a separator (the leaf search can leave one after a
             // tag such as `type`).
@@ -313,7 +338,7 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(file: &Path, text: &str) -> Re
             file: file.to_path_buf(),
             line,
             key,
-            message: with_suggestion(&message),
+            message: shown,
         }
     })
 }

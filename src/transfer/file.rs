@@ -9,6 +9,7 @@
 //! [`super::TransferFunction::new`]. Errors name the file and, for CSV, the line.
 
 use super::TransferFunction;
+use crate::scene::desc::exact_array;
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -18,6 +19,7 @@ pub const MAX_BYTES: u64 = 4 << 20;
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TomlPoints {
+    #[serde(deserialize_with = "exact_array::points::vec")]
     points: Vec<[f64; 5]>,
 }
 
@@ -70,8 +72,8 @@ pub fn load(path: &Path) -> Result<TransferFunction> {
     crate::inputs::note(path);
     let text = crate::input::read_regular_text(path, MAX_BYTES)?;
     let rows = if path.extension().is_some_and(|e| e == "toml") {
-        let t: TomlPoints =
-            toml::from_str(&text).map_err(|e| Error::format(path, e.to_string()))?;
+        // Errors name the file, the line and the key (`points[3]`), as for scene files.
+        let t: TomlPoints = crate::scene::parse_toml(path, &text)?;
         t.points
     } else {
         parse_csv(path, &text)?
