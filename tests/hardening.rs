@@ -265,6 +265,102 @@ fn devices_and_fifos_are_not_read_as_inputs() {
     assert_error(&o, "not a regular file");
 }
 
+/// `bytes` with `extra` zero bytes appended (a hole where the file system allows).
+fn write_with_trailing(path: &Path, bytes: &[u8], extra: u64) {
+    std::fs::write(path, bytes).unwrap();
+    let f = std::fs::OpenOptions::new().write(true).open(path).unwrap();
+    f.set_len(bytes.len() as u64 + extra).unwrap();
+}
+
+#[test]
+fn nrrd_data_is_read_only_as_far_as_the_header_implies() {
+    use brume::grid::budget::MemoryBudget;
+    use brume::grid::nrrd::load_checked;
+    use brume::grid::policy::ValuePolicy;
+    use brume::grid::Storage;
+    use std::io::Write;
+    let d = tmpdir("nrrd-len");
+    // 4³ uchar voxels 1..=64, then 64 MiB that no header asks for, under a 4 MiB budget: the
+    // budget is checked against what is read, which is only the header and the 64 voxels.
+    let extra = 64u64 << 20;
+    let values: Vec<u8> = (1..=64).collect();
+    let header = |encoding: &str, more: &str| {
+        format!("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: {encoding}\n{more}")
+    };
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    gz.write_all(&values).unwrap();
+    let gz = gz.finish().unwrap();
+    let ascii: String = values.iter().map(|v| format!("{v}\n")).collect();
+    let mut cases: Vec<(&str, Vec<u8>)> = vec![
+        (
+            "raw.nrrd",
+            [header("raw", "\n").as_bytes(), &values].concat(),
+        ),
+        ("gzip.nrrd", [header("gzip", "\n").as_bytes(), &gz].concat()),
+        (
+            "ascii.nrrd",
+            [
+                header("ascii", "line skip: 1\n\n").as_bytes(),
+                b"# a comment line\n",
+                ascii.as_bytes(),
+            ]
+            .concat(),
+        ),
+    ];
+    for (name, bytes) in &mut cases {
+        write_with_trailing(&d.join(*name), bytes, extra);
+    }
+    // Detached: the data file has the trailing bytes.
+    std::fs::write(d.join("v.nhdr"), header("raw", "data file: v.raw\n\n")).unwrap();
+    write_with_trailing(&d.join("v.raw"), &values, extra);
+    // `byte skip: -1`: the data is the file's last bytes, after a long gap that is never read.
+    let p = d.join("end.nrrd");
+    write_with_trailing(&p, header("raw", "byte skip: -1\n\n").as_bytes(), extra);
+    let mut f = std::fs::OpenOptions::new().append(true).open(&p).unwrap();
+    f.write_all(&values).unwrap();
+    drop(f);
+    for name in ["raw.nrrd", "gzip.nrrd", "ascii.nrrd", "v.nhdr", "end.nrrd"] {
+        let mut budget = MemoryBudget::new(4 << 20);
+        let g = load_checked(
+            &d.join(name),
+            "v",
+            Storage::F32,
+            ValuePolicy::ANY,
+            "data",
+            &mut budget,
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+        .grid;
+        // Voxel (1, 2, 3) is sample 1 + 4·(2 + 4·3) = 57, value 58.
+        let v = g.sample_index(glam::DVec3::new(1.0, 2.0, 3.0));
+        assert_eq!(v, 58.0, "{name}");
+        assert_eq!(
+            g.sample_index(glam::DVec3::new(3.0, 3.0, 3.0)),
+            64.0,
+            "{name}"
+        );
+    }
+    // A header that never ends is not read past its limit.
+    let mut endless = header("raw", "").into_bytes();
+    endless.resize(3 << 20, b'#');
+    std::fs::write(d.join("endless.nrrd"), &endless).unwrap();
+    let e = match load_checked(
+        &d.join("endless.nrrd"),
+        "v",
+        Storage::F32,
+        ValuePolicy::ANY,
+        "data",
+        &mut MemoryBudget::new(64 << 20),
+    ) {
+        Ok(_) => panic!("a header without an end is read"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("endless.nrrd") && e.contains("the header does not end"),
+        "{e}"
+    );
+}
+
 #[test]
 fn absurd_thread_counts_are_clamped() {
     let d = tmpdir("threads");

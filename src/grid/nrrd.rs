@@ -10,9 +10,10 @@
 //! Data length is checked against `sizes` before anything sized by the header is allocated
 //! (decompressed data grows only with the actual stream). Grid background 0.
 //!
-//! Loading ([`load_checked`]) checks the memory budget against the file's size before reading it
-//! and against the decoded size before decoding, then decodes straight into bricks, checking each
-//! value against a value policy on the way ([`super::policy`]).
+//! Loading ([`load_checked`]) checks the memory budget against the header's size before reading
+//! it and against the decoded size before reading the data, then decodes straight into bricks,
+//! checking each value against a value policy on the way ([`super::policy`]). Only regular files
+//! are read, and no more of them than the header implies (trailing bytes are never read).
 
 use super::budget::{MemoryBudget, GRID_FIXED_BYTES};
 use super::builder::Dense;
@@ -21,7 +22,7 @@ use super::raw::{dense_checked, finish, payload_size, Endian, ScalarKind};
 use super::{Grid, Storage, Transform};
 use crate::{Error, Result};
 use glam::{DAffine3, DMat3, DVec3};
-use std::io::Read;
+use std::io::{BufRead, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -261,10 +262,31 @@ fn file_len(path: &Path) -> Result<u64> {
     crate::input::regular_len(path)
 }
 
+/// Longest header read: an attached header must end (a blank line) within this many bytes.
+pub const MAX_HEADER_BYTES: u64 = 1 << 20;
+
+/// Longest token of ascii data (a number with any digits a writer would print).
+const MAX_ASCII_TOKEN: usize = 256;
+
+/// Whether `bytes` hold a blank line after the magic line (the end of an attached header).
+fn header_ends(bytes: &[u8]) -> bool {
+    let mut lines = bytes.split(|&b| b == b'\n');
+    // What follows the last newline is not a line (yet).
+    lines.next_back();
+    lines.skip(1).any(|l| l.is_empty() || l == b"\r")
+}
+
 /// Reads a `.nrrd`/`.nhdr` file, checking each value against `policy` as it is decoded
-/// (`purpose` names the use in messages) and memory against `budget`: the file's size before
-/// reading it, the decoded size the header claims before decoding, and the grid's exact size
-/// before allocating it. The grid's bytes are committed to `budget`.
+/// (`purpose` names the use in messages) and memory against `budget`: the header's size before
+/// reading it, what decoding holds (the data, the decompressed stream or the parsed ascii
+/// values) before reading the data, and the grid's exact size before allocating it. The grid's
+/// bytes are committed to `budget`.
+///
+/// No more of a file is read than the header implies (issue 17): the header (at most
+/// [`MAX_HEADER_BYTES`]), the lines of `line skip`, then for raw data exactly `byte skip` +
+/// the payload bytes (with `byte skip: -1` only the file's last payload bytes), for gzip data
+/// what the decompressor consumes to produce them, and for ascii data the tokens up to the last
+/// value `sizes` needs. Anything after that (trailing bytes, a second volume) is not read.
 pub fn load_checked(
     path: &Path,
     name: &str,
@@ -274,10 +296,21 @@ pub fn load_checked(
     budget: &mut MemoryBudget,
 ) -> Result<Loaded> {
     let what = format!("grid `{name}` ({})", path.display());
-    budget.check(&what, file_len(path)?.saturating_add(GRID_FIXED_BYTES))?;
+    let len = file_len(path)?;
+    let head_len = len.min(MAX_HEADER_BYTES);
+    budget.check(&what, head_len.saturating_add(GRID_FIXED_BYTES))?;
     crate::inputs::note(path);
-    let file = crate::input::read_regular(path, u64::MAX)?;
-    let h = parse_header(path, &file)?;
+    let head = read_prefix(path, head_len)?;
+    if len > head_len && !header_ends(&head) {
+        return Err(Error::format(
+            path,
+            format!(
+                "the header does not end (with a blank line) within its first {MAX_HEADER_BYTES} \
+                 bytes"
+            ),
+        ));
+    }
+    let h = parse_header(path, &head)?;
     let err = |m: String| Error::format(path, m);
     let kind = h.kind.ok_or_else(|| err("missing field `type`".into()))?;
     let dim = h
@@ -297,43 +330,37 @@ pub fn load_checked(
     dims[..dim].copy_from_slice(sizes);
     let (count, bytes) = payload_size(dims, kind).map_err(err)?;
     let transform = header_transform(path, &h, dim)?;
-    // What decoding will hold besides the file: the decompressed stream, or parsed ascii values.
+    // What decoding holds besides the header: the payload, the decompressed stream (with its
+    // byte skip), or the parsed ascii values.
     let decoded = match h.encoding {
-        Encoding::Raw => 0,
+        Encoding::Raw => bytes,
         Encoding::Gzip => (h.byte_skip.max(0) as u64).saturating_add(bytes),
         Encoding::Ascii => (count as u64).saturating_mul(4),
     };
-    let held = (file.len() as u64).saturating_add(decoded);
+    let held = (head.len() as u64).saturating_add(decoded);
     budget.check(&what, held.saturating_add(GRID_FIXED_BYTES))?;
 
-    // The encoded data stream.
-    let (data_path, stream): (PathBuf, Vec<u8>) = match &h.data_file {
+    // The data: in the file after the header, or in the `data file`, from `start` to `end`.
+    let (data_path, start, end) = match &h.data_file {
         Some(f) => {
             let p = path.parent().unwrap_or(Path::new(".")).join(f);
-            budget.check(
-                &what,
-                file_len(&p)?
-                    .saturating_add(held)
-                    .saturating_add(GRID_FIXED_BYTES),
-            )?;
+            let end = file_len(&p)?;
             crate::inputs::note(&p);
-            let d = crate::input::read_regular(&p, u64::MAX)?;
-            (p, d)
+            (p, 0, end)
         }
-        None => (
-            path.to_path_buf(),
-            file.get(h.data_start..).unwrap_or(&[]).to_vec(),
-        ),
+        None => (path.to_path_buf(), h.data_start as u64, len),
     };
-    let held = held.saturating_add(stream.len() as u64);
     let derr = |m: String| Error::format(&data_path, m);
-    let mut s: &[u8] = &stream;
+    let ioerr = |e: std::io::Error| Error::io(&data_path, e);
+    let file = std::fs::File::open(&data_path).map_err(ioerr)?;
+    let mut r = std::io::BufReader::new(file);
+    r.seek(SeekFrom::Start(start)).map_err(ioerr)?;
+    // Bytes left before `end` (the length at `stat` time: a growing file is not followed).
+    let mut left = end.saturating_sub(start);
     for _ in 0..h.line_skip {
-        let e = s
-            .iter()
-            .position(|&b| b == b'\n')
+        left = skip_line(&mut r, left)
+            .map_err(ioerr)?
             .ok_or_else(|| derr("fewer lines than `line skip`".into()))?;
-        s = &s[e + 1..];
     }
     let dense = Dense {
         name,
@@ -345,14 +372,7 @@ pub fn load_checked(
     };
     match h.encoding {
         Encoding::Ascii => {
-            let text = std::str::from_utf8(s).map_err(|_| derr("ascii data is not text".into()))?;
-            let v: Vec<f32> = text
-                .split(|c: char| c.is_whitespace() || c == ',')
-                .filter(|t| !t.is_empty())
-                .take(count + 1)
-                .map(|t| t.parse::<f64>().map(|x| x as f32))
-                .collect::<std::result::Result<_, _>>()
-                .map_err(|_| derr("ascii data has a non-numeric token".into()))?;
+            let v = ascii_values(&mut (&mut r).take(left), count).map_err(derr)?;
             if v.len() < count {
                 return Err(derr(format!(
                     "ascii data has {} values, `sizes` needs {count}",
@@ -364,20 +384,27 @@ pub fn load_checked(
             finish(built, &check, &data_path, &dense, purpose, budget)
         }
         Encoding::Raw => {
-            let avail = s.len() as u64;
             let skip = if h.byte_skip == -1 {
-                avail.saturating_sub(bytes)
+                left.saturating_sub(bytes)
             } else {
                 h.byte_skip as u64
             };
-            if avail < skip.saturating_add(bytes) {
+            if left < skip.saturating_add(bytes) {
                 return Err(derr(format!(
-                    "data needs {bytes} bytes after skipping {skip}, {avail} available"
+                    "data needs {bytes} bytes after skipping {skip}, {left} available"
                 )));
             }
-            let data = &s[skip as usize..(skip + bytes) as usize];
+            r.seek_relative(skip as i64).map_err(ioerr)?;
+            let mut data = Vec::with_capacity(bytes as usize);
+            (&mut r).take(bytes).read_to_end(&mut data).map_err(ioerr)?;
+            if (data.len() as u64) < bytes {
+                return Err(derr(format!(
+                    "data needs {bytes} bytes after skipping {skip}, {} could be read",
+                    data.len()
+                )));
+            }
             dense_checked(
-                &dense, data, kind, h.endian, policy, purpose, &data_path, budget,
+                &dense, &data, kind, h.endian, policy, purpose, &data_path, budget,
             )
         }
         Encoding::Gzip => {
@@ -387,7 +414,7 @@ pub fn load_checked(
             let skip = h.byte_skip as u64;
             let want = skip.saturating_add(bytes);
             let mut out = Vec::new();
-            flate2::read::MultiGzDecoder::new(s)
+            flate2::bufread::MultiGzDecoder::new((&mut r).take(left))
                 .take(want)
                 .read_to_end(&mut out)
                 .map_err(|e| derr(format!("gzip data: {e}")))?;
@@ -403,6 +430,84 @@ pub fn load_checked(
             )
         }
     }
+}
+
+/// The first `n` bytes of the regular file `path` (`n` at most its length).
+fn read_prefix(path: &Path, n: u64) -> Result<Vec<u8>> {
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut out = Vec::with_capacity(n as usize);
+    f.take(n)
+        .read_to_end(&mut out)
+        .map_err(|e| Error::io(path, e))?;
+    Ok(out)
+}
+
+/// Skips one line (through its `\n`) of the at most `left` bytes ahead of `r`, holding none of
+/// it: the bytes then left, or `None` when they end first.
+fn skip_line(r: &mut impl BufRead, mut left: u64) -> std::io::Result<Option<u64>> {
+    while left > 0 {
+        let buf = r.fill_buf()?;
+        if buf.is_empty() {
+            break;
+        }
+        let avail = &buf[..buf.len().min(left as usize)];
+        if let Some(i) = avail.iter().position(|&b| b == b'\n') {
+            r.consume(i + 1);
+            return Ok(Some(left - i as u64 - 1));
+        }
+        let n = avail.len();
+        r.consume(n);
+        left -= n as u64;
+    }
+    Ok(None)
+}
+
+/// The first `count` numbers (separated by white space or commas) of ascii data: fewer when the
+/// data ends first; nothing after the last is read beyond the reader's buffer.
+fn ascii_values(r: &mut impl BufRead, count: usize) -> std::result::Result<Vec<f32>, String> {
+    let mut out = Vec::new();
+    let mut token = Vec::new();
+    let push = |token: &mut Vec<u8>, out: &mut Vec<f32>| -> std::result::Result<(), String> {
+        if token.is_empty() {
+            return Ok(());
+        }
+        let t = std::str::from_utf8(token).map_err(|_| "ascii data is not text".to_string())?;
+        let x = t
+            .parse::<f64>()
+            .map_err(|_| "ascii data has a non-numeric token".to_string())?;
+        out.push(x as f32);
+        token.clear();
+        Ok(())
+    };
+    while out.len() < count {
+        let buf = r
+            .fill_buf()
+            .map_err(|e| format!("reading ascii data: {e}"))?;
+        if buf.is_empty() {
+            break;
+        }
+        let mut used = 0;
+        for &b in buf {
+            used += 1;
+            if b.is_ascii_whitespace() || b == b',' {
+                push(&mut token, &mut out)?;
+                if out.len() == count {
+                    break;
+                }
+            } else if token.len() == MAX_ASCII_TOKEN {
+                return Err(format!(
+                    "ascii data has a token longer than {MAX_ASCII_TOKEN} bytes"
+                ));
+            } else {
+                token.push(b);
+            }
+        }
+        r.consume(used);
+    }
+    if out.len() < count {
+        push(&mut token, &mut out)?;
+    }
+    Ok(out)
 }
 
 fn header_transform(path: &Path, h: &Header, dim: usize) -> Result<Transform> {
