@@ -124,9 +124,10 @@ pub struct RenderDesc {
     pub spp: u32,
     #[serde(default)]
     pub seed: u64,
-    /// Relative to the scene file; default `NAME.exr` beside it.
+    /// Relative to the current folder (like `-o`); default `NAME.exr` in the current folder.
     pub output: Option<PathBuf>,
-    /// Relative to the scene file; no PNG preview by default.
+    /// Relative to the current folder (like `--preview`); no PNG preview by default, and none
+    /// with `-o` unless `--preview` asks for one.
     pub preview: Option<PathBuf>,
     /// Memory budget for all grids and the film: bytes, or a string like `"512M"`, `"2G"`
     /// (`--max-memory` overrides). Default: the machine's RAM.
