@@ -573,6 +573,55 @@ fn large_vdb_metadata_and_many_grids_are_read() {
 // ---- Friction ----
 
 #[test]
+fn slicing_an_empty_grid_names_the_grid() {
+    let d = tmpdir("empty");
+    // 4³ zeros: every brick is background, so the grid has no active voxels.
+    let mut bytes =
+        b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n".to_vec();
+    bytes.resize(bytes.len() + 64, 0);
+    std::fs::write(d.join("empty.nrrd"), bytes).unwrap();
+    // Without --index the middle plane cannot be chosen.
+    let o = run_in(
+        &d,
+        &["slice", "empty.nrrd", "--grid", "flame", "-o", "s.png"],
+        QUICK,
+    );
+    assert_error(
+        &o,
+        "empty.nrrd: grid `flame` is empty (no active voxels): give --index",
+    );
+    // With one, the slice itself says which grid is empty.
+    let o = run_in(
+        &d,
+        &[
+            "slice",
+            "empty.nrrd",
+            "--grid",
+            "flame",
+            "--index",
+            "0",
+            "-o",
+            "s.png",
+        ],
+        QUICK,
+    );
+    assert_error(&o, "grid `flame` is empty");
+    assert!(!d.join("s.png").exists());
+    // The same grid in a scene file, named by its table.
+    std::fs::write(
+        d.join("s.toml"),
+        "[camera]\ntype = \"perspective\"\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\n\
+         [grids.smoke]\ntype = \"nrrd\"\nfile = \"empty.nrrd\"\n",
+    )
+    .unwrap();
+    let o = run_in(&d, &["slice", "s.toml", "-o", "s.png"], QUICK);
+    assert_error(
+        &o,
+        "s.toml: grid `smoke` is empty (no active voxels): give --index",
+    );
+}
+
+#[test]
 fn missing_grid_file_names_the_key_and_line_and_says_the_os_error_once() {
     let d = tmpdir("missing");
     let scene = format!(
@@ -768,6 +817,28 @@ fn an_emission_grid_that_emits_nothing_is_warned_about() {
     std::fs::write(d.join("s.toml"), scene(1500.0, 1000.0)).unwrap();
     let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
     assert!(o.status.success() && !warned(&o), "{}", stderr(&o));
+    // The same for an emission grid (`emission = { type = "grid" }`): nothing above 0 emits.
+    let grid_scene = |weight: f64| {
+        scene(weight, 0.0).replace(
+            "{ type = \"blackbody\", temperature = \"flame\", cutoff = 0 }",
+            "{ type = \"grid\", grid = \"flame\", scale = 2 }",
+        )
+    };
+    assert!(grid_scene(0.0).contains("type = \"grid\", grid = \"flame\""));
+    let warned = |o: &Output| {
+        stderr(o).contains(
+            "key `medium[0].emission.grid`: grid `flame` has no value that emits (none above 0)",
+        )
+    };
+    for (weight, warns) in [(0.0, true), (1.0, false)] {
+        std::fs::write(d.join("s.toml"), grid_scene(weight)).unwrap();
+        let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
+        assert!(
+            o.status.success() && warned(&o) == warns,
+            "weight {weight}: {}",
+            stderr(&o)
+        );
+    }
 }
 
 #[test]

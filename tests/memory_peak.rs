@@ -290,3 +290,41 @@ fn default_budget_follows_the_address_space_limit() {
         768 << 20,
     );
 }
+
+#[test]
+fn the_checkpoint_buffer_counts_towards_the_budget() {
+    use brume::grid::budget::{checkpoint_bytes, film_bytes};
+    let d = tmpdir("checkpoint");
+    let (w, h) = (256u32, 256u32);
+    let scene = format!(
+        "{}[[medium]]\ntype = \"homogeneous\"\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 1 }}\nsigma_a = 1\nsigma_s = 0\n",
+        CAMERA.replace("[4, 4]", &format!("[{w}, {h}]"))
+    );
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let (film, ckpt) = (film_bytes(w, h, false), checkpoint_bytes(w, h));
+    // Room for the film and half the checkpoint buffer.
+    let tight = film + ckpt / 2;
+    let render = |budget: u64, out: &str, checkpoint: bool| {
+        let budget = budget.to_string();
+        let mut a = vec!["render", "s.toml", "--max-memory", &budget, "-o", out];
+        if checkpoint {
+            a.extend(["--checkpoint", "0"]);
+        }
+        run(&d, None, &a)
+    };
+    let (o, peak) = render(tight, "plain.exr", false);
+    assert!(o.status.success(), "{}", stderr(&o));
+    within("256×256 film without a checkpoint", peak, tight);
+    // With checkpoints the buffer does not fit: refused before rendering, nothing written.
+    let (o, peak) = render(tight, "ckpt.exr", true);
+    refused(&o, "the checkpoint buffer needs an estimated");
+    refused(&o, "raise --max-memory");
+    assert!(!d.join("ckpt.exr").exists() && !d.join("ckpt.exr.checkpoint").exists());
+    within("256×256 film with a checkpoint (refused)", peak, tight);
+    // With room for both, the checkpoint is written and the peak stays within the budget.
+    let roomy = film + ckpt + (1 << 20);
+    let (o, peak) = render(roomy, "ckpt.exr", true);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.join("ckpt.exr").exists() && d.join("ckpt.exr.checkpoint").exists());
+    within("256×256 film with a checkpoint (rendered)", peak, roomy);
+}
