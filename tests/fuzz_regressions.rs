@@ -215,3 +215,63 @@ fn a_long_shutter_dilates_the_majorant_in_linear_time() {
     });
     r.unwrap();
 }
+
+/// A small EXR file (4×4, R G B) whose header claims a `w`×`h` data window (`exr_env` found a
+/// 2.5 KB file claiming 536870944×24 pixels).
+fn exr_claiming(dir: &Path, w: i32, h: i32) -> std::path::PathBuf {
+    let path = dir.join(format!("claim-{w}x{h}.exr"));
+    let img = brume::film::ExrImage {
+        width: 4,
+        height: 4,
+        channels: ["R", "G", "B"]
+            .iter()
+            .map(|c| (c.to_string(), vec![0.5f32; 16]))
+            .collect(),
+        attributes: Vec::new(),
+    };
+    brume::film::write_exr(&img, &path).unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let key = b"dataWindow\0box2i\0";
+    let at = bytes
+        .windows(key.len())
+        .position(|k| k == key)
+        .expect("a dataWindow attribute")
+        + key.len()
+        + 4;
+    for (i, v) in [0, 0, w - 1, h - 1].iter().enumerate() {
+        bytes[at + 4 * i..at + 4 * i + 4].copy_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+#[test]
+fn an_exr_header_claiming_more_than_the_machine_holds_is_refused_before_decoding() {
+    let dir = std::env::temp_dir().join(format!("brume-fuzzreg-exr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // 2²⁹ × 2²⁰ pixels of three channels: about 13 PB decoded, beyond any machine. Before the
+    // fix the decoder allocated it from the header and the process aborted.
+    let path = exr_claiming(&dir, 1 << 29, 1 << 20);
+    let p = path.clone();
+    let e = bounded(60, "load_env_map", move || {
+        brume::scene::load_env_map(&p).err().map(|e| e.to_string())
+    })
+    .expect("a map that cannot fit is refused");
+    assert!(
+        e.contains("claim-") && e.contains("needs an estimated") && e.contains("memory"),
+        "{e}"
+    );
+    let p = path.clone();
+    let e = bounded(60, "read_exr", move || {
+        brume::film::read_exr(&p).err().map(|e| e.to_string())
+    })
+    .expect("an image that cannot fit is refused");
+    assert!(
+        e.contains("the EXR image") && e.contains("claim-") && e.contains("needs an estimated"),
+        "{e}"
+    );
+    // The estimate a scene checks against its budget says so too.
+    let bytes = brume::light::env_map_bytes(&path).unwrap();
+    assert!(bytes >= (1u64 << 49) * 96, "{bytes}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -105,7 +105,12 @@ pub fn write_exr_window(
     write_atomically(path, |tmp| image.write().to_file(tmp).map_err(err))
 }
 
-/// Read every float channel and the custom attributes of the first layer of an EXR file.
+/// Bytes per channel sample while an EXR file is read: the decoder's sample (at most 4 bytes) and
+/// its f32 copy in [`ExrImage`].
+const DECODED_BYTES_PER_SAMPLE: u64 = 8;
+
+/// Read every float channel and the custom attributes of the first layer of an EXR file; an image
+/// whose header claims more than the machine's memory is refused before decoding.
 pub fn read_exr(path: &Path) -> crate::Result<ExrImage> {
     Ok(read_exr_window(path)?.0)
 }
@@ -117,6 +122,20 @@ pub fn read_exr_window(path: &Path) -> crate::Result<(ExrImage, ExrWindow)> {
         message: e.to_string(),
     };
     crate::input::regular_len(path)?;
+    // The decoder allocates every layer's samples from the header's data window before reading
+    // any: a few bytes can claim terabytes (found by fuzzing, issue 17). Refuse what cannot fit.
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(err)?;
+    let decoded = meta
+        .headers
+        .iter()
+        .map(|h| {
+            (h.layer_size.area() as u64)
+                .saturating_mul(h.channels.list.len() as u64)
+                .saturating_mul(DECODED_BYTES_PER_SAMPLE)
+        })
+        .fold(0, u64::saturating_add);
+    crate::grid::budget::MemoryBudget::system_default()
+        .check(&format!("the EXR image {}", path.display()), decoded)?;
     let image = read_all_flat_layers_from_file(path).map_err(err)?;
     let layer = image
         .layer_data

@@ -146,8 +146,15 @@ impl EnvMap {
         Ok(self)
     }
 
-    /// Read a map from an EXR file (channels R, G, B, or Y used as grey).
+    /// Read a map from an EXR file (channels R, G, B, or Y used as grey). A map whose header
+    /// claims more than the machine's memory is refused before decoding (a scene checks its own
+    /// budget first, with [`estimated_bytes`]).
     pub fn load(path: &Path, mapping: Mapping) -> Result<Self> {
+        // Without a budget of the caller's, at least what the machine can hold.
+        crate::grid::budget::MemoryBudget::system_default().check(
+            &format!("the environment map {}", path.display()),
+            estimated_bytes(path)?,
+        )?;
         let (width, height, texels) = read_rgb_exr(path)?;
         Self::with_mapping(width, height, texels, mapping)
             .map_err(|e| Error::format(path, e.to_string()))
@@ -289,12 +296,16 @@ pub fn estimated_bytes(path: &Path) -> Result<u64> {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    let pixels: u64 = meta
+    let bytes: u64 = meta
         .headers
         .iter()
-        .map(|h| h.layer_size.area() as u64)
+        .map(|h| {
+            // Channels beyond R, G, B, A are decoded too: 8 bytes per sample (see read_exr).
+            let extra = (h.channels.list.len() as u64).saturating_sub(4) * 8;
+            (h.layer_size.area() as u64).saturating_mul(ENV_BYTES_PER_PIXEL + extra)
+        })
         .fold(0, u64::saturating_add);
-    Ok(pixels.saturating_mul(ENV_BYTES_PER_PIXEL))
+    Ok(bytes)
 }
 
 /// See [`estimated_bytes`].
