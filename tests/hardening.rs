@@ -265,6 +265,102 @@ fn devices_and_fifos_are_not_read_as_inputs() {
     assert_error(&o, "not a regular file");
 }
 
+/// `bytes` with `extra` zero bytes appended (a hole where the file system allows).
+fn write_with_trailing(path: &Path, bytes: &[u8], extra: u64) {
+    std::fs::write(path, bytes).unwrap();
+    let f = std::fs::OpenOptions::new().write(true).open(path).unwrap();
+    f.set_len(bytes.len() as u64 + extra).unwrap();
+}
+
+#[test]
+fn nrrd_data_is_read_only_as_far_as_the_header_implies() {
+    use brume::grid::budget::MemoryBudget;
+    use brume::grid::nrrd::load_checked;
+    use brume::grid::policy::ValuePolicy;
+    use brume::grid::Storage;
+    use std::io::Write;
+    let d = tmpdir("nrrd-len");
+    // 4³ uchar voxels 1..=64, then 64 MiB that no header asks for, under a 4 MiB budget: the
+    // budget is checked against what is read, which is only the header and the 64 voxels.
+    let extra = 64u64 << 20;
+    let values: Vec<u8> = (1..=64).collect();
+    let header = |encoding: &str, more: &str| {
+        format!("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: {encoding}\n{more}")
+    };
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    gz.write_all(&values).unwrap();
+    let gz = gz.finish().unwrap();
+    let ascii: String = values.iter().map(|v| format!("{v}\n")).collect();
+    let mut cases: Vec<(&str, Vec<u8>)> = vec![
+        (
+            "raw.nrrd",
+            [header("raw", "\n").as_bytes(), &values].concat(),
+        ),
+        ("gzip.nrrd", [header("gzip", "\n").as_bytes(), &gz].concat()),
+        (
+            "ascii.nrrd",
+            [
+                header("ascii", "line skip: 1\n\n").as_bytes(),
+                b"# a comment line\n",
+                ascii.as_bytes(),
+            ]
+            .concat(),
+        ),
+    ];
+    for (name, bytes) in &mut cases {
+        write_with_trailing(&d.join(*name), bytes, extra);
+    }
+    // Detached: the data file has the trailing bytes.
+    std::fs::write(d.join("v.nhdr"), header("raw", "data file: v.raw\n\n")).unwrap();
+    write_with_trailing(&d.join("v.raw"), &values, extra);
+    // `byte skip: -1`: the data is the file's last bytes, after a long gap that is never read.
+    let p = d.join("end.nrrd");
+    write_with_trailing(&p, header("raw", "byte skip: -1\n\n").as_bytes(), extra);
+    let mut f = std::fs::OpenOptions::new().append(true).open(&p).unwrap();
+    f.write_all(&values).unwrap();
+    drop(f);
+    for name in ["raw.nrrd", "gzip.nrrd", "ascii.nrrd", "v.nhdr", "end.nrrd"] {
+        let mut budget = MemoryBudget::new(4 << 20);
+        let g = load_checked(
+            &d.join(name),
+            "v",
+            Storage::F32,
+            ValuePolicy::ANY,
+            "data",
+            &mut budget,
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+        .grid;
+        // Voxel (1, 2, 3) is sample 1 + 4·(2 + 4·3) = 57, value 58.
+        let v = g.sample_index(glam::DVec3::new(1.0, 2.0, 3.0));
+        assert_eq!(v, 58.0, "{name}");
+        assert_eq!(
+            g.sample_index(glam::DVec3::new(3.0, 3.0, 3.0)),
+            64.0,
+            "{name}"
+        );
+    }
+    // A header that never ends is not read past its limit.
+    let mut endless = header("raw", "").into_bytes();
+    endless.resize(3 << 20, b'#');
+    std::fs::write(d.join("endless.nrrd"), &endless).unwrap();
+    let e = match load_checked(
+        &d.join("endless.nrrd"),
+        "v",
+        Storage::F32,
+        ValuePolicy::ANY,
+        "data",
+        &mut MemoryBudget::new(64 << 20),
+    ) {
+        Ok(_) => panic!("a header without an end is read"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("endless.nrrd") && e.contains("the header does not end"),
+        "{e}"
+    );
+}
+
 #[test]
 fn absurd_thread_counts_are_clamped() {
     let d = tmpdir("threads");
@@ -477,6 +573,55 @@ fn large_vdb_metadata_and_many_grids_are_read() {
 // ---- Friction ----
 
 #[test]
+fn slicing_an_empty_grid_names_the_grid() {
+    let d = tmpdir("empty");
+    // 4³ zeros: every brick is background, so the grid has no active voxels.
+    let mut bytes =
+        b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n".to_vec();
+    bytes.resize(bytes.len() + 64, 0);
+    std::fs::write(d.join("empty.nrrd"), bytes).unwrap();
+    // Without --index the middle plane cannot be chosen.
+    let o = run_in(
+        &d,
+        &["slice", "empty.nrrd", "--grid", "flame", "-o", "s.png"],
+        QUICK,
+    );
+    assert_error(
+        &o,
+        "empty.nrrd: grid `flame` is empty (no active voxels): give --index",
+    );
+    // With one, the slice itself says which grid is empty.
+    let o = run_in(
+        &d,
+        &[
+            "slice",
+            "empty.nrrd",
+            "--grid",
+            "flame",
+            "--index",
+            "0",
+            "-o",
+            "s.png",
+        ],
+        QUICK,
+    );
+    assert_error(&o, "grid `flame` is empty");
+    assert!(!d.join("s.png").exists());
+    // The same grid in a scene file, named by its table.
+    std::fs::write(
+        d.join("s.toml"),
+        "[camera]\ntype = \"perspective\"\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\n\
+         [grids.smoke]\ntype = \"nrrd\"\nfile = \"empty.nrrd\"\n",
+    )
+    .unwrap();
+    let o = run_in(&d, &["slice", "s.toml", "-o", "s.png"], QUICK);
+    assert_error(
+        &o,
+        "s.toml: grid `smoke` is empty (no active voxels): give --index",
+    );
+}
+
+#[test]
 fn missing_grid_file_names_the_key_and_line_and_says_the_os_error_once() {
     let d = tmpdir("missing");
     let scene = format!(
@@ -503,6 +648,40 @@ fn fixed_length_arrays_refuse_extra_elements() {
     assert_error(
         &o,
         "key `film.resolution`: expected an array of 2 elements, got 3",
+    );
+    // Every other fixed-size array too, in tagged tables and inline tables: file, line and key.
+    let scene = tiny_scene("1.0").replace("position = [0, 0, 4]", "position = [0, 0, 4, 9]");
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = run_in(&d, &["render", "s.toml"], QUICK);
+    assert_error(
+        &o,
+        "s.toml:7: key `camera.position`: expected an array of 3 elements, got 4",
+    );
+    let scene = tiny_scene("1.0").replace("center = [0, 0, 0]", "center = [0, 0]");
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = run_in(&d, &["render", "s.toml"], QUICK);
+    assert_error(
+        &o,
+        "s.toml:14: key `medium[0].shape.center`: expected an array of 3 elements, got 2",
+    );
+    // And the rows of a transfer-function file.
+    std::fs::write(
+        d.join("s.toml"),
+        slow_scene().replace(
+            "transfer = { colormap = \"inferno\", range = [0.0, 1.0], opacity = [[0, 0.001], [1, 0.001]] }",
+            "transfer = { file = \"tf.toml\" }",
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("tf.toml"),
+        "points = [\n  [0, 0, 0, 0, 0],\n  [1, 1, 1, 1, 1, 7],\n]\n",
+    )
+    .unwrap();
+    let o = run_in(&d, &["render", "s.toml"], QUICK);
+    assert_error(
+        &o,
+        "tf.toml:3: key `points[1]`: expected an array of 5 elements, got 6",
     );
 }
 
@@ -638,6 +817,28 @@ fn an_emission_grid_that_emits_nothing_is_warned_about() {
     std::fs::write(d.join("s.toml"), scene(1500.0, 1000.0)).unwrap();
     let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
     assert!(o.status.success() && !warned(&o), "{}", stderr(&o));
+    // The same for an emission grid (`emission = { type = "grid" }`): nothing above 0 emits.
+    let grid_scene = |weight: f64| {
+        scene(weight, 0.0).replace(
+            "{ type = \"blackbody\", temperature = \"flame\", cutoff = 0 }",
+            "{ type = \"grid\", grid = \"flame\", scale = 2 }",
+        )
+    };
+    assert!(grid_scene(0.0).contains("type = \"grid\", grid = \"flame\""));
+    let warned = |o: &Output| {
+        stderr(o).contains(
+            "key `medium[0].emission.grid`: grid `flame` has no value that emits (none above 0)",
+        )
+    };
+    for (weight, warns) in [(0.0, true), (1.0, false)] {
+        std::fs::write(d.join("s.toml"), grid_scene(weight)).unwrap();
+        let o = run_in(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"], QUICK);
+        assert!(
+            o.status.success() && warned(&o) == warns,
+            "weight {weight}: {}",
+            stderr(&o)
+        );
+    }
 }
 
 #[test]
