@@ -52,6 +52,24 @@ fn load_err(dir: &Path, text: &str, budget: &str) -> String {
     }
 }
 
+/// `brume render SCENE --spp 1 --max-memory BUDGET -o OUT`, quietly.
+fn render_within(scene: &Path, out: &Path, budget: &str) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_brume"))
+        .args([
+            "render",
+            "--quiet",
+            "--spp",
+            "1",
+            "--max-memory",
+            budget,
+            "-o",
+        ])
+        .arg(out)
+        .arg(scene)
+        .output()
+        .unwrap()
+}
+
 fn raw(path: &Path, dims: [usize; 3]) -> RawDesc {
     RawDesc {
         path: path.to_path_buf(),
@@ -304,22 +322,7 @@ fn pbrt_scenes_are_held_to_the_budget_too() {
     );
     let scene = dir.join("s.pbrt");
     std::fs::write(&scene, text).unwrap();
-    let run = |budget: &str| {
-        Command::new(env!("CARGO_BIN_EXE_brume"))
-            .args([
-                "render",
-                "--quiet",
-                "--spp",
-                "1",
-                "--max-memory",
-                budget,
-                "-o",
-            ])
-            .arg(dir.join("o.exr"))
-            .arg(&scene)
-            .output()
-            .unwrap()
-    };
+    let run = |budget: &str| render_within(&scene, &dir.join("o.exr"), budget);
     // Parsing holds about 60 bytes per byte of text (tokens and parameter lists), far more than
     // the grids it makes: 64 KiB of text is refused under 100 KiB before parsing.
     let out = run("100K");
@@ -405,22 +408,7 @@ fn pbrt_included_text_counts_towards_the_budget() {
     brume::scene::pbrt::load_within(&fan, false, Some(&MemoryBudget::new(8 << 20))).unwrap();
 
     // The CLI's --max-memory holds included text too.
-    let run = |budget: &str| {
-        Command::new(env!("CARGO_BIN_EXE_brume"))
-            .args([
-                "render",
-                "--quiet",
-                "--spp",
-                "1",
-                "--max-memory",
-                budget,
-                "-o",
-            ])
-            .arg(dir.join("o.exr"))
-            .arg(&scene)
-            .output()
-            .unwrap()
-    };
+    let run = |budget: &str| render_within(&scene, &dir.join("o.exr"), budget);
     let out = run("1M");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
