@@ -56,13 +56,24 @@ fn to_fixed_wide(v: f64) -> (i128, bool) {
 
 /// The value of a fixed-point integer (correctly rounded to f64).
 ///
-/// Sums that fit an `i64` (below 8) convert in hardware; both conversions round to nearest,
-/// so the result is the same bits either way.
+/// Sums that fit an `i64` (below 8) convert in hardware. Larger ones keep their top 63 bits
+/// with a sticky bit for the rest (set when any dropped bit is), which one hardware conversion
+/// then rounds to nearest-even exactly as a direct conversion would: the sticky bit lies 10 bits
+/// below f64's last place, so it can only break ties, never make one. The power-of-two scales
+/// are exact. The same bits as `x as f64 / SCALE` (the software conversion), a few times faster.
 #[inline]
 pub fn to_f64(x: i128) -> f64 {
     match i64::try_from(x) {
         Ok(small) => small as f64 / SCALE,
-        Err(_) => x as f64 / SCALE,
+        Err(_) => {
+            let u = x.unsigned_abs();
+            // 1 ≤ k ≤ 65: bits dropped so that the rest fits 63 bits.
+            let k = 128 - u.leading_zeros() - 63;
+            let sticky = (u & ((1u128 << k) - 1) != 0) as u64;
+            let m = ((u >> k) as u64 | sticky) as i64;
+            let v = m as f64 * f64::from_bits(((1023 + k) as u64) << 52);
+            (if x < 0 { -v } else { v }) / SCALE
+        }
     }
 }
 
@@ -124,6 +135,49 @@ mod tests {
         assert_eq!(to_fixed(f64::NAN), (0, true));
         assert_eq!(to_fixed(f64::INFINITY), (LIMIT, true));
         assert_eq!(to_fixed(-1e300), (-LIMIT, true));
+    }
+
+    /// The wide conversion gives the bits of the software `i128 → f64` conversion: powers of
+    /// two and their neighbours (ties and near-ties), the range's edges, and a sweep of
+    /// pseudo-random values at every magnitude.
+    #[test]
+    fn to_f64_matches_the_correctly_rounded_conversion() {
+        let mut xs = vec![
+            LIMIT,
+            -LIMIT,
+            i128::from(i64::MAX) + 1,
+            i128::from(i64::MIN) - 1,
+        ];
+        for e in 63..127 {
+            let p = 1i128 << e;
+            for d in [-2i128, -1, 0, 1, 2] {
+                xs.push(p + d);
+                xs.push(-(p + d));
+            }
+            // Exact ties between two f64 neighbours, and one unit either side of them.
+            if e >= 54 {
+                let half = 1i128 << (e - 53);
+                for d in [-1i128, 0, 1] {
+                    xs.push(p + half + d);
+                    xs.push(p + 3 * half + d);
+                }
+            }
+        }
+        let mut s = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..20_000 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let hi = s;
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let x = ((hi as u128) << 64 | s as u128) as i128 >> (hi % 64);
+            xs.push(x.clamp(-LIMIT, LIMIT));
+        }
+        for x in xs {
+            assert_eq!(to_f64(x).to_bits(), (x as f64 / SCALE).to_bits(), "x = {x}");
+        }
     }
 
     /// The fast paths give the general paths' bits.

@@ -166,19 +166,20 @@ impl Grid {
                     .corners(slot as usize * 512 + brick_offset(cell))
             }
         } else {
-            // The cell straddles bricks: look each brick up once (at most 8, mostly 2 or 4).
+            // The cell straddles bricks on the axes where it starts at a brick's last voxel:
+            // corner `i` lies in brick `b0 + corner(i & m)` (the same bit layout), and each of
+            // those bricks (2, 4 or 8) is looked up once.
             let b0 = brick_of(cell);
-            let mut slots = [u32::MAX - 1; 8];
-            std::array::from_fn(|i| {
-                let o = IVec3::new((i >> 2 & 1) as i32, (i >> 1 & 1) as i32, (i & 1) as i32);
-                let v = cell + o;
-                let bo = brick_of(v) - b0;
-                let k = ((bo.x << 2) | (bo.y << 1) | bo.z) as usize;
-                if slots[k] == u32::MAX - 1 {
-                    slots[k] = self.map.get(b0 + bo);
+            let m = ((l.x == 7) as usize) << 2 | ((l.y == 7) as usize) << 1 | (l.z == 7) as usize;
+            let corner =
+                |i: usize| IVec3::new((i >> 2 & 1) as i32, (i >> 1 & 1) as i32, (i & 1) as i32);
+            let mut slots = [EMPTY; 8];
+            for (k, slot) in slots.iter_mut().enumerate() {
+                if k & !m == 0 {
+                    *slot = self.map.get(b0 + corner(k));
                 }
-                self.slot_value(slots[k], v)
-            })
+            }
+            std::array::from_fn(|i| self.slot_value(slots[i & m], cell + corner(i)))
         }
     }
 

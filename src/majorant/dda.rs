@@ -17,18 +17,63 @@ use glam::{DVec3, IVec3};
 
 const MAX_STEPS: u32 = 1 << 20;
 
+/// The exit time of a still axis (index units of 2 voxels): beyond every `t` a walk reaches,
+/// which is bounded by the hierarchy's box (below 2³¹ voxels across, see `Grid`'s coordinate
+/// limit) and the ray's length.
+const FAR: f64 = 1e300;
+
+/// `max(a, b)` for numbers that are not NaN, in one instruction (`f64::max` also handles NaN).
+#[inline(always)]
+fn max_f(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `min(a, b)` for numbers that are not NaN, in one instruction.
+#[inline(always)]
+fn min_f(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// [`max_f`] in single precision.
+#[inline(always)]
+fn max32(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// [`min_f`] in single precision.
+#[inline(always)]
+fn min32(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Iterator over the segments of one ray (see [`RangeGrid::segments`]).
 #[derive(Clone, Debug)]
 pub struct Segments<'a> {
     rg: &'a RangeGrid,
     o: DVec3,
     d: DVec3,
-    /// `1/d` per axis (0 where `d` is 0: such an axis never exits).
-    inv: DVec3,
+    /// `o` and `1/d` for the exit times: on a still axis (`d` = 0) `−FAR` and 1, so its exit
+    /// time is `FAR` (beyond any `t` of the walk) without a select per step.
+    o_face: DVec3,
+    inv_face: DVec3,
     /// Whether the ray moves towards +∞ on each axis.
     pos: glam::BVec3,
-    /// Whether the ray moves at all on each axis.
-    moving: glam::BVec3,
     c: IVec3,
     /// The clamp box of `c` (inclusive, 2-voxel units).
     cmin: IVec3,
@@ -52,9 +97,9 @@ impl<'a> Segments<'a> {
             rg,
             o: o / 2.0,
             d: d / 2.0,
-            inv: DVec3::ZERO,
+            o_face: DVec3::ZERO,
+            inv_face: DVec3::ZERO,
             pos: glam::BVec3::FALSE,
-            moving: glam::BVec3::FALSE,
             c: IVec3::ZERO,
             cmin: rg.bmin * 4,
             cmax: rg.bmax * 4 + 3,
@@ -81,9 +126,10 @@ impl<'a> Segments<'a> {
         s.t_end = tb;
         let p = s.o + s.d * ta;
         s.c = crate::math::floor_ivec3(p).clamp(s.cmin, s.cmax);
-        s.inv = DVec3::select(s.d.cmpne(DVec3::ZERO), s.d.recip(), DVec3::ZERO);
+        let moving = s.d.cmpne(DVec3::ZERO);
+        s.o_face = DVec3::select(moving, s.o, DVec3::splat(-FAR));
+        s.inv_face = DVec3::select(moving, s.d.recip(), DVec3::ONE);
         s.pos = s.d.cmpgt(DVec3::ZERO);
-        s.moving = s.d.cmpne(DVec3::ZERO);
         s
     }
 
@@ -93,7 +139,7 @@ impl<'a> Segments<'a> {
     }
 
     /// The next unmerged, non-empty piece.
-    #[inline]
+    #[inline(always)]
     fn raw_next(&mut self) -> Option<Segment> {
         while self.t < self.t_end {
             if self.global || self.steps >= MAX_STEPS {
@@ -120,26 +166,34 @@ impl<'a> Segments<'a> {
             };
             let lo = (self.c >> sh) << sh;
             let hi = lo + (1 << sh);
-            // Exit time per axis through the face the ray moves towards (∞ on a still axis).
-            let face = IVec3::select(self.pos, hi, lo).as_dvec3();
-            let ta = DVec3::select(self.moving, (face - self.o) * self.inv, DVec3::INFINITY);
-            let t_exit = ta.min_element().max(self.t);
-            let t1 = t_exit.min(self.t_end);
+            // Exit time per axis through the face the ray moves towards (a still axis gets
+            // `far`, beyond any `t` of the walk, from `o_face` and `inv_face`).
+            let face = pick(self.pos, hi, lo).as_dvec3();
+            let ta = (face - self.o_face) * self.inv_face;
+            let t_exit = max_f(min_f(ta.x, min_f(ta.y, ta.z)), self.t);
+            let t1 = min_f(t_exit, self.t_end);
             let t0 = self.t;
             if t_exit < self.t_end {
                 // Axes whose face is hit at the exit step across it; inside a box of several
                 // cells the other axes are re-derived from the exit point, a single cell keeps
                 // them. Per-axis selects, not branches: which axis exits is unpredictable.
-                let across = IVec3::select(self.pos, hi, lo - 1);
+                let across = pick(self.pos, hi, lo - 1);
                 let kept = if sh > 0 {
                     // Clamped before the floor (the same for integer bounds): float min/max
                     // have no branches, integer ones become branches in this loop.
-                    let p = (self.o + self.d * t_exit).clamp(lo.as_dvec3(), (hi - 1).as_dvec3());
-                    crate::math::floor_ivec3(p)
+                    let p = self.o + self.d * t_exit;
+                    let (l, h) = (lo.as_dvec3(), (hi - 1).as_dvec3());
+                    let clamp = |x: f64, l: f64, h: f64| min_f(max_f(x, l), h);
+                    crate::math::floor_ivec3(DVec3::new(
+                        clamp(p.x, l.x, h.x),
+                        clamp(p.y, l.y, h.y),
+                        clamp(p.z, l.z, h.z),
+                    ))
                 } else {
                     self.c
                 };
-                let c = pick(ta.cmple(DVec3::splat(t_exit)), across, kept);
+                let exits = glam::BVec3::new(ta.x <= t_exit, ta.y <= t_exit, ta.z <= t_exit);
+                let c = pick(exits, across, kept);
                 if outside(c, self.cmin, self.cmax) {
                     // Left the hierarchy: only rounding separates us from `t_end`.
                     self.t = self.t_end;
@@ -182,10 +236,25 @@ fn outside(c: IVec3, lo: IVec3, hi: IVec3) -> bool {
     below | above
 }
 
-impl Iterator for Segments<'_> {
-    type Item = Segment;
+impl Segments<'_> {
+    /// Hands the segments to `visit` in ray order while it returns `true` (the same segments
+    /// the iterator yields); returns `false` when `visit` stopped the walk.
+    ///
+    /// The walk's state stays in this call's registers for the whole ray, where the iterator
+    /// loads and stores it on every `next` (most calls take about one step).
+    #[inline(always)]
+    pub fn walk(mut self, mut visit: impl FnMut(Segment) -> bool) -> bool {
+        while let Some(s) = self.merged_next() {
+            if !visit(s) {
+                return false;
+            }
+        }
+        true
+    }
 
-    fn next(&mut self) -> Option<Segment> {
+    /// The next merged segment (see [`Iterator::next`]).
+    #[inline(always)]
+    fn merged_next(&mut self) -> Option<Segment> {
         let merge = self.rg.params.merge;
         loop {
             let Some(s) = self.raw_next() else {
@@ -198,11 +267,11 @@ impl Iterator for Segments<'_> {
                 continue;
             };
             if merge > 0.0 {
-                let max = p.max.max(s.max);
-                let min = p.min.min(s.min);
-                let low_max = self.low_max.min(s.max);
-                let high_min = self.high_min.max(s.min);
-                let scale = max.abs().max(min.abs());
+                let max = max32(p.max, s.max);
+                let min = min32(p.min, s.min);
+                let low_max = min32(self.low_max, s.max);
+                let high_min = max32(self.high_min, s.min);
+                let scale = max32(max.abs(), min.abs());
                 if max - low_max <= merge * scale && high_min - min <= merge * scale {
                     self.pending = Some(Segment {
                         t0: p.t0,
@@ -220,5 +289,13 @@ impl Iterator for Segments<'_> {
             self.high_min = s.min;
             return Some(p);
         }
+    }
+}
+
+impl Iterator for Segments<'_> {
+    type Item = Segment;
+
+    fn next(&mut self) -> Option<Segment> {
+        self.merged_next()
     }
 }

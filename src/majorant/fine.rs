@@ -161,14 +161,15 @@ impl FineBrick {
 /// of 0.01 (code 1 is 2.4·10⁻¹⁰ of the span), while near the top a step is 1.6 % of the span.
 #[inline(always)]
 fn level(base: (f32, f32), q: u8) -> f32 {
-    match q {
-        0 => base.0,
-        255 => base.1,
-        _ => {
-            let x = q as f32 * (1.0 / 255.0);
-            let x2 = x * x;
-            base.0 + (base.1 - base.0) * (x2 * x2)
-        }
+    let x = q as f32 * (1.0 / 255.0);
+    let x2 = x * x;
+    let mid = base.0 + (base.1 - base.0) * (x2 * x2);
+    // Selects rather than a match: which code a cell has is unpredictable.
+    let v = if q == 255 { base.1 } else { mid };
+    if q == 0 {
+        base.0
+    } else {
+        v
     }
 }
 

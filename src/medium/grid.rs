@@ -331,17 +331,13 @@ impl GridMedium {
         let st = self.sigma_a + self.sigma_s;
         // A moving medium's ranges bound the displaced density from above only.
         let min_scale = if self.motion.is_some() { 0.0 } else { 1.0 };
-        for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
-            let seg = Segment {
+        self.ranges.segments(iray.o, iray.d, t0, t1).walk(|s| {
+            visit(&Segment {
                 t0: s.t0,
                 t1: s.t1,
                 sigma_maj: st * (s.max as f64).max(0.0),
                 sigma_min: st * ((s.min as f64).max(0.0) * min_scale),
-            };
-            if !visit(&seg) {
-                return false;
-            }
-        }
-        true
+            })
+        })
     }
 }
