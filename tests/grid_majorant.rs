@@ -45,6 +45,28 @@ fn check(
     let mut it = rg.segments(o, d, t0, t1);
     let segs: Vec<Segment> = it.by_ref().collect();
     let steps = it.steps();
+    // The internal walk (what the media use) hands over the iterator's segments, and stops
+    // when told to.
+    let mut walked = Vec::new();
+    assert!(rg.segments(o, d, t0, t1).walk(|s| {
+        walked.push(s);
+        true
+    }));
+    if walked != segs {
+        return Err(format!(
+            "walk {walked:?} differs from the iterator {segs:?}"
+        ));
+    }
+    if segs.len() > 1 {
+        let mut n = 0;
+        let finished = rg.segments(o, d, t0, t1).walk(|_| {
+            n += 1;
+            n < 2
+        });
+        if finished || n != 2 {
+            return Err(format!("walk went on after being stopped ({n} visits)"));
+        }
+    }
     let clip = support(g).intersect(&brume::math::Ray { o, d }, t0, t1);
     let Some((ta, tb)) = clip else {
         return if segs.is_empty() {

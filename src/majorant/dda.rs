@@ -12,7 +12,7 @@
 //! is then one segment with the global range). No allocation per ray.
 
 use super::fine::FineBrick;
-use super::{Coarse, DdaMode, RangeGrid, Segment};
+use super::{Coarse, DdaMode, RangeGrid, Segment, NONE};
 use glam::{DVec3, IVec3};
 
 const MAX_STEPS: u32 = 1 << 20;
@@ -81,6 +81,9 @@ pub struct Segments<'a> {
     /// The refined brick the walk is in (brick coordinates), so steps inside it skip the
     /// coarse levels.
     fine: Option<(IVec3, &'a FineBrick)>,
+    /// The block (coordinates of 4³ bricks) of the last coarse lookup and its `l0` index
+    /// ([`NONE`] when that block is not stored), so the next brick in it skips the node.
+    block: (IVec3, u32),
     t: f64,
     t_end: f64,
     steps: u32,
@@ -104,6 +107,7 @@ impl<'a> Segments<'a> {
             cmin: rg.bmin * 4,
             cmax: rg.bmax * 4 + 3,
             fine: None,
+            block: (IVec3::ZERO, NONE),
             t: 0.0,
             t_end: 0.0,
             steps: 0,
@@ -156,13 +160,24 @@ impl<'a> Segments<'a> {
             let b = self.c >> 2i32;
             let ((min, max), sh) = match self.fine {
                 Some((fb_b, fb)) if same(fb_b, b) => fb.lookup(self.c),
-                _ => match self.rg.coarse(b) {
-                    Coarse::Range(r, sh) => (r, sh),
-                    Coarse::Fine(fb) => {
-                        self.fine = Some((b, fb));
-                        fb.lookup(self.c)
+                _ => {
+                    // Inside the stored block of the last lookup, only that block is read.
+                    let m = b >> 2i32;
+                    let found = if self.block.1 != NONE && same(self.block.0, m) {
+                        self.rg.in_block(self.block.1, b)
+                    } else {
+                        let (found, block) = self.rg.coarse(b);
+                        self.block = (m, block);
+                        found
+                    };
+                    match found {
+                        Coarse::Range(r, sh) => (r, sh),
+                        Coarse::Fine(fb) => {
+                            self.fine = Some((b, fb));
+                            fb.lookup(self.c)
+                        }
                     }
-                },
+                }
             };
             let lo = (self.c >> sh) << sh;
             let hi = lo + (1 << sh);
@@ -178,19 +193,33 @@ impl<'a> Segments<'a> {
                 // cells the other axes are re-derived from the exit point, a single cell keeps
                 // them. Per-axis selects, not branches: which axis exits is unpredictable.
                 let across = pick(self.pos, hi, lo - 1);
-                let kept = if sh > 0 {
-                    // Clamped before the floor (the same for integer bounds): float min/max
-                    // have no branches, integer ones become branches in this loop.
-                    let p = self.o + self.d * t_exit;
-                    let (l, h) = (lo.as_dvec3(), (hi - 1).as_dvec3());
-                    let clamp = |x: f64, l: f64, h: f64| min_f(max_f(x, l), h);
-                    crate::math::floor_ivec3(DVec3::new(
-                        clamp(p.x, l.x, h.x),
-                        clamp(p.y, l.y, h.y),
-                        clamp(p.z, l.z, h.z),
-                    ))
-                } else {
-                    self.c
+                let kept = match sh {
+                    0 => self.c,
+                    // A sub-block or brick (2 or 4 cells a side): the cell holding the exit
+                    // point by comparisons against its inner faces, which is the floor of the
+                    // clamped point below without a float-to-integer conversion.
+                    1 | 2 => {
+                        let p = self.o + self.d * t_exit;
+                        let lf = lo.as_dvec3();
+                        let n = (1 << sh) - 1;
+                        IVec3::new(
+                            lo.x + inner_faces_below(p.x, lf.x, n),
+                            lo.y + inner_faces_below(p.y, lf.y, n),
+                            lo.z + inner_faces_below(p.z, lf.z, n),
+                        )
+                    }
+                    _ => {
+                        // Clamped before the floor (the same for integer bounds): float min/max
+                        // have no branches, integer ones become branches in this loop.
+                        let p = self.o + self.d * t_exit;
+                        let (l, h) = (lo.as_dvec3(), (hi - 1).as_dvec3());
+                        let clamp = |x: f64, l: f64, h: f64| min_f(max_f(x, l), h);
+                        crate::math::floor_ivec3(DVec3::new(
+                            clamp(p.x, l.x, h.x),
+                            clamp(p.y, l.y, h.y),
+                            clamp(p.z, l.z, h.z),
+                        ))
+                    }
                 };
                 let exits = glam::BVec3::new(ta.x <= t_exit, ta.y <= t_exit, ta.z <= t_exit);
                 let c = pick(exits, across, kept);
@@ -213,6 +242,17 @@ impl<'a> Segments<'a> {
         }
         None
     }
+}
+
+/// How many of the faces `lo + 1 ..= lo + n` (n = 1 or 3) lie at or below `x`: the cell of `x`
+/// in a box of `n + 1` cells from `lo`, clamped into it (a NaN counts as below every face).
+#[inline(always)]
+fn inner_faces_below(x: f64, lo: f64, n: i32) -> i32 {
+    let a = (x >= lo + 1.0) as i32;
+    if n == 1 {
+        return a;
+    }
+    a + (x >= lo + 2.0) as i32 + (x >= lo + 3.0) as i32
 }
 
 /// `a` where `m` holds, else `b`, by bit masks (glam's `select` compiles to a branch per axis).

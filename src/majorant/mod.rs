@@ -373,23 +373,31 @@ impl RangeGrid {
     /// What the walk uses for brick `b` (brick coordinates): a node, block or brick range with
     /// the log₂ of its box's edge in 2-voxel units (6 node of 128 voxels, 4 block, 2 brick), or
     /// the brick's sub-brick ranges ([`fine::FineBrick::lookup`]: 1 sub-block, 0 cell), which the
-    /// walk keeps while it stays in that brick.
+    /// walk keeps while it stays in that brick. With the answer comes the `l0` index of the
+    /// brick's block when the block is stored, so the walk can look its next brick up in that
+    /// block alone ([`RangeGrid::in_block`]) while it stays there.
     #[inline(always)]
-    pub(crate) fn coarse(&self, b: IVec3) -> Coarse<'_> {
+    pub(crate) fn coarse(&self, b: IVec3) -> (Coarse<'_>, u32) {
         let r = (b >> 4i32) - self.nmin;
         let d = self.ndims;
         let node = self.l2[((r.x * d.y + r.y) * d.z + r.z) as usize];
         if node.child == NONE {
-            return Coarse::Range((node.min, node.max), 6);
+            return (Coarse::Range((node.min, node.max), 6), NONE);
         }
         let mid = self.l1[node.child as usize][local(b >> 2i32)];
         if mid.child == NONE {
-            return Coarse::Range((mid.min, mid.max), 4);
+            return (Coarse::Range((mid.min, mid.max), 4), NONE);
         }
+        (self.in_block(mid.child, b), mid.child)
+    }
+
+    /// [`RangeGrid::coarse`] for brick `b` inside the stored block `l0[block]`.
+    #[inline(always)]
+    pub(crate) fn in_block(&self, block: u32, b: IVec3) -> Coarse<'_> {
         let k = local(b);
-        let f = self.l0_fine[mid.child as usize][k];
+        let f = self.l0_fine[block as usize][k];
         if f == NONE {
-            return Coarse::Range(self.l0[mid.child as usize][k], 2);
+            return Coarse::Range(self.l0[block as usize][k], 2);
         }
         Coarse::Fine(&self.fine[f as usize])
     }
