@@ -7,15 +7,23 @@
 
 mod common;
 
+use brume::math::Rgb;
+use brume::medium::Medium;
 use brume::render::{render, RenderOptions, RenderOutput};
+use brume::scene::Scene;
 use common::scenes::{assert_close, scene};
+use std::path::Path;
 use std::sync::mpsc;
 use std::time::Duration;
 
 /// Render `text` with `spp` samples on a helper thread; panics if it has not finished within
 /// `limit` (a liveness bound far above the expected time, not a speed assertion).
 fn render_bounded(text: &str, spp: u32, seed: u64, limit: Duration) -> RenderOutput {
-    let s = scene(text);
+    render_scene_bounded(scene(text), spp, seed, limit)
+}
+
+/// [`render_bounded`] for a scene already built.
+fn render_scene_bounded(s: Scene, spp: u32, seed: u64, limit: Duration) -> RenderOutput {
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
         let out = render(
@@ -34,34 +42,38 @@ fn render_bounded(text: &str, spp: u32, seed: u64, limit: Duration) -> RenderOut
         .unwrap_or_else(|_| panic!("the render did not finish within {limit:?}"))
 }
 
+const SPHERE_IN_LIGHT: &str = r#"
+    [integrator]
+    type = "path"
+    [camera]
+    type = "perspective"
+    position = [0.0, 0.0, 5.0]
+    look_at = [0.0, 0.0, 0.0]
+    fov = 30
+    [film]
+    resolution = [16, 16]
+    [[light]]
+    type = "environment"
+    radiance = 1.0
+    [[medium]]
+    type = "homogeneous"
+    shape = { type = "sphere", center = [0, 0, 0], radius = 1 }
+    sigma_s = SIGMA
+    "#;
+
 #[test]
 fn a_flight_that_cannot_advance_is_cut_and_counted() {
     // σs = 1e17: steps of ~1e-17 are below the resolution of t and of the points on the
     // sphere's surface, where paths scatter; a flight starting there met null collisions that
-    // never moved it, and the render never ended.
-    let out = render_bounded(
-        r#"
-        [integrator]
-        type = "path"
-        [camera]
-        type = "perspective"
-        position = [0.0, 0.0, 5.0]
-        look_at = [0.0, 0.0, 0.0]
-        fov = 30
-        [film]
-        resolution = [16, 16]
-        [[light]]
-        type = "environment"
-        radiance = 1.0
-        [[medium]]
-        type = "homogeneous"
-        shape = { type = "sphere", center = [0, 0, 0], radius = 1 }
-        sigma_s = 1e17
-        "#,
-        1,
-        1,
-        Duration::from_secs(300),
-    );
+    // never moved it, and the render never ended. A scene file with this medium is refused at
+    // build time (next test); the cap is the safety net behind that check, so the medium is
+    // made dense here, after the build, through the library.
+    let mut s = scene(&SPHERE_IN_LIGHT.replace("SIGMA", "1.0"));
+    let Medium::Homogeneous(h) = &mut s.media[0] else {
+        panic!("not a homogeneous medium");
+    };
+    h.coeffs.sigma_s = Rgb::splat(1e17);
+    let out = render_scene_bounded(s, 1, 1, Duration::from_secs(300));
     assert!(out.stats.cut_walks > 0, "no walk was cut: {:?}", out.stats);
     for y in 0..16 {
         for x in 0..16 {
@@ -72,6 +84,93 @@ fn a_flight_that_cannot_advance_is_cut_and_counted() {
             );
         }
     }
+}
+
+/// The build error of `text` (a scene file `s.toml`), which must be one.
+fn refused(text: &str) -> String {
+    match Scene::from_str(text, Path::new("s.toml")) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// A refusal of a medium too dense to track names the place and says what to do.
+fn assert_opaque_refusal(e: &str, place: &str) {
+    assert!(e.starts_with(place), "{e}");
+    for needle in ["opaque at this density", "optical depth", "1e12", "surface"] {
+        assert!(e.contains(needle), "no {needle:?} in: {e}");
+    }
+}
+
+#[test]
+fn media_too_dense_for_f64_tracking_are_refused_at_build_time() {
+    // A homogeneous sphere with σs = 1e17 (σ·diagonal = 3.5e17).
+    let text = SPHERE_IN_LIGHT.replace("SIGMA", "1e17");
+    let e = refused(&text);
+    assert_opaque_refusal(&e, "s.toml:17: key `medium[0].sigma_s`: ");
+    // Just below the threshold (σ·diagonal = 3.46e11) it builds; just above (3.46e12), not.
+    scene(&SPHERE_IN_LIGHT.replace("SIGMA", "1e11"));
+    refused(&SPHERE_IN_LIGHT.replace("SIGMA", "1e12"));
+
+    // A grid whose voxels are 1e100 long (a raw grid with that spacing; a VDB's transform is
+    // the same `Transform`): σ·diagonal = 1.6e101.
+    let dir = common::files::temp_dir("bounded_huge_voxels");
+    let raw = dir.join("ones.raw");
+    let ones: Vec<u8> = [1.0f32; 64].iter().flat_map(|x| x.to_le_bytes()).collect();
+    std::fs::write(&raw, ones).unwrap();
+    let grid = format!(
+        r#"
+        [integrator]
+        type = "path"
+        [camera]
+        type = "perspective"
+        position = [0.0, 0.0, 5.0]
+        look_at = [0.0, 0.0, 0.0]
+        [[light]]
+        type = "environment"
+        radiance = 1.0
+        [grids.d]
+        type = "raw"
+        file = "{}"
+        dims = [4, 4, 4]
+        kind = "f32"
+        spacing = [SPACING, SPACING, SPACING]
+        [[medium]]
+        type = "grid"
+        density = "d"
+        "#,
+        raw.display()
+    );
+    let e = refused(&grid.replace("SPACING", "1e100"));
+    assert_opaque_refusal(&e, "s.toml:19: key `medium[0].density`: ");
+    assert!(e.contains("1.559e101"), "{e}");
+    scene(&grid.replace("SPACING", "0.25"));
+
+    // A pbrt medium with σa = [1e299 .1 .1] in a unit sphere: the error names the
+    // MakeNamedMedium line.
+    let pbrt = r#"LookAt 0 0 5  0 0 0  0 1 0
+Camera "perspective" "float fov" 30
+Film "rgb" "integer xresolution" 8 "integer yresolution" 8
+WorldBegin
+LightSource "infinite" "rgb L" [1 1 1]
+MakeNamedMedium "dense" "string type" "homogeneous"
+    "rgb sigma_a" [SIGMA .1 .1] "rgb sigma_s" [0 0 0]
+AttributeBegin
+MediumInterface "dense" ""
+Material "interface"
+Shape "sphere" "float radius" 1
+AttributeEnd
+"#;
+    let e = match brume::scene::pbrt::from_str(
+        &pbrt.replace("SIGMA", "1e299"),
+        Path::new("s.pbrt"),
+        false,
+    ) {
+        Ok(_) => panic!("the pbrt medium with σa = 1e299 was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert_opaque_refusal(&e, "s.pbrt:6: medium \"dense\": ");
+    brume::scene::pbrt::from_str(&pbrt.replace("SIGMA", "1"), Path::new("s.pbrt"), false).unwrap();
 }
 
 #[test]

@@ -31,7 +31,7 @@ use crate::math::{Ray, Rgb, Vec3};
 use crate::phase::Phase;
 
 /// Heights above h0 beyond which the fog is cut (density < 1e-12·a).
-const TOP_FALLOFFS: f64 = 28.0;
+pub(super) const TOP_FALLOFFS: f64 = 28.0;
 /// Height span of one majorant piece, in units of H (ln 2: density halves at most).
 const PIECE: f64 = std::f64::consts::LN_2;
 /// At most this many pieces per ray; the last takes the rest of the ray.

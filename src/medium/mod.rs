@@ -10,12 +10,14 @@ mod cloud;
 mod grid;
 mod height_fog;
 mod homogeneous;
+mod opacity;
 mod rgb_grid;
 
 pub use cloud::{noise as cloud_noise, CloudMedium, NOISE_BOUND as CLOUD_NOISE_BOUND};
 pub use grid::{BlackbodyTable, GridEmission, GridMedium};
 pub use height_fog::HeightFog;
 pub use homogeneous::Homogeneous;
+pub use opacity::{unresolvable, MAX_OPTICAL_EXTENT};
 pub use rgb_grid::{Channel, ClipBox, RgbEmission, RgbGridMedium};
 
 use crate::math::{Ray, Rgb, Vec3};

@@ -182,6 +182,11 @@ impl RgbGridMedium {
         })
     }
 
+    /// The world box outside which nothing is non-zero.
+    pub fn world_bounds(&self) -> Aabb {
+        self.bounds
+    }
+
     /// Whether the medium emits.
     pub fn emits(&self) -> bool {
         self.emission

@@ -788,6 +788,7 @@ fn build_inner(
         });
     }
     let shutter = super::motion::attach(&d, at_times, &camera, &mut media, &mut loader, file)?;
+    check_resolvable(&d, &media, file)?;
     let integrator = build_viz(
         &d,
         viz_desc,
@@ -955,6 +956,45 @@ fn build_inner(
         shutter,
     };
     Ok((scene, report))
+}
+
+/// Refuse a medium too dense for f64 tracking ([`crate::medium::unresolvable`]), naming the key
+/// that sets its density: the larger of `sigma_a`, `sigma_s` (the grid for a grid medium, whose
+/// values and size set the optical depth too; `scale` for an RGB grid).
+fn check_resolvable(d: &SceneDesc, media: &[Medium], file: &Path) -> Result<()> {
+    for (i, (desc, m)) in d.media.iter().zip(media).enumerate() {
+        let Some(message) = crate::medium::unresolvable(m) else {
+            continue;
+        };
+        let larger = |a: &RgbDesc, s: &RgbDesc| {
+            let top = |c: &RgbDesc| c.0.iter().copied().fold(0.0, f64::max);
+            if top(a) > top(s) {
+                "sigma_a"
+            } else {
+                "sigma_s"
+            }
+        };
+        let key = match desc {
+            MediumDesc::Homogeneous {
+                sigma_a, sigma_s, ..
+            }
+            | MediumDesc::HeightFog {
+                sigma_a, sigma_s, ..
+            }
+            | MediumDesc::PbrtCloud {
+                sigma_a, sigma_s, ..
+            } => larger(sigma_a, sigma_s),
+            MediumDesc::Grid { .. } => "density",
+            MediumDesc::RgbGrid { .. } => "scale",
+        };
+        return Err(Error::Scene {
+            file: file.to_path_buf(),
+            line: None,
+            key: format!("medium[{i}].{key}"),
+            message,
+        });
+    }
+    Ok(())
 }
 
 /// The phase description of the media built by [`build_pbrt_medium`].

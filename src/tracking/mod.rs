@@ -12,10 +12,11 @@
 //! [`MAX_TENTATIVE`] tentative collisions. A walk that needs more is cut: it ends as if absorbed
 //! (a free flight terminates its path, a transmittance estimate returns 0) and is counted
 //! ([`crate::stats::Totals::cut_walks`]); the CLI warns with the count. Only majorants that are
-//! absurdly loose for the distance reach the cap — e.g. a chromatic medium with σ = [1e299, 0.1,
-//! 0.1], where a step of 1/σmaj no longer moves `t` at all, or one voxel of 1e7 in a brick of
-//! 0.01 — and there delta tracking cannot finish in any useful time, so a bounded, counted,
-//! darker estimate replaces a render that never ends.
+//! absurdly loose for the distance reach the cap, and there delta tracking cannot finish in any
+//! useful time, so a bounded, counted, darker estimate replaces a render that never ends. Media
+//! so dense that a step of 1/σmaj no longer moves `t` (σ·size beyond
+//! [`crate::medium::MAX_OPTICAL_EXTENT`], e.g. σ = [1e299, 0.1, 0.1]) are refused when the scene
+//! is built, so the cap is a safety net behind that check.
 
 mod free_flight;
 mod transmittance;

@@ -532,7 +532,14 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
 pub(crate) fn media(ir: &PbrtScene, issues: &mut Issues) -> Result<Vec<Medium>> {
     let mut out = Vec::new();
     for m in &ir.media {
-        out.extend(translate_one(ir, m, issues)?);
+        let one = translate_one(ir, m, issues)?;
+        if let Some(message) = one.iter().find_map(crate::medium::unresolvable) {
+            return Err(located(
+                &m.location,
+                format!("medium \"{}\": {message}", m.name),
+            ));
+        }
+        out.extend(one);
     }
     Ok(out)
 }
