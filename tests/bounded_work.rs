@@ -10,8 +10,11 @@ mod common;
 use brume::math::Rgb;
 use brume::medium::Medium;
 use brume::render::{render, RenderOptions, RenderOutput};
+use brume::sampler::Sampler;
 use brume::scene::Scene;
+use brume::tracking::{transmittance, Estimator, TransmittanceOptions};
 use common::scenes::{assert_close, scene};
+use glam::DVec3;
 use std::path::Path;
 use std::sync::mpsc;
 use std::time::Duration;
@@ -239,19 +242,16 @@ fn an_unbounded_albedo_one_medium_ends_every_path() {
     assert_eq!([m.x, m.y, m.z], [0.0; 3]);
 }
 
-#[test]
-fn a_spike_in_a_brick_is_reported_and_stays_cheap() {
-    // One voxel of 1e7 in a 16³ block of 0.01 (σt = 1 per unit density and voxel): the brick's
-    // majorant is 1e9 times the value around it. Sub-brick levels keep the rest of the brick
-    // tight, so the render ends (before them it took minutes for a 16×16 image), and the cells
-    // at the spike are reported as loose at build time.
-    let dir = common::files::temp_dir("bounded_spike");
+/// One voxel of 1e7 at index (7, 6, 5) in a 16³ block of 0.01 (σt = 1 per unit density and voxel),
+/// written to a raw file under `tag`, and a path-traced scene of it.
+fn spike_scene(tag: &str) -> String {
+    let dir = common::files::temp_dir(tag);
     let n = 16usize;
     let mut v = vec![0.01f32; n * n * n];
     v[(5 * n + 6) * n + 7] = 1e7;
     let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
     std::fs::write(dir.join("spike.raw"), bytes).unwrap();
-    let text = format!(
+    format!(
         r#"
         [integrator]
         type = "path"
@@ -261,7 +261,7 @@ fn a_spike_in_a_brick_is_reported_and_stays_cheap() {
         look_at = [8.0, 8.0, 8.0]
         fov = 30
         [film]
-        resolution = [8, 8]
+        resolution = [16, 16]
         [grids.density]
         type = "raw"
         file = "{}"
@@ -278,19 +278,134 @@ fn a_spike_in_a_brick_is_reported_and_stays_cheap() {
         irradiance = 1.0
         "#,
         dir.join("spike.raw").display()
-    );
+    )
+}
+
+#[test]
+fn a_spike_in_a_brick_is_reported_and_stays_cheap() {
+    // The brick's majorant is 1e9 times the value around it. Sub-brick levels keep the rest of
+    // the brick tight, and the cells at the spike are reported as loose at build time; there the
+    // bound along each ray comes from the field itself (`majorant::loose`), so no walk is cut
+    // (before: 68 of the 16×16×16 walks were, each after 65536 null collisions — darker there).
+    let text = spike_scene("bounded_spike");
     let s = scene(&text);
-    let brume::medium::Medium::Grid(g) = &s.media[0] else {
+    let Medium::Grid(g) = &s.media[0] else {
         panic!("not a grid medium");
     };
     let loose = g.loose.expect("the spike's cells are loose");
-    // x varies slowest in the raw file: the spike is at (5, 6, 7), in brick 0.
+    // The spike is at index (7, 6, 5) (x varies fastest in the raw file), in brick 0.
     assert_eq!(loose.worst_brick.to_array(), [0, 0, 0]);
     assert!(loose.worst > 1e6, "{loose:?}");
-    let out = render_bounded(&text, 2, 1, Duration::from_secs(300));
-    for y in 0..8 {
-        for x in 0..8 {
+    let out = render_bounded(&text, 16, 1, Duration::from_secs(300));
+    assert_eq!(out.stats.cut_walks, 0, "{:?}", out.stats);
+    assert_eq!(out.stats.violations, 0, "{:?}", out.stats);
+    for y in 0..16 {
+        for x in 0..16 {
             assert!(out.film.mean(x, y).0.is_finite());
+        }
+    }
+}
+
+/// `∫ f(o + t·d) dt` over `[t0, t1]` of the grid's trilinear field in index space: exact, by
+/// two-point Gauss–Legendre on each piece between integer planes (the field is a cubic in `t`
+/// there).
+fn line_integral(grid: &brume::grid::Grid, o: DVec3, d: DVec3, t0: f64, t1: f64) -> f64 {
+    let mut cuts = vec![t0, t1];
+    for a in 0..3 {
+        if d[a] == 0.0 {
+            continue;
+        }
+        let (pa, pb) = (o[a] + d[a] * t0, o[a] + d[a] * t1);
+        let (lo, hi) = (pa.min(pb).ceil() as i64, pa.max(pb).floor() as i64);
+        for k in lo..=hi {
+            let t = (k as f64 - o[a]) / d[a];
+            if t > t0 && t < t1 {
+                cuts.push(t);
+            }
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    let g = 0.5 / 3f64.sqrt();
+    cuts.windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (m, h) = (0.5 * (a + b), b - a);
+            let f = |t: f64| grid.sample_index_f64(o + d * t);
+            0.5 * h * (f(m - g * h) + f(m + g * h))
+        })
+        .sum()
+}
+
+#[test]
+fn transmittance_past_a_spike_matches_the_exact_line_integral() {
+    // Rays through the loose cells around the spike: one misses the spike's support (before the
+    // loose-cell bounds every such walk was cut and returned 0), the others graze it where the
+    // field is ~1e7·1e-7, so τ ≈ 1 comes mostly from the spike. Each estimator against
+    // exp(−σt·∫density), within 5 standard errors of the mean of 4000 estimates.
+    let s = scene(&spike_scene("bounded_spike_tr"));
+    let Medium::Grid(g) = &s.media[0] else {
+        panic!("not a grid medium");
+    };
+    let density = g.density.clone();
+    let e = 3.2e-4;
+    // x varies fastest in the raw file: the spike is at index (7, 6, 5), its support (where
+    // the field exceeds 0.01) is (6, 8) × (5, 7) × (4, 6).
+    let rays = [
+        // Along x at y = z = 4.5: inside the loose cell [6, 8] × [4, 6] × [4, 6], field 0.01.
+        (DVec3::new(-1.0, 4.5, 4.5), DVec3::new(1.0, 0.0, 0.0)),
+        // Along x, e inside the support's edge in y and z: σ ≈ 1e7·e²·(1 − |x − 7|).
+        (
+            DVec3::new(-1.0, 5.0 + e, 6.0 - e),
+            DVec3::new(1.0, 0.0, 0.0),
+        ),
+        // Oblique, through the same edge region.
+        (
+            DVec3::new(2.0, 5.0 + 2.0 * e, 6.0 - e),
+            DVec3::new(1.0, -0.25 * e, 0.0).normalize(),
+        ),
+    ];
+    for (ri, (o, d)) in rays.into_iter().enumerate() {
+        let ray = brume::math::Ray { o, d };
+        let tmax = 20.0;
+        let (iray, _) = density.transform().world_ray_to_index(&ray);
+        let tau = line_integral(&density, iray.o, iray.d, 0.0, tmax);
+        // σt = σa + σs = 1 per unit density.
+        let expect = (-tau).exp();
+        assert!(
+            (0.05..0.999).contains(&expect),
+            "ray {ri}: T = {expect} (τ = {tau})"
+        );
+        for estimator in [Estimator::Ratio, Estimator::ResidualRatio, Estimator::Delta] {
+            let opts = TransmittanceOptions {
+                estimator,
+                closed_form: false,
+                ..Default::default()
+            };
+            let mut segs = Vec::new();
+            let n = 4000u32;
+            let mut samples = Vec::with_capacity(n as usize);
+            for i in 0..n {
+                let mut sampler = Sampler::for_pixel(17, ri as u32, 0, i);
+                samples.push(transmittance(
+                    s.media.as_slice(),
+                    &ray,
+                    tmax,
+                    &opts,
+                    &mut sampler,
+                    &mut segs,
+                ));
+            }
+            // (A cut walk returns 0: the comparison catches it; the global stats counters are
+            // shared with the tests running alongside.)
+            let (m, se) = common::scenes::mean_and_se(samples);
+            assert_close(
+                &format!("ray {ri} {estimator:?}"),
+                m,
+                se,
+                [expect; 3],
+                5.0,
+                1e-9,
+            );
         }
     }
 }

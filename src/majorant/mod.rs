@@ -30,6 +30,7 @@
 
 mod dda;
 mod fine;
+pub mod loose;
 mod verify;
 
 pub use dda::Segments;

@@ -331,14 +331,24 @@ impl GridMedium {
         let st = self.sigma_a + self.sigma_s;
         // A moving medium's ranges bound the displaced density from above only.
         let min_scale = if self.motion.is_some() { 0.0 } else { 1.0 };
-        for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
-            let seg = Segment {
+        let mut emit = |s: crate::majorant::Segment| {
+            visit(&Segment {
                 t0: s.t0,
                 t1: s.t1,
                 sigma_maj: st * (s.max as f64).max(0.0),
                 sigma_min: st * ((s.min as f64).max(0.0) * min_scale),
+            })
+        };
+        // Loose cells (a spike): bounds from the field along the ray (`majorant::loose`).
+        let refine = self.loose.is_some() && self.motion.is_none();
+        let k = crate::math::max_component(st) * ray.d.length();
+        for s in self.ranges.segments(iray.o, iray.d, t0, t1) {
+            let go = if refine && crate::majorant::loose::needs_refinement(&s, k) {
+                crate::majorant::loose::refine(&self.density, iray.o, iray.d, s, k, &mut emit)
+            } else {
+                emit(s)
             };
-            if !visit(&seg) {
+            if !go {
                 return false;
             }
         }
