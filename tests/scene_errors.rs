@@ -288,3 +288,42 @@ fn fixed_length_arrays_refuse_extra_and_missing_elements_at_every_key() {
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
+
+#[test]
+fn a_velocity_that_is_not_grid_names_says_what_the_key_takes() {
+    // `velocity` names grids; a vector (the likely mistake) or any other value is an error at
+    // the key's line saying what it takes, not serde's "did not match any variant".
+    // (Parsing fails before any grid file is read.)
+    let grid = "[grids.d]\ntype = \"raw\"\nfile = \"d.raw\"\ndims = [4, 4, 4]\nkind = \"f32\"\n";
+    for (value, found) in [
+        ("[1.0, 0.0, 0.0]", "found an array holding float 1.0"),
+        ("3", "found integer 3"),
+        ("{ x = \"vx\" }", "found table"),
+        ("[\"vx\", 2]", "found an array holding integer 2"),
+    ] {
+        let text = format!(
+            "{GOOD}{grid}[[medium]]\ntype = \"grid\"\ndensity = \"d\"\nvelocity = {value}\n"
+        );
+        let line = text.lines().count();
+        let (l, key, message) = err(&text);
+        assert_eq!(
+            (l, key.as_str()),
+            (Some(line), "medium[1].velocity"),
+            "{message}"
+        );
+        assert!(
+            message.contains("names grids, not a vector") && message.contains(found),
+            "{value}: {message}"
+        );
+        assert!(!message.contains("untagged"), "{message}");
+    }
+    let text = format!(
+        "{GOOD}{grid}[[medium]]\ntype = \"grid\"\ndensity = \"d\"\nvelocity = [\"a\", \"b\"]\n"
+    );
+    let (_, key, message) = err(&text);
+    assert_eq!(key, "medium[1].velocity");
+    assert!(
+        message.contains("expected an array of 3 elements, got 2"),
+        "{message}"
+    );
+}

@@ -808,11 +808,60 @@ impl<'de> Deserialize<'de> for ScaleDesc {
 }
 
 /// A grid medium's velocity: one vector grid table, or three scalar component tables.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(untagged)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum VelocityDesc {
     One(String),
-    Split(#[serde(deserialize_with = "exact_array::velocity::deserialize")] [String; 3]),
+    Split([String; 3]),
+}
+
+/// A string or exactly three strings; anything else is an error naming the key and saying what
+/// `velocity` takes (a vector such as `[1, 0, 0]` is the likely mistake).
+impl<'de> Deserialize<'de> for VelocityDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        const WHAT: &str = "expected the name of a grid table holding the velocity (\"vel\") or \
+                            the names of three scalar grid tables, one per component \
+                            ([\"vx\", \"vy\", \"vz\"]); velocity names grids, not a vector";
+        let bad = |found: &str| {
+            D::Error::custom(keyed::message(
+                "velocity",
+                &format!("{WHAT}; found {found}"),
+            ))
+        };
+        match toml::Value::deserialize(d)? {
+            toml::Value::String(s) => Ok(VelocityDesc::One(s)),
+            toml::Value::Array(a) => {
+                if let Some(x) = a.iter().find(|x| !x.is_str()) {
+                    return Err(bad(&format!("an array holding {} {x}", x.type_str())));
+                }
+                let names: Vec<String> = a
+                    .into_iter()
+                    .filter_map(|x| x.as_str().map(str::to_owned))
+                    .collect();
+                let n = names.len();
+                names
+                    .try_into()
+                    .map(VelocityDesc::Split)
+                    .map_err(|_| D::Error::custom(exact_array::message("velocity", 3, n)))
+            }
+            other => Err(bad(&format!("{} {other}", other.type_str()))),
+        }
+    }
+}
+
+/// Errors about one key inside a table that serde reports at the table (tagged enums buffer
+/// their content and lose the inner key): the message carries the key's name, so
+/// [`crate::scene::parse_toml`] can point at it, and shows the rest.
+pub mod keyed {
+    /// The error for key `key` with text `shown`.
+    pub fn message(key: &str, shown: &str) -> String {
+        format!("key `{key}`: {shown}")
+    }
+
+    /// A [`message`] taken apart: the key's name and the text to show.
+    pub fn parse_message(m: &str) -> Option<(&str, &str)> {
+        m.strip_prefix("key `")?.split_once("`: ")
+    }
 }
 
 /// Units of a velocity grid's values.
@@ -1092,7 +1141,7 @@ pub mod exact_array {
     keys!(
         center centre dims direction grids half_size look_at max min normal opacity origin p0 p1
         point points position radii range resolution rotate shutter sigma_a sigma_s spacing
-        stretch translate up velocity window
+        stretch translate up window
     );
 
     /// A `[a, b]` pair of `[[animate]]` `keys`, read as a sequence of exactly two elements.

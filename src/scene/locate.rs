@@ -281,6 +281,10 @@ fn refine(text: &str, key_path: &str, message: &str) -> Option<(String, usize)> 
         })?;
         return Some((hit.0, line_of(text, hit.1?)));
     }
+    // A keyed message (`desc::keyed`) names its key like an unknown field does.
+    let named = crate::scene::desc::keyed::parse_message(message)
+        .map(|(k, _)| format!("unknown field `{k}`"));
+    let message = named.as_deref().unwrap_or(message);
     for u in ["unknown field `", "duplicate field `"] {
         if let Some(start) = message.find(u) {
             let rest = &message[start + u.len()..];
@@ -320,7 +324,10 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(file: &Path, text: &str) -> Re
         // A fixed-size array's message names its key only for finding it.
         let shown = match crate::scene::desc::exact_array::parse_message(&message) {
             Some((_, _, shown)) => shown.to_string(),
-            None => with_suggestion(&message),
+            None => match crate::scene::desc::keyed::parse_message(&message) {
+                Some((_, shown)) => shown.to_string(),
+                None => with_suggestion(&message),
+            },
         };
         let (key, line) = match refine(text, &path, &message) {
             // A key path never ends in a separator (the leaf search can leave one after a
