@@ -203,3 +203,40 @@ fn cli_quick_run() {
     assert_eq!(b.profile, "quick");
     assert!(b.entries.contains_key("tiny/majorant/global"));
 }
+
+#[test]
+fn a_baseline_with_an_unknown_key_is_refused_naming_file_line_and_key() {
+    let dir = temp_dir("baseline_keys");
+    let file = dir.join("baseline.json");
+    let entry = r#"{ "samples_per_second": 1.0, "efficiency": 2.0, "lookups_per_sample": 3.0 }"#;
+    std::fs::write(
+        &file,
+        format!("{{\n  \"profile\": \"quick\",\n  \"entries\": {{ \"a/b/c\": {entry} }}\n}}\n"),
+    )
+    .unwrap();
+    baseline::read(&file).unwrap();
+    for (text, key, line) in [
+        (
+            "{\n  \"profile\": \"quick\",\n  \"entires\": {}\n}\n".to_string(),
+            "entires",
+            3,
+        ),
+        (
+            format!(
+                "{{\n  \"profile\": \"quick\",\n  \"entries\": {{\n    \"a/b/c\": {}\n  }}\n}}\n",
+                entry.replace("\"efficiency\"", "\"eficiency\"")
+            ),
+            "eficiency",
+            4,
+        ),
+    ] {
+        std::fs::write(&file, text).unwrap();
+        let e = baseline::read(&file).unwrap_err().to_string();
+        assert!(
+            e.contains(&file.display().to_string())
+                && e.contains(&format!("unknown field `{key}`"))
+                && e.contains(&format!("line {line}")),
+            "{e}"
+        );
+    }
+}

@@ -488,6 +488,49 @@ fn unwritable_outputs_are_found_before_rendering() {
     std::fs::write(d.join("file"), "").unwrap();
     let o = run_in(&d, &["render", "slow.toml", "-o", "file/o.exr"], QUICK);
     assert_error(&o, "is not a folder");
+    // A folder nobody may write in. Permissions do not stop root, an immutable folder
+    // (`chattr +i`) does; skipped where that cannot be set.
+    let ro = d.join("ro");
+    std::fs::create_dir_all(&ro).unwrap();
+    match ImmutableDir::new(&ro) {
+        Err(why) => eprintln!("skipped the read-only folder case: {why}"),
+        Ok(_guard) => {
+            let o = run_in(&d, &["render", "slow.toml", "-o", "ro/o.exr"], QUICK);
+            assert_error(&o, "cannot write in ro");
+            assert!(!ro.join("o.exr").exists());
+        }
+    }
+}
+
+/// A folder made immutable (`chattr +i`) for as long as the guard lives.
+struct ImmutableDir(PathBuf);
+
+impl ImmutableDir {
+    /// Why not, when `chattr` is missing or fails, or writing in the folder still works.
+    fn new(dir: &Path) -> Result<ImmutableDir, String> {
+        let out = Command::new("chattr")
+            .arg("+i")
+            .arg(dir)
+            .output()
+            .map_err(|e| format!("chattr: {e}"))?;
+        if !out.status.success() {
+            return Err(format!(
+                "chattr +i failed: {}",
+                String::from_utf8_lossy(&out.stderr).trim()
+            ));
+        }
+        let guard = ImmutableDir(dir.to_path_buf());
+        match std::fs::write(dir.join("probe"), "") {
+            Ok(()) => Err("the folder is still writable after chattr +i".into()),
+            Err(_) => Ok(guard),
+        }
+    }
+}
+
+impl Drop for ImmutableDir {
+    fn drop(&mut self) {
+        let _ = Command::new("chattr").arg("-i").arg(&self.0).output();
+    }
 }
 
 #[test]

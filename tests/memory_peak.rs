@@ -328,3 +328,78 @@ fn the_checkpoint_buffer_counts_towards_the_budget() {
     assert!(d.join("ckpt.exr").exists() && d.join("ckpt.exr.checkpoint").exists());
     within("256×256 film with a checkpoint (rendered)", peak, roomy);
 }
+
+/// A fresh cgroup v2 child of this process's cgroup with the memory controller, or why there is
+/// none here (not root, no cgroup v2, memory not delegated to it — e.g. hybrid mode with memory
+/// on v1 —, or the folder cannot be made). The parent's settings are never changed.
+fn cgroup_v2_child(tag: &str) -> Result<PathBuf, String> {
+    let own = std::fs::read_to_string("/proc/self/cgroup").map_err(|e| e.to_string())?;
+    let rel = own
+        .lines()
+        .find_map(|l| l.strip_prefix("0::"))
+        .ok_or("this process is in no cgroup v2 hierarchy")?
+        .trim()
+        .trim_start_matches('/')
+        .to_string();
+    let root = ["/sys/fs/cgroup", "/sys/fs/cgroup/unified"]
+        .iter()
+        .map(Path::new)
+        .find(|r| r.join("cgroup.controllers").exists())
+        .ok_or("no cgroup v2 file system under /sys/fs/cgroup")?;
+    let parent = root.join(&rel);
+    let delegated = std::fs::read_to_string(parent.join("cgroup.subtree_control"))
+        .map_err(|e| format!("{}: {e}", parent.display()))?;
+    if !delegated.split_whitespace().any(|c| c == "memory") {
+        return Err(format!(
+            "the memory controller is not enabled for children of {} (its subtree_control: \
+             {:?}); on a hybrid system memory is a cgroup v1 controller",
+            parent.display(),
+            delegated.trim()
+        ));
+    }
+    let child = parent.join(format!("brume-peak-{}-{tag}", std::process::id()));
+    std::fs::create_dir(&child).map_err(|e| format!("{}: {e}", child.display()))?;
+    Ok(child)
+}
+
+#[test]
+fn default_budget_follows_a_cgroup_memory_limit() {
+    let cg = match cgroup_v2_child("cgroup") {
+        Ok(cg) => cg,
+        Err(why) => {
+            eprintln!("skipped: cannot run a child under a cgroup v2 memory limit here: {why}");
+            return;
+        }
+    };
+    let limit: u64 = 256 << 20;
+    let result = std::panic::catch_unwind(|| {
+        std::fs::write(cg.join("memory.max"), limit.to_string()).unwrap();
+        let d = tmpdir("cgroup");
+        // A 2000×2000 film (about 0.8 GiB) cannot fit in 256 MiB: refused with the cgroup's
+        // limit as the default budget, not killed by the kernel's OOM killer.
+        let scene = format!(
+            "{}[[medium]]\ntype = \"homogeneous\"\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 1 }}\nsigma_a = 1\nsigma_s = 0\n",
+            CAMERA.replace("[4, 4]", "[2000, 2000]")
+        );
+        std::fs::write(d.join("s.toml"), scene).unwrap();
+        // The shell moves itself into the cgroup, then becomes brume.
+        let enter = format!("echo $$ > '{}'", cg.join("cgroup.procs").display());
+        let (o, peak) = run(&d, Some(&enter), &["render", "s.toml", "-o", "o.exr"]);
+        refused(&o, "the process's memory limit");
+        assert!(
+            stderr(&o).contains(&format!("({limit} bytes)")),
+            "the budget is not the cgroup's limit: {}",
+            stderr(&o)
+        );
+        within(
+            "2000×2000 film under a 256 MiB cgroup (refused)",
+            peak,
+            limit,
+        );
+    });
+    // The child has exited: the cgroup is empty and can go.
+    let _ = std::fs::remove_dir(&cg);
+    if let Err(p) = result {
+        std::panic::resume_unwind(p);
+    }
+}

@@ -12,14 +12,17 @@ use std::path::Path;
 
 /// One baseline number set.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Entry {
     pub samples_per_second: f64,
     pub efficiency: f64,
     pub lookups_per_sample: f64,
 }
 
-/// A whole baseline.
+/// A whole baseline. Unknown keys are refused (a misspelt key would otherwise be dropped
+/// silently).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Baseline {
     /// `full` or `quick`: ratios are only meaningful between runs of the same profile.
     pub profile: String,
