@@ -467,12 +467,21 @@ fn run_scene(
                 eprintln!(
                     "warning: grid `{}`: the majorant is loose in {} bricks even at 2-voxel cells \
                      (worst: the brick at index {:?}, up to {:.3e} null collisions per crossing): \
-                     tracking will be slow there, and walks beyond {} tentative collisions are cut",
+                     {}",
                     g.density.name(),
                     l.count,
                     l.worst_brick.to_array(),
                     l.worst,
-                    brume::tracking::MAX_TENTATIVE
+                    if g.motion.is_some() {
+                        format!(
+                            "the medium moves, so tracking will be slow there, and walks beyond \
+                             {} tentative collisions are cut",
+                            brume::tracking::MAX_TENTATIVE
+                        )
+                    } else {
+                        "rays there are bounded voxel by voxel from the field (slower there)"
+                            .to_string()
+                    }
                 );
             }
         }
