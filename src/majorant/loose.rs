@@ -40,7 +40,9 @@ pub fn needs_refinement(s: &Segment, k: f64) -> bool {
 
 /// Hand tighter pieces of segment `s` of the index-space ray `o + t·d` of `grid` to `emit`, in
 /// ray order, while it returns `true` (see the module docs); `k` as for [`needs_refinement`].
-/// Returns `false` when `emit` stopped.
+/// Returns `false` when `emit` stopped. Never inlined: it runs only in loose cells, and kept out
+/// of the walk's loop it leaves that loop's registers alone.
+#[inline(never)]
 pub fn refine(
     grid: &Grid,
     o: DVec3,

@@ -331,23 +331,34 @@ impl GridMedium {
         let st = self.sigma_a + self.sigma_s;
         // A moving medium's ranges bound the displaced density from above only.
         let min_scale = if self.motion.is_some() { 0.0 } else { 1.0 };
-        let mut emit = |s: crate::majorant::Segment| {
-            visit(&Segment {
-                t0: s.t0,
-                t1: s.t1,
-                sigma_maj: st * (s.max as f64).max(0.0),
-                sigma_min: st * ((s.min as f64).max(0.0) * min_scale),
-            })
+        let convert = move |s: crate::majorant::Segment| Segment {
+            t0: s.t0,
+            t1: s.t1,
+            sigma_maj: st * (s.max as f64).max(0.0),
+            sigma_min: st * ((s.min as f64).max(0.0) * min_scale),
         };
-        // Loose cells (a spike): bounds from the field along the ray (`majorant::loose`).
-        let refine = self.loose.is_some() && self.motion.is_none();
-        let k = if refine {
-            crate::math::max_component(st) * ray.d.length()
-        } else {
-            0.0
-        };
-        self.ranges.segments(iray.o, iray.d, t0, t1).walk(|s| {
-            if refine && crate::majorant::loose::needs_refinement(&s, k) {
+        let segments = self.ranges.segments(iray.o, iray.d, t0, t1);
+        if self.loose.is_none() || self.motion.is_some() {
+            // The common case, a loop of its own: nothing in it takes the visitor's address.
+            return segments.walk(|s| visit(&convert(s)));
+        }
+        let k = crate::math::max_component(st) * ray.d.length();
+        self.walk_loose(segments, &iray, k, |s| visit(&convert(s)))
+    }
+
+    /// [`GridMedium::walk_majorants`] where some cells are loose (a spike): bounds there come
+    /// from the field along the ray (`majorant::loose`). Out of line, so the common walk's loop
+    /// stays as small as it was.
+    #[inline(never)]
+    fn walk_loose(
+        &self,
+        segments: crate::majorant::Segments<'_>,
+        iray: &Ray,
+        k: f64,
+        mut emit: impl FnMut(crate::majorant::Segment) -> bool,
+    ) -> bool {
+        segments.walk(|s| {
+            if crate::majorant::loose::needs_refinement(&s, k) {
                 crate::majorant::loose::refine(&self.density, iray.o, iray.d, s, k, &mut emit)
             } else {
                 emit(s)
