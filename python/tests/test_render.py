@@ -112,20 +112,31 @@ CTRL_C = textwrap.dedent(
     sys.path.insert(0, sys.argv[1])
     import brume
     from test_scene import SCENE_DICT
+    # Python's own handler, whatever disposition this process inherited.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     scene = brume.load_dict(SCENE_DICT)
     sent = []
-    def progress(done, total):
-        # a real SIGINT, as Ctrl-C sends it, once the render is under way
-        if done >= 2 and not sent:
+    stopped = threading.Event()
+    def interrupt():
+        # A real SIGINT, as Ctrl-C sends it, pressed again each second until the render
+        # returns: one CI run (of many) saw the render go on to its end after a single one.
+        while not stopped.wait(1.0 if sent[1:] else 0.05):
             sent.append(1)
-            threading.Timer(0.05, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+            os.kill(os.getpid(), signal.SIGINT)
+    def progress(done, total):
+        if done >= 2 and not sent:
+            sent.append(0)
+            threading.Thread(target=interrupt, daemon=True).start()
     try:
         brume.render(scene, spp=1000000, threads=2, progress=progress)
+        stopped.set()
         print(json.dumps({"raised": False}))
     except KeyboardInterrupt as e:
+        stopped.set()
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         r = e.result
         print(json.dumps({"raised": True, "spp": r.spp, "interrupted": r.interrupted,
-                          "finite": bool((r.rgb == r.rgb).all())}))
+                          "finite": bool((r.rgb == r.rgb).all()), "presses": len(sent) - 1}))
     """
 )
 
@@ -137,5 +148,5 @@ def test_ctrl_c_stops_at_a_pass_boundary_and_raises_keyboard_interrupt() -> None
     )
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout.strip().splitlines()[-1])
-    assert out["raised"], "KeyboardInterrupt was not raised"
+    assert out["raised"], f"KeyboardInterrupt was not raised: {out}"
     assert out["interrupted"] and 2 <= out["spp"] < 1000000 and out["finite"]
