@@ -329,51 +329,79 @@ fn the_checkpoint_buffer_counts_towards_the_budget() {
     within("256×256 film with a checkpoint (rendered)", peak, roomy);
 }
 
-/// A fresh cgroup v2 child of this process's cgroup with the memory controller, or why there is
-/// none here (not root, no cgroup v2, memory not delegated to it — e.g. hybrid mode with memory
-/// on v1 —, or the folder cannot be made). The parent's settings are never changed.
-fn cgroup_v2_child(tag: &str) -> Result<PathBuf, String> {
+/// A fresh cgroup child of this process's own memory cgroup, and the name of its limit file:
+/// v2 (`memory.max`) when the memory controller is delegated there, else v1
+/// (`memory.limit_in_bytes`, e.g. hybrid mode with memory on v1). `Err` says why there is none
+/// here (not root, no memory controller, the folder cannot be made). The parent's settings are
+/// never changed.
+fn cgroup_child(tag: &str) -> Result<(PathBuf, &'static str), String> {
     let own = std::fs::read_to_string("/proc/self/cgroup").map_err(|e| e.to_string())?;
+    let name = format!("brume-peak-{}-{tag}", std::process::id());
+    let make = |parent: PathBuf, file: &'static str| {
+        let child = parent.join(&name);
+        std::fs::create_dir(&child).map_err(|e| format!("{}: {e}", child.display()))?;
+        Ok((child, file))
+    };
+    let v2 = (|| {
+        let rel = own
+            .lines()
+            .find_map(|l| l.strip_prefix("0::"))
+            .ok_or("this process is in no cgroup v2 hierarchy")?
+            .trim()
+            .trim_start_matches('/');
+        let root = ["/sys/fs/cgroup", "/sys/fs/cgroup/unified"]
+            .iter()
+            .map(Path::new)
+            .find(|r| r.join("cgroup.controllers").exists())
+            .ok_or("no cgroup v2 file system under /sys/fs/cgroup")?;
+        let parent = root.join(rel);
+        let delegated = std::fs::read_to_string(parent.join("cgroup.subtree_control"))
+            .map_err(|e| format!("{}: {e}", parent.display()))?;
+        if !delegated.split_whitespace().any(|c| c == "memory") {
+            return Err(format!(
+                "the v2 memory controller is not enabled for children of {} (subtree_control {:?})",
+                parent.display(),
+                delegated.trim()
+            ));
+        }
+        Ok(parent)
+    })();
+    let v2_why = match v2 {
+        Ok(parent) => return make(parent, "memory.max"),
+        Err(why) => why,
+    };
+    // v1: a line `N:…memory…:/path`.
     let rel = own
         .lines()
-        .find_map(|l| l.strip_prefix("0::"))
-        .ok_or("this process is in no cgroup v2 hierarchy")?
-        .trim()
-        .trim_start_matches('/')
-        .to_string();
-    let root = ["/sys/fs/cgroup", "/sys/fs/cgroup/unified"]
-        .iter()
-        .map(Path::new)
-        .find(|r| r.join("cgroup.controllers").exists())
-        .ok_or("no cgroup v2 file system under /sys/fs/cgroup")?;
-    let parent = root.join(&rel);
-    let delegated = std::fs::read_to_string(parent.join("cgroup.subtree_control"))
-        .map_err(|e| format!("{}: {e}", parent.display()))?;
-    if !delegated.split_whitespace().any(|c| c == "memory") {
+        .filter_map(|l| {
+            let mut f = l.splitn(3, ':').skip(1);
+            f.next().zip(f.next())
+        })
+        .find(|(controllers, _)| controllers.split(',').any(|c| c == "memory"))
+        .map(|(_, path)| path.trim().trim_start_matches('/').to_string())
+        .ok_or_else(|| format!("{v2_why}; and no cgroup v1 memory controller"))?;
+    let parent = Path::new("/sys/fs/cgroup/memory").join(rel);
+    if !parent.join("memory.limit_in_bytes").exists() {
         return Err(format!(
-            "the memory controller is not enabled for children of {} (its subtree_control: \
-             {:?}); on a hybrid system memory is a cgroup v1 controller",
-            parent.display(),
-            delegated.trim()
+            "{v2_why}; and no {}",
+            parent.join("memory.limit_in_bytes").display()
         ));
     }
-    let child = parent.join(format!("brume-peak-{}-{tag}", std::process::id()));
-    std::fs::create_dir(&child).map_err(|e| format!("{}: {e}", child.display()))?;
-    Ok(child)
+    make(parent, "memory.limit_in_bytes")
 }
 
 #[test]
 fn default_budget_follows_a_cgroup_memory_limit() {
-    let cg = match cgroup_v2_child("cgroup") {
+    let (cg, limit_file) = match cgroup_child("cgroup") {
         Ok(cg) => cg,
         Err(why) => {
-            eprintln!("skipped: cannot run a child under a cgroup v2 memory limit here: {why}");
+            eprintln!("skipped: cannot run a child under a cgroup memory limit here: {why}");
             return;
         }
     };
     let limit: u64 = 256 << 20;
     let result = std::panic::catch_unwind(|| {
-        std::fs::write(cg.join("memory.max"), limit.to_string()).unwrap();
+        std::fs::write(cg.join(limit_file), limit.to_string()).unwrap();
         let d = tmpdir("cgroup");
         // A 2000×2000 film (about 0.8 GiB) cannot fit in 256 MiB: refused with the cgroup's
         // limit as the default budget, not killed by the kernel's OOM killer.
@@ -393,6 +421,23 @@ fn default_budget_follows_a_cgroup_memory_limit() {
         );
         within(
             "2000×2000 film under a 256 MiB cgroup (refused)",
+            peak,
+            limit,
+        );
+        // A 300×300 film fits: rendered under the limit, its peak within it.
+        let small = std::fs::read_to_string(d.join("s.toml"))
+            .unwrap()
+            .replace("[2000, 2000]", "[300, 300]");
+        std::fs::write(d.join("small.toml"), small).unwrap();
+        let (o, peak) = run(
+            &d,
+            Some(&enter),
+            &["render", "small.toml", "-o", "small.exr"],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(d.join("small.exr").exists());
+        within(
+            "300×300 film under a 256 MiB cgroup (rendered)",
             peak,
             limit,
         );
