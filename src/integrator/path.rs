@@ -46,6 +46,14 @@ use crate::sampler::Sampler;
 use crate::scene::Scene;
 use crate::surface;
 use crate::tracking::{free_flight, transmittance, TransmittanceOptions};
+use std::cell::RefCell;
+
+thread_local! {
+    /// Each thread's segment lists for [`PathTracer::trace`] (flights, shadow rays), kept from
+    /// sample to sample: a fresh pair per sample grew by reallocation and was freed at its end,
+    /// and with two threads the allocator's locks took an eighth of a fog render.
+    static SCRATCH: RefCell<(Vec<Segment>, Vec<Segment>)> = const { RefCell::new((Vec::new(), Vec::new())) };
+}
 
 /// Gradient-normal shading (as OSPRay's): at a scattering event the phase function is mixed with
 /// a Lambert lobe around n = −∇σt/|∇σt| (turned towards `wo`), with the Lambert weight
@@ -281,8 +289,10 @@ impl PathTracer {
         sampler: &mut Sampler,
     ) -> SampleValue {
         let hero = ((sampler.next_f64() * 3.0) as usize).min(2);
-        let mut segs: Vec<Segment> = Vec::new();
-        let mut shadow_segs: Vec<Segment> = Vec::new();
+        // Taken, not borrowed, so a nested trace (none today) would just start empty lists.
+        let (mut segs, mut shadow_segs) = SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
+        segs.clear();
+        shadow_segs.clear();
         let mut ray = *camera_ray;
         let mut l = Rgb::ZERO;
         let mut beta = Rgb::ONE;
@@ -480,6 +490,7 @@ impl PathTracer {
                 beta /= 1.0 - q;
             }
         }
+        SCRATCH.with(|s| *s.borrow_mut() = (segs, shadow_segs));
         let t = alpha_t.unwrap_or(Rgb::ZERO);
         SampleValue {
             rgb: l,
