@@ -17,7 +17,7 @@ mod run;
 use pass::{add_sample, run_pass};
 
 use crate::film::{Film, SampleValue};
-use crate::sampler::{mix64, Sampler};
+use crate::sampler::{mix64, permute, Sampler};
 pub use crate::scene::motion::SampleScene;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, AtomicU32};
@@ -115,35 +115,6 @@ pub struct RenderOutput {
     pub reached_target: bool,
 }
 
-/// A bijection on `[0, n)` keyed by `key` (cycle-walking over a mixing permutation of the
-/// enclosing power of two).
-fn permute(i: u32, n: u32, key: u64) -> u32 {
-    if n <= 1 {
-        return 0;
-    }
-    let bits = 32 - (n - 1).leading_zeros();
-    let mask = if bits == 32 {
-        u32::MAX
-    } else {
-        (1u32 << bits) - 1
-    };
-    let k = mix64(key);
-    let (k0, k1) = ((k as u32) | 1, (k >> 32) as u32);
-    let mut x = i;
-    loop {
-        // Each step is invertible on `bits` bits: xor with a key, multiply by an odd
-        // number, xor-shift right.
-        x ^= k1 & mask;
-        x = x.wrapping_mul(k0) & mask;
-        x ^= x >> (bits / 2).max(1);
-        x = x.wrapping_mul(0x2c1b_3c6d | 1) & mask;
-        x ^= x >> (bits / 3).max(1);
-        if x < n {
-            return x;
-        }
-    }
-}
-
 /// The sub-pixel position of sample `s` of `total` in pixel `(x, y)`: a jittered stratum of an
 /// `nx × ny ≥ total` grid, strata assigned by a per-pixel permutation so every sample is
 /// uniformly distributed over the pixel on its own (the box filter stays unbiased whatever
@@ -173,7 +144,10 @@ pub fn subpixel(
         key ^ cycle.wrapping_mul(0xd6e8_feb8_6659_fd93),
     );
     let (cx, cy) = (cell % nx, cell / nx);
-    let (u, v) = sampler.next_2d();
+    let (u, v) = (
+        sampler.next_f64_unstratified(),
+        sampler.next_f64_unstratified(),
+    );
     ((cx as f64 + u) / nx as f64, (cy as f64 + v) / ny as f64)
 }
 
@@ -206,7 +180,7 @@ pub fn pixel_sample(
     s: u32,
     total: u32,
 ) -> SampleValue {
-    let mut sampler = Sampler::for_pixel(seed, x, y, s);
+    let mut sampler = Sampler::for_pixel_sample(seed, x, y, s, total);
     if let crate::camera::Camera::IrradianceMeter { position, normal } = scene.camera {
         return scene
             .integrator
