@@ -36,6 +36,10 @@ pub(super) const TOP_FALLOFFS: f64 = 28.0;
 const PIECE: f64 = std::f64::consts::LN_2;
 /// At most this many pieces per ray; the last takes the rest of the ray.
 const MAX_PIECES: usize = 48;
+/// Neighbouring pieces are merged while the merged piece's expected tentative collisions
+/// (largest σmaj channel × length) stay below this: high in the fog, where a piece is crossed
+/// without a collision, one piece costs less to walk than a tight majorant saves.
+const MERGE_BELOW: f64 = 0.1;
 
 /// Exponential height fog.
 #[derive(Clone, Debug, PartialEq)]
@@ -133,6 +137,18 @@ impl HeightFog {
             1
         };
         let step = (b - a) / n as f64;
+        // The density at the piece boundaries t_k = a + k·step is a geometric sequence,
+        // e^(−z_k) with z_k = z_0 + k·dz: one exponential for the ratio instead of two per
+        // piece. The products drift from the directly computed exponentials by a few ulps per
+        // piece, which the factors (1 ± 1e-12) absorb, so the bounds still hold.
+        let z0 = (ray.o.y + ray.d.y * a - self.ground) / self.falloff;
+        let dz = ray.d.y * step / self.falloff;
+        let ratio = (-dz).exp();
+        let mut e_lo = (-z0).exp();
+        let mut z_lo = z0;
+        let st_max = crate::math::max_component(st);
+        // The piece being merged: (t0, t1, ρmax, ρmin).
+        let mut open: Option<(f64, f64, f64, f64)> = None;
         for i in 0..n {
             let t0 = a + step * i as f64;
             let t1 = if i + 1 == n {
@@ -140,16 +156,49 @@ impl HeightFog {
             } else {
                 a + step * (i + 1) as f64
             };
-            let (h0, h1) = (ray.o.y + ray.d.y * t0, ray.o.y + ray.d.y * t1);
-            // Density falls with height: the max is at the lower end, the min at the upper.
-            let (low, high) = if h0 < h1 { (h0, h1) } else { (h1, h0) };
-            let rmax = self.density * (-((low - self.ground) / self.falloff).max(0.0)).exp();
-            let rmin = self.density_at(high);
+            let z_hi = z0 + dz * (i + 1) as f64;
+            let e_hi = e_lo * ratio;
+            // Density falls with height: the max is at the lower end, the min at the upper
+            // (below the ground the max is the ground's; outside the band the min is 0).
+            let ((z_low, e_low), (z_high, e_high)) = if dz >= 0.0 {
+                ((z_lo, e_lo), (z_hi, e_hi))
+            } else {
+                ((z_hi, e_hi), (z_lo, e_lo))
+            };
+            let rmax = if z_low <= 0.0 {
+                self.density
+            } else {
+                self.density * e_low * (1.0 + 1e-12)
+            };
+            let rmin = if (0.0..=TOP_FALLOFFS).contains(&z_high) {
+                self.density * e_high * (1.0 - 1e-12)
+            } else {
+                0.0
+            };
+            open = match open {
+                Some((s0, _, smax, smin)) if st_max * smax.max(rmax) * (t1 - s0) <= MERGE_BELOW => {
+                    Some((s0, t1, smax.max(rmax), smin.min(rmin)))
+                }
+                Some((s0, s1, smax, smin)) => {
+                    out.push(Segment {
+                        t0: s0,
+                        t1: s1,
+                        sigma_maj: st * smax,
+                        sigma_min: st * smin,
+                    });
+                    Some((t0, t1, rmax, rmin))
+                }
+                None => Some((t0, t1, rmax, rmin)),
+            };
+            e_lo = e_hi;
+            z_lo = z_hi;
+        }
+        if let Some((s0, s1, smax, smin)) = open {
             out.push(Segment {
-                t0,
-                t1,
-                sigma_maj: st * rmax,
-                sigma_min: st * rmin,
+                t0: s0,
+                t1: s1,
+                sigma_maj: st * smax,
+                sigma_min: st * smin,
             });
         }
     }
@@ -200,19 +249,34 @@ mod tests {
     #[test]
     fn majorants_bound_the_density() {
         let f = fog();
-        let ray = Ray::new(Vec3::new(0.0, -2.0, 0.0), Vec3::new(0.3, 1.0, 0.2));
-        let mut segs = Vec::new();
-        f.majorants(&ray, 0.0, 100.0, &mut segs);
-        assert!(segs.len() > 5);
-        for s in &segs {
-            for k in 0..=20 {
-                let t = s.t0 + (s.t1 - s.t0) * k as f64 / 20.0;
-                let st = f.properties(ray.at(t)).sigma_s.y + f.properties(ray.at(t)).sigma_a.y;
-                assert!(st <= s.sigma_maj.y * (1.0 + 1e-12) && st >= s.sigma_min.y * (1.0 - 1e-12));
+        // Up through the band, down from above it, shallow (the 48-piece cap) and horizontal.
+        for (o, d, pieces) in [
+            (Vec3::new(0.0, -2.0, 0.0), Vec3::new(0.3, 1.0, 0.2), 5),
+            (Vec3::new(1.0, 50.0, 0.0), Vec3::new(0.1, -1.0, 0.3), 5),
+            (Vec3::new(0.0, 0.2, 0.0), Vec3::new(1.0, 0.01, 0.0), 10),
+            (Vec3::new(0.0, 0.7, 0.0), Vec3::new(1.0, 0.0, 0.0), 1),
+        ] {
+            let ray = Ray::new(o, d);
+            let mut segs = Vec::new();
+            f.majorants(&ray, 0.0, 5000.0, &mut segs);
+            assert!(segs.len() >= pieces, "{d:?}: {} pieces", segs.len());
+            for s in &segs {
+                for k in 0..=20 {
+                    let t = s.t0 + (s.t1 - s.t0) * k as f64 / 20.0;
+                    let p = f.properties(ray.at(t));
+                    let st = p.sigma_s.y + p.sigma_a.y;
+                    assert!(st <= s.sigma_maj.y, "{d:?} t {t}: σt {st} above {s:?}");
+                    assert!(st >= s.sigma_min.y, "{d:?} t {t}: σt {st} below {s:?}");
+                    // Tight: within the factor 2 of one piece (and the rounding margin), or
+                    // merged pieces where a collision is unlikely.
+                    let tight = s.sigma_min.y >= s.sigma_maj.y * (0.5 - 1e-9);
+                    let merged = s.sigma_maj.z * (s.t1 - s.t0) <= MERGE_BELOW;
+                    assert!(tight || merged || s.sigma_min.y == 0.0, "{s:?}");
+                }
             }
-        }
-        for w in segs.windows(2) {
-            assert_eq!(w[0].t1, w[1].t0);
+            for w in segs.windows(2) {
+                assert_eq!(w[0].t1, w[1].t0);
+            }
         }
     }
 }
