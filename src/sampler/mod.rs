@@ -21,7 +21,7 @@ use rand_pcg::Pcg32;
 
 /// How many leading numbers of a camera sample are stratified over the pixel's samples (the
 /// hero wavelength, then the first free flights, light samples and phase samples of the path).
-pub const STRATIFIED_DIMS: u32 = 16;
+pub const STRATIFIED_DIMS: u32 = 8;
 
 /// The largest number below 1 (an f64 in `[0, 1)` never rounds up to 1).
 const ONE_MINUS_EPSILON: f64 = 1.0 - f64::EPSILON / 2.0;
@@ -33,8 +33,9 @@ pub struct Sampler {
     key: u64,
     /// This sample's index within its cycle of `strata` samples.
     index: u32,
-    /// Strata per stratified dimension (the pixel's sample count).
+    /// Strata per stratified dimension (the pixel's sample count), and its reciprocal.
     strata: u32,
+    inv_strata: f64,
     /// The next dimension's number.
     dim: u32,
     /// Dimensions still to be stratified.
@@ -71,6 +72,7 @@ impl Sampler {
             s.key = mix64(mix64(seed ^ 0x6a09_e667_f3bc_c909) ^ pixel) ^ mix64(cycle);
             s.index = sample % total;
             s.strata = total;
+            s.inv_strata = 1.0 / total as f64;
             s.dims_left = STRATIFIED_DIMS;
         }
         s
@@ -82,6 +84,7 @@ impl Sampler {
             key: 0,
             index: 0,
             strata: 1,
+            inv_strata: 1.0,
             dim: 0,
             dims_left: 0,
         }
