@@ -2,12 +2,14 @@
 //! seed, and timing it honestly.
 //!
 //! Timing. pbrt does not report its render time apart from parsing, scene construction (BVH,
-//! medium majorant grids) and image output, except as the last figure of its progress bar, to
-//! a tenth of a second. The section therefore measures pbrt's *start-up* separately: the same
-//! scene rendered at 1 spp over a single pixel (`--pixelbounds 0,1,0,1`), the median of three
-//! runs, which is everything but the sampling. A shot's seconds are its wall-clock time less that
-//! start-up (brume's are its render time without scene loading); the progress-bar figure is kept
-//! as a cross-check ([`PbrtShot::progress_seconds`]).
+//! medium majorant grids) and image output. The section therefore measures pbrt's *start-up*
+//! separately: the same scene rendered at 1 spp over a single pixel (`--pixelbounds 0,1,0,1`),
+//! the median of three runs, which is everything but the sampling. A shot's seconds are its
+//! wall-clock time less that start-up (brume's are its render time without scene loading).
+//! pbrt runs with `--quiet`: its progress reporter's thread wakes every 250 ms and the process
+//! waits for that wake before it exits, which put every render's wall-clock on the next multiple
+//! of 250 ms (a 64-spp 40×25 `fog_box` took 0.25 s with the bar, 0.11 s with `--quiet`; 0.125 s
+//! too much on average, against pbrt).
 //!
 //! Resolution. pbrt has no command-line resolution, so [`with_resolution`] rewrites the `Film`'s
 //! `xresolution`/`yresolution` in a copy of the scene text; both renderers read that copy.
@@ -41,8 +43,6 @@ pub struct PbrtShot {
     pub image: Image,
     /// Wall-clock seconds of the whole process.
     pub wall_seconds: f64,
-    /// The elapsed time pbrt's progress bar printed last (rendering only), if it printed one.
-    pub progress_seconds: Option<f64>,
 }
 
 /// Render `scene` with pbrt into `out` (EXR). `pixel_bounds`: only those pixels (`x0,x1,y0,y1`).
@@ -56,7 +56,8 @@ pub fn run_pbrt(
     pixel_bounds: Option<[u32; 4]>,
 ) -> Result<PbrtShot> {
     let mut cmd = Command::new(exe);
-    cmd.arg("--outfile")
+    cmd.arg("--quiet")
+        .arg("--outfile")
         .arg(out)
         .arg("--spp")
         .arg(spp.to_string())
@@ -83,16 +84,7 @@ pub fn run_pbrt(
     Ok(PbrtShot {
         image: Image::read_exr(out)?,
         wall_seconds,
-        progress_seconds: progress_seconds(&String::from_utf8_lossy(&o.stdout)),
     })
-}
-
-/// The last `(N.Ns)` of pbrt's progress output.
-pub fn progress_seconds(stdout: &str) -> Option<f64> {
-    stdout
-        .rsplit('(')
-        .filter_map(|s| s.split_once("s)").map(|(v, _)| v))
-        .find_map(|v| v.trim().parse::<f64>().ok())
 }
 
 /// pbrt's start-up on `scene`: the median wall-clock time of three 1-spp renders of one pixel.
@@ -156,12 +148,5 @@ mod tests {
             "Film \"rgb\" \"integer xresolution\" [ 60 ] \"integer yresolution\" 80\n"
         );
         assert!(with_resolution("Film \"rgb\"", 1, 1, "t").is_err());
-    }
-
-    #[test]
-    fn progress_time_is_the_last_figure() {
-        let out = "Rendering: [+++   ]  (0.3s|0.4s)  Rendering: [++++++]  (0.9s)       ";
-        assert_eq!(progress_seconds(out), Some(0.9));
-        assert_eq!(progress_seconds("no progress"), None);
     }
 }

@@ -135,7 +135,7 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
             .file_stem()
             .map_or("scene".into(), |f| f.to_string_lossy().into_owned());
         let startup = startup_seconds(&exe, &copy, &dir, threads)?;
-        // (wall, progress bar) of each ladder render.
+        // Wall-clock seconds of each ladder render.
         let mut walls = Vec::new();
         let mut m = measure(
             &format!("{stem}.pbrt"),
@@ -144,17 +144,16 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
             |spp, seed| {
                 let out = dir.join(format!("{stem}_{spp}_{seed}.exr"));
                 let shot = run_pbrt(&exe, &copy, &out, spp, seed, threads, None)?;
-                walls.push((shot.wall_seconds, shot.progress_seconds));
+                walls.push(shot.wall_seconds);
                 Ok((shot.image, (shot.wall_seconds - startup).max(1e-3)))
             },
         )?;
-        let (wall, progress) = walls.last().copied().unwrap_or((0.0, None));
+        let wall = walls.last().copied().unwrap_or(0.0);
         m.note = format!(
             "pbrt start-up {startup:.3} s (median of three 1-spp one-pixel runs: parse, build, \
              write), subtracted from its wall-clock; top rung {wall:.3} s wall, counted \
-             {:.3} s, pbrt's own progress bar {}.",
+             {:.3} s.",
             (wall - startup).max(1e-3),
-            progress.map_or("not printed".into(), |p| format!("{p:.1} s"))
         );
         ms.push(m);
     }
@@ -163,7 +162,8 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
         "`{}` (pbrt-v4, `volpath`, `zsobol` sampler, spectral) and brume's pbrt front end \
          (RGB, path tracer, Russian roulette after depth 1 like pbrt) on the same files, at the \
          listed resolution, {threads} thread(s) each. brume's seconds are its render time; \
-         pbrt's are its wall-clock time less its start-up, measured per scene.\n",
+         pbrt's are its wall-clock time less its start-up, measured per scene (pbrt runs \
+         with `--quiet`: its progress bar held every exit to the next multiple of 250 ms).\n",
         exe.file_name()
             .map_or("pbrt".into(), |f| f.to_string_lossy())
     );
