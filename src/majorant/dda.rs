@@ -122,17 +122,28 @@ impl<'a> Segments<'a> {
         if !(o.is_finite() && d.is_finite() && d != DVec3::ZERO && t0 <= t1) || t0.is_nan() {
             return s;
         }
-        let b = crate::math::Aabb { min: lo, max: hi };
-        let Some((ta, tb)) = b.intersect(&crate::math::Ray { o, d }, t0, t1) else {
+        // One slab test in 2-voxel units, its reciprocals kept for the exit times. Halving is
+        // exact, so the times equal those of the slab test in voxel units bit for bit.
+        let moving = s.d.cmpne(DVec3::ZERO);
+        let inv = DVec3::select(moving, s.d.recip(), DVec3::ONE);
+        let (blo, bhi) = (lo / 2.0, hi / 2.0);
+        // A still axis misses unless its origin lies in the slab.
+        if !((s.o.cmpge(blo) & s.o.cmple(bhi)) | moving).all() {
             return s;
-        };
+        }
+        let (ta, tb) = ((blo - s.o) * inv, (bhi - s.o) * inv);
+        let near = DVec3::select(moving, ta.min(tb), DVec3::splat(f64::NEG_INFINITY));
+        let far = DVec3::select(moving, ta.max(tb), DVec3::splat(f64::INFINITY));
+        let (ta, tb) = (t0.max(near.max_element()), t1.min(far.min_element()));
+        if ta > tb {
+            return s;
+        }
         s.t = ta;
         s.t_end = tb;
         let p = s.o + s.d * ta;
         s.c = crate::math::floor_ivec3(p).clamp(s.cmin, s.cmax);
-        let moving = s.d.cmpne(DVec3::ZERO);
         s.o_face = DVec3::select(moving, s.o, DVec3::splat(-FAR));
-        s.inv_face = DVec3::select(moving, s.d.recip(), DVec3::ONE);
+        s.inv_face = inv;
         s.pos = s.d.cmpgt(DVec3::ZERO);
         s
     }
