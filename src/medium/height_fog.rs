@@ -190,6 +190,21 @@ impl HeightFog {
                 }
                 None => Some((t0, t1, rmax, rmin)),
             };
+            // Rising through the fog, every later piece is thinner than the open one: once the
+            // open piece's density over the rest of the ray expects few collisions, the rest
+            // merges into it (the same bound the loop would reach, without walking it).
+            if let Some((s0, s1, smax, smin)) = open {
+                if dz >= 0.0 && s1 < b && st_max * smax * (b - s0) <= MERGE_BELOW {
+                    let z_end = (ray.o.y + ray.d.y * b - self.ground) / self.falloff;
+                    let r_end = if (0.0..=TOP_FALLOFFS).contains(&z_end) {
+                        self.density * (-z_end).exp() * (1.0 - 1e-12)
+                    } else {
+                        0.0
+                    };
+                    open = Some((s0, b, smax, smin.min(r_end)));
+                    break;
+                }
+            }
             e_lo = e_hi;
             z_lo = z_hi;
         }
