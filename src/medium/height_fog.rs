@@ -195,12 +195,7 @@ impl HeightFog {
             // merges into it (the same bound the loop would reach, without walking it).
             if let Some((s0, s1, smax, smin)) = open {
                 if dz >= 0.0 && s1 < b && st_max * smax * (b - s0) <= MERGE_BELOW {
-                    let z_end = (ray.o.y + ray.d.y * b - self.ground) / self.falloff;
-                    let r_end = if (0.0..=TOP_FALLOFFS).contains(&z_end) {
-                        self.density * (-z_end).exp() * (1.0 - 1e-12)
-                    } else {
-                        0.0
-                    };
+                    let r_end = self.density_at(ray.o.y + ray.d.y * b) * (1.0 - 1e-12);
                     open = Some((s0, b, smax, smin.min(r_end)));
                     break;
                 }

@@ -33,9 +33,8 @@ pub struct Sampler {
     key: u64,
     /// This sample's index within its cycle of `strata` samples.
     index: u32,
-    /// Strata per stratified dimension (the pixel's sample count), and its reciprocal.
+    /// Strata per stratified dimension (the pixel's sample count).
     strata: u32,
-    inv_strata: f64,
     /// The next dimension's number.
     dim: u32,
     /// Dimensions still to be stratified.
@@ -72,7 +71,6 @@ impl Sampler {
             s.key = mix64(mix64(seed ^ 0x6a09_e667_f3bc_c909) ^ pixel) ^ mix64(cycle);
             s.index = sample % total;
             s.strata = total;
-            s.inv_strata = 1.0 / total as f64;
             s.dims_left = STRATIFIED_DIMS;
         }
         s
@@ -84,7 +82,6 @@ impl Sampler {
             key: 0,
             index: 0,
             strata: 1,
-            inv_strata: 1.0,
             dim: 0,
             dims_left: 0,
         }
