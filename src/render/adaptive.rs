@@ -18,7 +18,9 @@
 //!
 //! **Schedule.** Each pass gives every pixel below its share ⌈budget·wᵢ/Σw⌉ up to
 //! ⌈[`GROWTH`]·nᵢ⌉ more samples (so the allocation is re-estimated as the samples come in, and
-//! the number of passes grows only logarithmically), until the budget is spent.
+//! the number of passes grows only logarithmically), until the budget is spent. A pass that
+//! may take fewer samples than those steps ask for (the end of the budget, or what a target
+//! error still needs) shrinks every step by the same factor.
 //!
 //! **Bias.** How many samples a pixel gets depends on its own values, so the mean of a pixel
 //! is not exactly unbiased (docs/scene-format.md, “Adaptive sampling”).
@@ -85,20 +87,37 @@ pub fn allocation(film: &Film, lookups: &[u64], budget: u64, left: u64) -> Vec<u
     if !(total > 0.0 && total.is_finite()) {
         return vec![0; weights.len()];
     }
-    let mut chosen = 0u64;
-    weights
+    // Each pixel's step towards its share, at most a growth of GROWTH per pass.
+    let steps: Vec<f64> = weights
         .iter()
         .zip(pixels)
         .map(|(&wi, p)| {
             let deficit = (budget as f64 * wi / total).ceil() - p.n as f64;
-            if !(wi > 0.0 && deficit >= 1.0) || chosen >= left {
-                return 0;
+            if !(wi > 0.0 && deficit >= 1.0) {
+                return 0.0;
             }
-            let step = deficit
-                .min((p.n as f64 * GROWTH).ceil().max(1.0))
-                .min((left - chosen) as f64) as u32;
-            chosen += step as u64;
-            step
+            deficit.min((p.n as f64 * GROWTH).ceil().max(1.0))
+        })
+        .collect();
+    // When the steps ask for more than `left`, every step shrinks by the same factor, the
+    // fractions carried from pixel to pixel (row-major) so the pass takes `left` samples spread
+    // over the whole image. Handing them out first come, first served gave the first rows the
+    // pass: with a target error (`left` = the samples still predicted to be needed), one
+    // silhouette pixel of a 32×32 sphere took 72 % of a render's samples.
+    let asked: f64 = steps.iter().sum();
+    let scale = if asked > left as f64 {
+        left as f64 / asked
+    } else {
+        1.0
+    };
+    let (mut carried, mut given) = (0.0f64, 0u64);
+    steps
+        .iter()
+        .map(|&step| {
+            carried += step * scale;
+            let k = (carried.floor() as u64).min(left).saturating_sub(given);
+            given += k;
+            k as u32
         })
         .collect()
 }
@@ -266,5 +285,27 @@ mod tests {
         let mut flat = Film::new(3, 1);
         add(&mut flat, &[16; 3], &[1.0; 3], &[1.0; 3]);
         assert_eq!(allocation(&flat, &[0; 3], 3000, 3000), vec![0; 3]);
+    }
+
+    #[test]
+    fn a_short_pass_is_spread_over_the_image_not_given_to_its_first_rows() {
+        // 8×8 pixels of equal variance, and a pass that may take only 32 samples when every
+        // pixel asks for 4 (a quarter of its 16): each pixel's step shrinks by the same factor,
+        // so the last row gets as many as the first (handed out first come, first served, the
+        // first row took all 32).
+        let lo = vec![0.0; 64];
+        let hi = vec![2.0; 64];
+        let mut f = Film::new(8, 8);
+        add(&mut f, &[16; 64], &lo, &hi);
+        let counts = allocation(&f, &[0; 64], 64 * 1000, 32);
+        assert_eq!(
+            counts.iter().map(|&k| k as u64).sum::<u64>(),
+            32,
+            "{counts:?}"
+        );
+        let first: u32 = counts[..8].iter().sum();
+        let last: u32 = counts[56..].iter().sum();
+        assert_eq!((first, last), (4, 4), "{counts:?}");
+        assert!(counts.iter().all(|&k| k <= 1), "{counts:?}");
     }
 }
