@@ -12,8 +12,15 @@
 //! pdfs (`w = p_a / (p_a + p_b)`); the two weights of a direction sum to one, so the result is
 //! unbiased whatever the transmittance estimator.
 //!
+//! Absorption. A real collision (chosen with probability σt/σmaj, against a null one) always
+//! scatters, and `beta` takes the single-scattering albedo σs/σt as weight; absorption is left
+//! to the Russian roulette that follows the vertex's next-event estimate. Choosing absorb /
+//! scatter / null by σa, σs, σn instead (pbrt-v4's way) ends a path at its first absorption
+//! before it has estimated the light there: on `smoke` (albedo 0.9) that cost 1.35× in
+//! efficiency, on `mitsuba_grid` 1.5× (MSE at 64 spp over 6 seeds, times per-sample CPU time).
+//!
 //! Majorant violations (σt > σmaj at a tentative collision, counted in `crate::stats`): events
-//! are picked in proportion to σa, σs and |σn| with σn = σmaj − σt signed — the usual
+//! are picked in proportion to σt and |σn| with σn = σmaj − σt signed — the usual
 //! σx/σmaj when the bound holds — and a null event multiplies `beta` by the signed σn, so the
 //! estimate stays unbiased (weighted delta tracking, Kutz et al. 2017); `beta` may then turn
 //! negative, and Russian roulette uses its magnitude.
@@ -331,28 +338,27 @@ impl PathTracer {
                                 l += beta_e * c.props.source / m;
                             }
                         }
-                        // Event probabilities ∝ σa, σs, |σn| with the signed null coefficient
-                        // σn = σmaj − σt: the usual σx/σmaj when σt ≤ σmaj, and still unbiased
-                        // (a weighted, negative null step) when the majorant is violated.
-                        // `k` = σmaj/(σa + σs + |σn|) per channel (1 without a violation).
-                        let sigma_n = c.sigma_maj - c.props.sigma_a - c.props.sigma_s;
-                        let norm = Rgb::select(
-                            sigma_n.cmpge(Rgb::ZERO),
-                            c.sigma_maj,
-                            c.props.sigma_a + c.props.sigma_s - sigma_n,
-                        );
+                        // A real collision (probability ∝ σt) or a null one (∝ |σn|), with the
+                        // signed null coefficient σn = σmaj − σt: the usual σt/σmaj when
+                        // σt ≤ σmaj, and still unbiased (a weighted, negative null step) when the
+                        // majorant is violated. `k` = σmaj/(σt + |σn|) per channel (1 without a
+                        // violation). A real collision always scatters, with the albedo σs/σt
+                        // as weight: absorption is left to Russian roulette after this vertex's
+                        // next-event estimate (see the module docs).
+                        let st = c.props.sigma_a + c.props.sigma_s;
+                        let sigma_n = c.sigma_maj - st;
+                        let norm = Rgb::select(sigma_n.cmpge(Rgb::ZERO), c.sigma_maj, st - sigma_n);
                         let k = Rgb::select(norm.cmpgt(Rgb::ZERO), c.sigma_maj / norm, Rgb::ONE);
-                        let pa = c.props.sigma_a[hero] / norm[hero];
-                        let ps = c.props.sigma_s[hero] / norm[hero];
-                        let u = smp.next_f64();
-                        if u < pa {
-                            terminated = true;
-                            false
-                        } else if u < pa + ps {
-                            let pdf = c.t_maj[hero] * c.props.sigma_s[hero] * k[hero];
+                        let p_real = st[hero] / norm[hero];
+                        if smp.next_f64() < p_real {
+                            let pdf = c.t_maj[hero] * st[hero] * k[hero];
                             beta *= c.t_maj * c.props.sigma_s / pdf;
-                            r_u *= c.t_maj * c.props.sigma_s * k / pdf;
-                            let st = c.props.sigma_a + c.props.sigma_s;
+                            r_u *= c.t_maj * st * k / pdf;
+                            if beta == Rgb::ZERO {
+                                // Nothing scatters here (σs = 0): the path is absorbed.
+                                terminated = true;
+                                return false;
+                            }
                             let albedo = Rgb::new(
                                 if st.x > 0.0 {
                                     c.props.sigma_s.x / st.x

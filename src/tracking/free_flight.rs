@@ -12,8 +12,8 @@
 //! [`crate::stats::VIOLATION_EPS`] relative) is counted in [`crate::stats`]. The walk itself
 //! stays valid — tentative collisions only need a positive rate — but the null coefficient
 //! σn = σmaj − σt is negative there, so the caller must not treat σa/σmaj, σs/σmaj as
-//! probabilities: the path tracer then picks absorb / scatter / null in proportion to σa, σs
-//! and |σn| and weights by the signed σn (weighted delta tracking, Kutz et al. 2017; see
+//! probabilities: the path tracer then picks real / null in proportion to σt and |σn| and
+//! weights by the signed σn (weighted delta tracking, Kutz et al. 2017; see
 //! [`crate::integrator::PathTracer`]). Where σmaj = 0 nothing is sampled at all, so such a
 //! violation is invisible here; the build-time check of grid majorants covers it.
 

@@ -2,8 +2,8 @@
 //! point and majorant segments along a ray.
 //!
 //! - [`free_flight`]: delta (null-collision) tracking with a hero channel; every tentative
-//!   collision is handed to the caller, who decides (absorb / scatter / null) and keeps the
-//!   spectral-MIS weights (Miller et al. 2019).
+//!   collision is handed to the caller, who decides (real or null; the path tracer scatters at
+//!   a real one) and keeps the spectral-MIS weights (Miller et al. 2019).
 //! - [`transmittance`]: `exp(−τ)` along a shadow ray, by ratio tracking, residual ratio
 //!   tracking (control = the segment's lower bound) or delta tracking, with Russian roulette on
 //!   low transmittance; closed form when every medium on the ray has one.
