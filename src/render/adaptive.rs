@@ -88,35 +88,35 @@ pub fn allocation(film: &Film, lookups: &[u64], budget: u64, left: u64) -> Vec<u
         return vec![0; weights.len()];
     }
     // Each pixel's step towards its share, at most a growth of GROWTH per pass.
-    let steps: Vec<f64> = weights
+    let steps: Vec<u64> = weights
         .iter()
         .zip(pixels)
         .map(|(&wi, p)| {
             let deficit = (budget as f64 * wi / total).ceil() - p.n as f64;
             if !(wi > 0.0 && deficit >= 1.0) {
-                return 0.0;
+                return 0;
             }
-            deficit.min((p.n as f64 * GROWTH).ceil().max(1.0))
+            deficit.min((p.n as f64 * GROWTH).ceil().max(1.0)) as u64
         })
         .collect();
-    // When the steps ask for more than `left`, every step shrinks by the same factor, the
-    // fractions carried from pixel to pixel (row-major) so the pass takes `left` samples spread
-    // over the whole image. Handing them out first come, first served gave the first rows the
-    // pass: with a target error (`left` = the samples still predicted to be needed), one
-    // silhouette pixel of a 32×32 sphere took 72 % of a render's samples.
-    let asked: f64 = steps.iter().sum();
-    let scale = if asked > left as f64 {
-        left as f64 / asked
-    } else {
-        1.0
-    };
-    let (mut carried, mut given) = (0.0f64, 0u64);
+    // When the steps ask for more than `left`, every step shrinks by the same factor
+    // left/asked, rounded on the running sum (in integers, so the pass takes exactly `left`),
+    // which spreads the pass over the whole image. Handing the samples out first come, first
+    // served gave the first rows the pass: with a target error (`left` = the samples still
+    // predicted to be needed), one silhouette pixel of a 32×32 sphere took 72 % of a render's
+    // samples.
+    let asked: u64 = steps.iter().sum();
+    if asked <= left {
+        return steps.into_iter().map(|k| k as u32).collect();
+    }
+    let (mut prefix, mut given) = (0u128, 0u64);
     steps
         .iter()
         .map(|&step| {
-            carried += step * scale;
-            let k = (carried.floor() as u64).min(left).saturating_sub(given);
-            given += k;
+            prefix += step as u128;
+            let upto = (prefix * left as u128 / asked as u128) as u64;
+            let k = upto - given;
+            given = upto;
             k as u32
         })
         .collect()
@@ -307,5 +307,11 @@ mod tests {
         let last: u32 = counts[56..].iter().sum();
         assert_eq!((first, last), (4, 4), "{counts:?}");
         assert!(counts.iter().all(|&k| k <= 1), "{counts:?}");
+        // The pass takes exactly `left` however the factor rounds (a budget that ended one
+        // sample short stopped an adaptive render short of it).
+        for left in [1, 37, 63, 255] {
+            let counts = allocation(&f, &[0; 64], 64 * 1000, left);
+            assert_eq!(counts.iter().map(|&k| k as u64).sum::<u64>(), left);
+        }
     }
 }
