@@ -125,6 +125,82 @@ fn target_error_stops_once_the_estimate_is_met() {
     assert!(est > 0.04, "overshot the target: {est}");
 }
 
+/// With a target, adaptive passes share the samples still needed by each pixel's variance:
+/// the shares were once taken of the cap (spp × pixels), far beyond the target, so every pixel
+/// stayed below its share and all grew alike (both spheres here got 3066 samples per pixel).
+#[test]
+fn adaptive_with_a_target_gives_the_noisier_pixels_more_samples() {
+    let s = common::scenes::scene(
+        r#"
+        [integrator]
+        type = "path"
+        [camera]
+        type = "perspective"
+        position = [0, 0, 6]
+        look_at = [0, 0, 0]
+        fov = 40
+        [film]
+        resolution = [32, 16]
+        [[light]]
+        type = "directional"
+        direction = [0, -0.3, -1]
+        irradiance = 3.0
+        [[medium]]
+        type = "homogeneous"
+        shape = { type = "sphere", center = [-1.0, 0, 0], radius = 0.8 }
+        sigma_s = 0.3
+        sigma_a = 0.0
+        [[medium]]
+        type = "homogeneous"
+        shape = { type = "sphere", center = [1.0, 0, 0], radius = 0.8 }
+        sigma_s = 8.0
+        sigma_a = 0.1
+        "#,
+    );
+    let out = render(
+        &s,
+        &RenderOptions {
+            spp: 100_000,
+            seed: 3,
+            target_error: Some(0.05),
+            adaptive: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(out.reached_target);
+    let f = &out.film;
+    // Per half of the image (one sphere each): mean samples per pixel and mean per-sample
+    // relative variance, over the pixels that see the sphere.
+    let half = |right: bool| {
+        let px: Vec<_> = f
+            .pixels()
+            .iter()
+            .enumerate()
+            .filter(|(i, p)| {
+                (*i as u32 % f.width >= f.width / 2) == right && p.alpha > 0.05 * p.n as f64
+            })
+            .map(|(_, p)| p)
+            .collect();
+        let k = px.len() as f64;
+        let n = px.iter().map(|p| p.n as f64).sum::<f64>() / k;
+        let v = px
+            .iter()
+            .map(|p| {
+                let var = p.sample_variance().unwrap();
+                (var.x + var.y + var.z) / ((p.rgb / p.n as f64).length_squared() + 1e-4)
+            })
+            .sum::<f64>()
+            / k;
+        (n, v)
+    };
+    let (thin, dense) = (half(false), half(true));
+    eprintln!("thin sphere (n, v) {thin:?}, dense sphere {dense:?}");
+    // The thin sphere is the noisier (most camera rays pass it without scattering).
+    assert!(thin.1 > 1.5 * dense.1, "{thin:?} {dense:?}");
+    assert!(thin.0 > 1.2 * dense.0, "{thin:?} {dense:?}");
+}
+
 /// Heavy tails: every pixel's samples are 0 except, with probability 1/64, a bright value of
 /// 64 μ (so the true mean is μ and the per-sample relative variance 63). The image's estimated
 /// relative RMSE must match the truth, √(mean over pixels of |mean − μ|²/(|μ|² + 10⁻⁴)), within

@@ -338,12 +338,21 @@ impl Run<'_> {
             // With a target, a pass takes at most the samples the 1/√samples law predicts are
             // still needed (at least an eighth of a pass), so the target is not overshot by a
             // whole growth step.
+            //
+            // The pixels' shares are then of the samples predicted for the whole render (those
+            // taken plus those still needed), not of the cap spp × pixels: against a cap far
+            // beyond the target every pixel stayed below its share and grew by the same factor,
+            // so a render with a target was uniform over the pixels with any variance. Measured
+            // (one seed each, against 4096-spp references): to the same target, 8–19 % fewer
+            // samples on smoke, cloud, fog and explosion at equal or lower true MSE.
             let mut left = budget - self.taken;
+            let mut shares_of = budget;
             if let Some(target) = self.opts.target_error.filter(|_| est.is_finite()) {
                 let need = still_needed(est, target, self.taken as f64).ceil() as u64;
                 left = left.min(need.max(pixels.div_ceil(8)));
+                shares_of = self.taken + left;
             }
-            let counts = adaptive::allocation(&self.film, &self.cost, budget, left);
+            let counts = adaptive::allocation(&self.film, &self.cost, shares_of, left);
             let chosen: u64 = counts.iter().map(|&k| k as u64).sum();
             if chosen == 0 {
                 break;
