@@ -197,7 +197,7 @@ fn adaptive_with_a_target_gives_the_noisier_pixels_more_samples() {
     let (thin, dense) = (half(false), half(true));
     eprintln!("thin sphere (n, v) {thin:?}, dense sphere {dense:?}");
     // The thin sphere is the noisier (most camera rays pass it without scattering).
-    assert!(thin.1 > 1.2 * dense.1, "{thin:?} {dense:?}");
+    assert!(thin.1 > 1.5 * dense.1, "{thin:?} {dense:?}");
     assert!(thin.0 > 1.2 * dense.0, "{thin:?} {dense:?}");
 }
 

@@ -15,7 +15,6 @@
 //! a prior worth [`PRIOR_SAMPLES`] samples: w²ᵢ = (nᵢ·ownᵢ + k·meanₙ₃ₓ₃)/(nᵢ + k) for
 //! w² = v/c. Early on, a pixel whose first samples missed its rare bright paths borrows its
 //! neighbours' variance instead of being stuck at the floor; later its own samples dominate.
-//! A pixel whose samples all saw only the background (alpha 0, equal values) borrows nothing.
 //!
 //! **Schedule.** Each pass gives every pixel below its share ⌈budget·wᵢ/Σw⌉ up to
 //! ⌈[`GROWTH`]·nᵢ⌉ more samples (so the allocation is re-estimated as the samples come in, and
@@ -37,10 +36,6 @@ pub const BASE_COST: f64 = 4.0;
 
 /// The weight, in samples, of the neighbourhood's variance in a pixel's estimate.
 pub const PRIOR_SAMPLES: f64 = 16.0;
-
-/// Below this relative variance per unit cost a pixel's samples are taken as equal (what is
-/// left is rounding in the exact sums' conversion, about 1e-34 on a constant background).
-pub const BACKGROUND_VARIANCE: f64 = 1e-20;
 
 /// How much one pass may grow a pixel's sample count, as a fraction of the samples it has.
 pub const GROWTH: f64 = 0.25;
@@ -85,12 +80,6 @@ pub fn allocation(film: &Film, lookups: &[u64], budget: u64, left: u64) -> Vec<u
                 count += 1.0;
             }
             let n = pixels[i].n as f64;
-            // A pixel whose every sample saw only the background (alpha 0, and samples equal
-            // but for rounding) borrows nothing: next to a medium's silhouette such pixels
-            // took as many samples as the medium's own (412 each on a 32×32 lit sphere).
-            if pixels[i].alpha == 0.0 && own[i] < BACKGROUND_VARIANCE {
-                return 0.0;
-            }
             ((n * own[i] + PRIOR_SAMPLES * sum / count) / (n + PRIOR_SAMPLES)).sqrt()
         })
         .collect();
@@ -211,10 +200,8 @@ mod tests {
             let (x, y) = (i as u32 % width, i as u32 / width);
             for _ in 0..k {
                 let v = if f.sum(x, y).n % 2 == 0 { lo[i] } else { hi[i] };
-                // Every pixel here sees something (alpha 1), as a medium's pixels do.
                 let value = SampleValue {
                     rgb: Rgb::splat(v),
-                    alpha: 1.0,
                     ..Default::default()
                 };
                 f.add(x, y, value);
@@ -294,33 +281,6 @@ mod tests {
         add(&mut f, &[16; 3], &lo, &hi);
         let counts = allocation(&f, &[0; 3], 3 * 1000, 3 * 1000);
         assert!(counts[1] > 0, "{counts:?}");
-        // The same quiet pixel, when its samples saw only the background (alpha 0), borrows
-        // nothing.
-        let mut bg = Film::new(3, 1);
-        for x in 0..3u32 {
-            for s in 0..16 {
-                let v = if x == 1 {
-                    1.0
-                } else if s % 2 == 0 {
-                    lo[x as usize]
-                } else {
-                    hi[x as usize]
-                };
-                let alpha = if x == 1 { 0.0 } else { 1.0 };
-                bg.add(
-                    x,
-                    0,
-                    SampleValue {
-                        rgb: Rgb::splat(v),
-                        alpha,
-                        ..Default::default()
-                    },
-                );
-            }
-        }
-        let counts = allocation(&bg, &[0; 3], 3 * 1000, 3 * 1000);
-        assert_eq!(counts[1], 0, "{counts:?}");
-        assert!(counts[0] > 0 && counts[2] > 0, "{counts:?}");
         // A uniform film (no variance anywhere) gets nothing: the floor is final.
         let mut flat = Film::new(3, 1);
         add(&mut flat, &[16; 3], &[1.0; 3], &[1.0; 3]);
