@@ -359,23 +359,8 @@ impl PathTracer {
                                 terminated = true;
                                 return false;
                             }
-                            let albedo = Rgb::new(
-                                if st.x > 0.0 {
-                                    c.props.sigma_s.x / st.x
-                                } else {
-                                    0.0
-                                },
-                                if st.y > 0.0 {
-                                    c.props.sigma_s.y / st.y
-                                } else {
-                                    0.0
-                                },
-                                if st.z > 0.0 {
-                                    c.props.sigma_s.z / st.z
-                                } else {
-                                    0.0
-                                },
-                            );
+                            let albedo =
+                                Rgb::select(st.cmpgt(Rgb::ZERO), c.props.sigma_s / st, Rgb::ZERO);
                             scattered = Some((ray.at(c.t), c.props.phase, c.t, albedo));
                             false
                         } else {

@@ -45,9 +45,10 @@ pub fn cost_units(k: u64, lookups: u64) -> f64 {
     BASE_COST * k as f64 + lookups as f64
 }
 
-/// How many samples each pixel (row-major) gets in the next pass: at most `left` in all, for a
-/// total budget of `budget` samples. `lookups[i]` is pixel i's medium lookups so far. All zero
-/// when no pixel shows variance.
+/// How many samples each pixel (row-major) gets in the next pass: at most `left` in all, the
+/// shares being of `budget` samples for the whole render (the spp cap, or with a target error
+/// the samples the render is predicted to take). `lookups[i]` is pixel i's medium lookups so
+/// far. All zero when no pixel shows variance.
 pub fn allocation(film: &Film, lookups: &[u64], budget: u64, left: u64) -> Vec<u32> {
     let pixels = film.pixels();
     // w² = v/c per pixel, from its own samples.
