@@ -128,8 +128,11 @@ fn report_errors_cache_and_baseline() {
         assert!(last.lookups_per_sample > 0.0 && last.tightness > 0.0 && last.tightness <= 1.0);
         checked += 1;
     }
-    // 3 estimators + 4 majorant settings + 2 storages.
-    assert_eq!(checked, 9);
+    // 3 estimators + the sky light-sampled + 4 majorant settings + 2 storages.
+    assert_eq!(checked, 10);
+    assert!(scene_result
+        .study(Study::Estimator)
+        .any(|s| s.label == "ratio + environment_nee"));
     // The global majorant is never tighter than the hierarchy.
     let tight = |label: &str| {
         scene_result

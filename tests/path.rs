@@ -231,3 +231,91 @@ fn grids_no_medium_names_are_never_loaded() {
     let e = brume::scene::Scene::from_str(&typo, std::path::Path::new("t.toml")).unwrap_err();
     assert!(e.to_string().contains("did you mean `unused`"), "{e}");
 }
+
+/// A homogeneous sphere (albedo 0.8, forward HG, chromatic σs) over a Lambert floor, under a
+/// constant sky and a sun, seen by a radiance meter; `environment_nee` switches how the sky is
+/// sampled.
+fn sky_scene(environment_nee: bool) -> String {
+    format!(
+        r#"
+        [integrator]
+        type = "path"
+        environment_nee = {environment_nee}
+        [camera]
+        type = "radiance_meter"
+        position = [0.0, 1.0, 5.0]
+        direction = [0.05, -0.1, -1.0]
+        [[light]]
+        type = "directional"
+        direction = [-0.3, -1.0, -0.2]
+        irradiance = [2.0, 1.8, 1.5]
+        [[light]]
+        type = "environment"
+        radiance = [0.3, 0.5, 1.0]
+        [[medium]]
+        type = "homogeneous"
+        shape = {{ type = "sphere", center = [0, 1, 0], radius = 1 }}
+        sigma_s = [1.2, 1.6, 2.0]
+        sigma_a = 0.3
+        phase = {{ type = "hg", g = 0.6 }}
+        [[surface]]
+        type = "plane"
+        albedo = 0.5
+        "#
+    )
+}
+
+#[test]
+fn a_constant_sky_gives_the_same_light_with_and_without_next_event_estimation() {
+    // Unbiased either way: escaping rays take the sky with weight 1 when it is not
+    // light-sampled, with the balance heuristic when it is.
+    let (a, sa) = meter(&sky_scene(false), 40000, 3);
+    let (b, sb) = meter(&sky_scene(true), 40000, 4);
+    for c in 0..3 {
+        let se = (sa[c] * sa[c] + sb[c] * sb[c]).sqrt();
+        assert!(
+            (a[c] - b[c]).abs() <= 5.0 * se,
+            "channel {c}: without {} ± {}, with {} ± {}",
+            a[c],
+            sa[c],
+            b[c],
+            sb[c]
+        );
+        assert!(a[c] > 0.01, "channel {c}: {}", a[c]);
+    }
+}
+
+#[test]
+fn a_lambert_floor_under_a_constant_sky_is_exact_per_sample_without_sky_nee() {
+    // L = ρ·Lsky: cosine sampling follows the integrand exactly, and the sky is not
+    // light-sampled, so every sample is the answer. Light-sampling it (uniform sphere
+    // directions, MIS) is still unbiased, but noisy.
+    let text = |nee: bool| {
+        format!(
+            r#"
+            [integrator]
+            type = "path"
+            environment_nee = {nee}
+            [camera]
+            type = "radiance_meter"
+            position = [0.0, 1.0, 1.0]
+            direction = [0.0, -1.0, -1.0]
+            [[light]]
+            type = "environment"
+            radiance = [0.3, 0.5, 1.0]
+            [[surface]]
+            type = "plane"
+            albedo = [0.8, 0.5, 0.25]
+            "#
+        )
+    };
+    let expect = [0.8 * 0.3, 0.5 * 0.5, 0.25];
+    let (m, se) = meter(&text(false), 256, 1);
+    for c in 0..3 {
+        assert!((m[c] - expect[c]).abs() <= 1e-12, "channel {c}: {}", m[c]);
+        assert!(se[c] <= 1e-12, "channel {c}: standard error {}", se[c]);
+    }
+    let (m, se) = meter(&text(true), 20000, 2);
+    assert_close("sky light-sampled", m, se, expect, 5.0, 1e-12);
+    assert!(se[0] > 1e-4, "light-sampled: standard error {}", se[0]);
+}

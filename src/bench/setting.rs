@@ -22,6 +22,9 @@ pub enum Setting {
     Estimator(Estimator),
     /// `closed_form = true`: exact transmittance where every medium on the ray has one.
     ClosedForm,
+    /// Ratio tracking (`closed_form = false`) with `environment_nee = true`: the constant sky
+    /// light-sampled as well, against the first row's sky gathered by escaping rays only.
+    EnvironmentNee,
     /// Every grid medium's `majorant = { mode, merge }`.
     Majorant { mode: DdaMode, merge: f32 },
     /// Every grid source's `storage`.
@@ -39,6 +42,7 @@ impl Setting {
             Setting::Default => "default".into(),
             Setting::Estimator(e) => estimator_name(*e).into(),
             Setting::ClosedForm => "closed_form".into(),
+            Setting::EnvironmentNee => "ratio + environment_nee".into(),
             Setting::Majorant { mode, merge } => match mode {
                 DdaMode::Global => "global".into(),
                 DdaMode::Hierarchy => format!("hierarchy merge={merge}"),
@@ -81,6 +85,8 @@ pub struct Traits {
     pub closed_form: bool,
     /// At least one `[grids.*]` source (f16 storage applies).
     pub grid_sources: bool,
+    /// At least one constant environment light (`type = "environment"` without a map).
+    pub constant_environment: bool,
 }
 
 fn parse(text: &str) -> Result<DocumentMut> {
@@ -114,7 +120,17 @@ pub fn traits(text: &str) -> Result<Traits> {
         .get("grids")
         .and_then(Item::as_table_like)
         .is_some_and(|t| !t.is_empty());
+    let constant_environment = doc
+        .get("light")
+        .and_then(Item::as_array_of_tables)
+        .is_some_and(|a| {
+            a.iter().any(|t| {
+                t.get("type").and_then(Item::as_str) == Some("environment")
+                    && !t.contains_key("map")
+            })
+        });
     Ok(Traits {
+        constant_environment,
         path: kind == "path",
         emission_absorption: kind == "emission_absorption",
         grid_media: media.iter().any(|m| m == "grid"),
@@ -145,6 +161,12 @@ pub fn apply(text: &str, setting: Setting) -> Result<String> {
         }
         Setting::ClosedForm => {
             integrator(&mut doc)?["closed_form"] = value(true);
+        }
+        Setting::EnvironmentNee => {
+            let t = integrator(&mut doc)?;
+            t["transmittance"] = value("ratio");
+            t["closed_form"] = value(false);
+            t["environment_nee"] = value(true);
         }
         Setting::Step(s) => {
             integrator(&mut doc)?["step"] = value(s);
@@ -209,6 +231,9 @@ pub fn studies(t: &Traits) -> Vec<(super::Study, Vec<Setting>)> {
         ];
         if t.closed_form {
             s.push(Setting::ClosedForm);
+        }
+        if t.constant_environment {
+            s.push(Setting::EnvironmentNee);
         }
         out.push((Study::Estimator, s));
     }

@@ -79,6 +79,11 @@ impl Light {
         }
     }
 
+    /// Whether this is an environment of one radiance in every direction (no map).
+    pub fn is_constant_environment(&self) -> bool {
+        matches!(self, Light::Environment(e) if e.map.is_none())
+    }
+
     /// Whether escaping rays can see this light.
     pub fn at_infinity(&self) -> bool {
         match self {

@@ -664,6 +664,7 @@ fn build_inner(
             rr_depth,
             transmittance,
             closed_form,
+            environment_nee,
             gradient_shading,
         } => Integrator::Path(PathTracer {
             max_depth,
@@ -677,6 +678,7 @@ fn build_inner(
                 weight: g.weight,
                 scale: g.scale,
             }),
+            environment_nee,
         }),
     };
     let scene_err = |key: String, message: String| Error::Scene {

@@ -198,6 +198,8 @@ pub enum IntegratorDesc {
         transmittance: crate::tracking::Estimator,
         #[serde(default = "default_true")]
         closed_form: bool,
+        #[serde(default)]
+        environment_nee: bool,
         /// Off by default; `{ weight = 1, scale = 1 }`.
         gradient_shading: Option<GradientShadingDesc>,
     },
