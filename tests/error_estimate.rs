@@ -6,10 +6,6 @@ use brume::render::{render, RenderOptions};
 use brume::scene::Scene;
 
 /// (true MSE against the reference minus the reference's own noise, estimated MSE).
-fn mse(scene: &Scene, reference: &brume::film::Film, spp: u32, seed: u64) -> (f64, f64) {
-    mse_with(scene, reference, spp, seed, false)
-}
-
 fn mse_with(
     scene: &Scene,
     reference: &brume::film::Film,
@@ -55,12 +51,23 @@ fn estimated_error_matches_the_true_error_and_falls_as_one_over_root_spp() {
     )
     .unwrap()
     .film;
-    let (t64, e64) = mse(&s, &reference, 64, 1);
-    let (t256, e256) = mse(&s, &reference, 256, 2);
-    // ±25 % on the RMSE (the bound; with 1024 pixels × 3 channels the sampling error of
-    // either side is a few per cent).
+    // Each ratio is pooled over four renders (sums of true and of estimated MSE). One render's
+    // ratio scatters by about ±0.1 here: over 8 seeds at 64 spp it ranged 0.99–1.30 (measured on
+    // two versions of the sampler), because a few silhouette pixels carry much of the error;
+    // pooled over the 8 it was 1.11 for both.
+    let pooled = |spp: u32, seed0: u64, adaptive: bool| {
+        (0..4u64).fold((0.0, 0.0), |(t, e), k| {
+            let (tk, ek) = mse_with(&s, &reference, spp, seed0 + k, adaptive);
+            (t + tk, e + ek)
+        })
+    };
+    let (t64, e64) = pooled(64, 1, false);
+    let (t256, e256) = pooled(256, 11, false);
+    // ±25 % on the RMSE (the bound). The stratified numbers make the batch estimate
+    // read a little high (a batch is not stratified on its own).
     for (spp, t, e) in [(64, t64, e64), (256, t256, e256)] {
         let ratio = (e / t).sqrt();
+        eprintln!("uniform {spp} spp: estimated RMSE / true RMSE = {ratio:.3}");
         assert!(
             (0.75..=1.25).contains(&ratio),
             "{spp} spp: estimated RMSE / true RMSE = {ratio}"
@@ -71,8 +78,8 @@ fn estimated_error_matches_the_true_error_and_falls_as_one_over_root_spp() {
     assert!((1.6..=2.5).contains(&fall), "RMSE(64)/RMSE(256) = {fall}");
     // Adaptive renders carry the same estimate, with per-pixel sample counts; it holds there
     // too (selection makes it read a little low: pixels that look converged are sampled less).
-    for (spp, seed) in [(64, 5), (256, 6)] {
-        let (t, e) = mse_with(&s, &reference, spp, seed, true);
+    for (spp, seed0) in [(64, 21), (256, 31)] {
+        let (t, e) = pooled(spp, seed0, true);
         let ratio = (e / t).sqrt();
         eprintln!("adaptive {spp} spp: estimated RMSE / true RMSE = {ratio:.3}");
         assert!(

@@ -200,7 +200,13 @@ impl PathTracer {
     ) -> Rgb {
         let mut sum = Rgb::ZERO;
         for light in scene.lights.iter().filter(|l| self.light_sampled(l)) {
-            let u = sampler.next_2d();
+            // A delta light has nothing to sample: it takes no numbers (so the stratified ones
+            // go to the phase sample, see `crate::sampler`).
+            let u = if light.is_delta() {
+                (0.5, 0.5)
+            } else {
+                sampler.next_2d()
+            };
             let Some(ls) = light.sample(p, u) else {
                 continue;
             };
@@ -428,7 +434,11 @@ impl PathTracer {
                     (Rgb::splat(v), v)
                 });
                 l += beta * ld / m;
-                let u_lobe = sampler.next_f64();
+                let u_lobe = if lobe.lambert.is_some() {
+                    sampler.next_f64()
+                } else {
+                    0.0
+                };
                 let Some((wi, value, pdf)) = lobe.sample(wo, sampler.next_2d(), u_lobe) else {
                     break;
                 };

@@ -79,6 +79,15 @@ impl Light {
         }
     }
 
+    /// Whether the light is reached along one direction only (its sample takes no numbers).
+    pub fn is_delta(&self) -> bool {
+        match self {
+            Light::Directional(l) => l.is_delta(),
+            Light::Point(_) | Light::Spot(_) => true,
+            Light::Environment(_) => false,
+        }
+    }
+
     /// Whether this is an environment of one radiance in every direction (no map).
     pub fn is_constant_environment(&self) -> bool {
         matches!(self, Light::Environment(e) if e.map.is_none())

@@ -19,8 +19,17 @@ pub mod warp;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 
-/// How many leading numbers of a camera sample are stratified over the pixel's samples (the
-/// hero wavelength, then the first free flights, light samples and phase samples of the path).
+/// How many leading numbers of a camera sample are stratified over the pixel's samples.
+///
+/// The path tracer spends them, in path order until eight are used, on the numbers that decide
+/// where the path goes and what it gathers: the hero channel, the free flights' distances and
+/// real-or-null choices, the light samples of lights with an area, the phase or BSDF samples
+/// and Russian roulette. Numbers that barely matter take the PCG stream alone
+/// ([`Sampler::next_f64_unstratified`]): the choice among overlapping media's phase functions
+/// and shadow-ray tracking. A delta light takes no numbers, and a lobe without a Lambert part
+/// draws no lobe choice. Giving them strata took them from the phase samples and the second
+/// flight: 64 spp, 8 seeds, MSE 0.86× on `explosion`, 0.93× on `mitsuba_grid`, 0.96–1.00× on
+/// the rest.
 pub const STRATIFIED_DIMS: u32 = 8;
 
 /// The largest number below 1 (an f64 in `[0, 1)` never rounds up to 1).

@@ -82,7 +82,7 @@ pub fn free_flight<M: Media + ?Sized>(
             let tn = (t + dt).min(seg.t1);
             tau_maj += sm * dt;
             let t_maj = grey_exp_neg(tau_maj);
-            let u = sampler.next_f64();
+            let u = sampler.next_f64_unstratified();
             let props = media.properties(ray.at(tn), u, hero);
             let st = props.sigma_a + props.sigma_s;
             crate::stats::count_collision(st[hero] / sh);

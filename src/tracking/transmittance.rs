@@ -62,7 +62,7 @@ impl Default for TransmittanceOptions {
 #[inline]
 fn roulette(w: &mut Rgb, opts: &TransmittanceOptions, sampler: &mut Sampler) -> bool {
     if max_component(w.abs()) < opts.rr_threshold && opts.rr_survive < 1.0 {
-        if sampler.next_f64() >= opts.rr_survive {
+        if sampler.next_f64_unstratified() >= opts.rr_survive {
             *w = Rgb::ZERO;
             return false;
         }
@@ -113,7 +113,7 @@ fn ratio<M: Media + ?Sized>(
     let mut w = Rgb::ONE;
     // Control optical depth, applied once at the end (one exponential per ray).
     let mut tau_c = Rgb::ZERO;
-    let mut target = sample_optical_depth(sampler.next_f64());
+    let mut target = sample_optical_depth(sampler.next_f64_unstratified());
     let mut budget = MAX_TENTATIVE;
     let alive = media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
         let control = if residual { seg.sigma_min } else { Rgb::ZERO };
@@ -137,7 +137,7 @@ fn ratio<M: Media + ?Sized>(
                 return false;
             }
             t = (t + target / mu).min(seg.t1);
-            target = sample_optical_depth(sampler.next_f64());
+            target = sample_optical_depth(sampler.next_f64_unstratified());
             let st = media.sigma_t(ray.at(t));
             crate::stats::count_collision(max_component(st) / maj.max(1e-300));
             if (0..3).any(|c| crate::stats::is_violation(st[c], seg.sigma_maj[c])) {
@@ -170,7 +170,7 @@ fn delta<M: Media + ?Sized>(
     sampler: &mut Sampler,
 ) -> f64 {
     let mut w = 1.0;
-    let mut target = sample_optical_depth(sampler.next_f64());
+    let mut target = sample_optical_depth(sampler.next_f64_unstratified());
     let mut budget = MAX_TENTATIVE;
     let alive = media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
         let mu = seg.sigma_maj[c];
@@ -188,17 +188,17 @@ fn delta<M: Media + ?Sized>(
                 return false;
             }
             t = (t + target / mu).min(seg.t1);
-            target = sample_optical_depth(sampler.next_f64());
+            target = sample_optical_depth(sampler.next_f64_unstratified());
             let st = media.sigma_t(ray.at(t))[c];
             if crate::stats::is_violation(st, mu) {
                 crate::stats::count_violation(st / mu);
                 // Weighted null-collision step (see the module docs).
                 let sn = mu - st;
-                if sampler.next_f64() * (st - sn) < st {
+                if sampler.next_f64_unstratified() * (st - sn) < st {
                     return false;
                 }
                 w *= (sn - st) / mu;
-            } else if sampler.next_f64() * mu < st {
+            } else if sampler.next_f64_unstratified() * mu < st {
                 return false;
             }
         }
