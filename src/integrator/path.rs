@@ -42,7 +42,7 @@
 //!   BSDF-sampled rays that escape, with full weight. Those directions already follow the
 //!   lobe times a constant radiance, which uniform sphere sampling cannot beat; only the
 //!   transmittance is left for an estimator to resolve, so the extra shadow ray rarely pays.
-//!   Measured at 64 spp over 6 seeds, MSE times CPU time, on `smoke`, `cloud`, `fog`,
+//!   Measured at 64 spp over 8 seeds, MSE times CPU time, on `smoke`, `cloud`, `fog`,
 //!   `explosion`, `mitsuba_grid` and the pbrt twins: leaving it out was 1.2–1.6× more
 //!   efficient, and the MSE itself fell as well. pbrt-v4 drops uniform infinite lights from
 //!   light sampling in the same way. An environment map stays light-sampled.
