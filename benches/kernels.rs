@@ -14,7 +14,7 @@ use brume::math::{Ray, Vec3};
 use brume::medium::Segment;
 use brume::sampler::{mix64, Sampler};
 use brume::scene::Scene;
-use brume::tracking::{free_flight, transmittance, Estimator, Media, TransmittanceOptions};
+use brume::tracking::{free_flight, transmittance, Depth, Estimator, Media, TransmittanceOptions};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use glam::DVec3;
 use std::path::Path;
@@ -120,7 +120,7 @@ fn tracking(c: &mut Criterion) {
 
     let mut count = 0u64;
     for r in &rays {
-        media.walk_majorants(r, 0.0, 4.0, &mut segs, |_| {
+        media.walk_majorants(r, 0.0, 4.0, Depth::Cells, &mut segs, |_| {
             count += 1;
             true
         });
@@ -130,7 +130,7 @@ fn tracking(c: &mut Criterion) {
         b.iter(|| {
             let mut sum = 0.0f64;
             for r in &rays {
-                media.walk_majorants(r, 0.0, 4.0, &mut segs, |s| {
+                media.walk_majorants(r, 0.0, 4.0, Depth::Cells, &mut segs, |s| {
                     sum += s.sigma_maj.x * (s.t1 - s.t0);
                     true
                 });

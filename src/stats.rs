@@ -1,5 +1,5 @@
 //! Cheap per-thread counters of the work estimators do (density lookups, tentative collisions,
-//! σt/σmaj at tentative collisions) and of majorant violations (tentative collisions where σt
+//! σt/σmaj at free flights' tentative collisions) and of majorant violations (tentative collisions where σt
 //! exceeds the majorant by more than [`VIOLATION_EPS`] relative), flushed into global totals
 //! once per tile.
 
@@ -12,6 +12,7 @@ pub const VIOLATION_EPS: f64 = 1e-5;
 thread_local! {
     static LOOKUPS: Cell<u64> = const { Cell::new(0) };
     static COLLISIONS: Cell<u64> = const { Cell::new(0) };
+    static FLIGHT_COLLISIONS: Cell<u64> = const { Cell::new(0) };
     static RATIO_SUM: Cell<f64> = const { Cell::new(0.0) };
     static VIOLATIONS: Cell<u64> = const { Cell::new(0) };
     static WORST: Cell<f64> = const { Cell::new(0.0) };
@@ -20,6 +21,7 @@ thread_local! {
 
 static TOTAL_LOOKUPS: AtomicU64 = AtomicU64::new(0);
 static TOTAL_COLLISIONS: AtomicU64 = AtomicU64::new(0);
+static TOTAL_FLIGHT_COLLISIONS: AtomicU64 = AtomicU64::new(0);
 /// σt/σmaj summed, in units of 1e-6 (fixed point, so it can be an atomic integer).
 static TOTAL_RATIO_MICRO: AtomicU64 = AtomicU64::new(0);
 static TOTAL_VIOLATIONS: AtomicU64 = AtomicU64::new(0);
@@ -39,11 +41,20 @@ pub fn count_lookup() {
     LOOKUPS.with(|c| c.set(c.get() + 1));
 }
 
-/// Count one tentative collision with σt/σmaj = `ratio` (hero channel).
+/// Count one tentative collision of a free flight with σt/σmaj = `ratio` (hero channel).
 #[inline]
 pub fn count_collision(ratio: f64) {
     COLLISIONS.with(|c| c.set(c.get() + 1));
+    FLIGHT_COLLISIONS.with(|c| c.set(c.get() + 1));
     RATIO_SUM.with(|c| c.set(c.get() + ratio));
+}
+
+/// Count one tentative collision of a transmittance estimate. Its σt/σmaj is not part of
+/// [`Totals::mean_tightness`]: ratio tracking walks looser bounds on purpose (see
+/// [`crate::majorant::Depth`]).
+#[inline]
+pub fn count_shadow_collision() {
+    COLLISIONS.with(|c| c.set(c.get() + 1));
 }
 
 /// Count a tentative collision where σt exceeds the majorant: `ratio` = σt/σmaj (> 1, or +∞
@@ -71,6 +82,7 @@ pub fn is_violation(sigma_t: f64, sigma_maj: f64) -> bool {
 pub fn flush() {
     let l = LOOKUPS.with(|c| c.replace(0));
     let n = COLLISIONS.with(|c| c.replace(0));
+    let nf = FLIGHT_COLLISIONS.with(|c| c.replace(0));
     let r = RATIO_SUM.with(|c| c.replace(0.0));
     let v = VIOLATIONS.with(|c| c.replace(0));
     let w = WORST.with(|c| c.replace(0.0));
@@ -80,6 +92,7 @@ pub fn flush() {
     }
     TOTAL_LOOKUPS.fetch_add(l, Ordering::Relaxed);
     TOTAL_COLLISIONS.fetch_add(n, Ordering::Relaxed);
+    TOTAL_FLIGHT_COLLISIONS.fetch_add(nf, Ordering::Relaxed);
     TOTAL_RATIO_MICRO.fetch_add((r * 1e6) as u64, Ordering::Relaxed);
     if v > 0 {
         TOTAL_VIOLATIONS.fetch_add(v, Ordering::Relaxed);
@@ -91,8 +104,10 @@ pub fn flush() {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Totals {
     pub lookups: u64,
+    /// Tentative collisions of free flights and transmittance estimates.
     pub collisions: u64,
-    /// Mean σt/σmaj over tentative collisions (1 = perfectly tight majorant).
+    /// Mean σt/σmaj over free flights' tentative collisions (1 = perfectly tight majorant:
+    /// no null collision is wasted).
     pub mean_tightness: f64,
     /// Tentative collisions where σt exceeded σmaj (handled unbiasedly, but a sign of a bad
     /// bound: noisier estimates).
@@ -108,12 +123,13 @@ pub struct Totals {
 /// Read the global totals (call [`flush`] on every thread first).
 pub fn totals() -> Totals {
     let collisions = TOTAL_COLLISIONS.load(Ordering::Relaxed);
+    let flights = TOTAL_FLIGHT_COLLISIONS.load(Ordering::Relaxed);
     let ratio = TOTAL_RATIO_MICRO.load(Ordering::Relaxed) as f64 * 1e-6;
     Totals {
         lookups: TOTAL_LOOKUPS.load(Ordering::Relaxed),
         collisions,
-        mean_tightness: if collisions > 0 {
-            ratio / collisions as f64
+        mean_tightness: if flights > 0 {
+            ratio / flights as f64
         } else {
             0.0
         },
@@ -128,6 +144,7 @@ pub fn reset() {
     flush();
     TOTAL_LOOKUPS.store(0, Ordering::Relaxed);
     TOTAL_COLLISIONS.store(0, Ordering::Relaxed);
+    TOTAL_FLIGHT_COLLISIONS.store(0, Ordering::Relaxed);
     TOTAL_RATIO_MICRO.store(0, Ordering::Relaxed);
     TOTAL_VIOLATIONS.store(0, Ordering::Relaxed);
     TOTAL_WORST_BITS.store(0, Ordering::Relaxed);

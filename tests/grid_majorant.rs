@@ -2,7 +2,7 @@
 //! global mode are consistent.
 
 use brume::grid::{Grid, GridBuilder, Storage, Transform};
-use brume::majorant::{DdaMode, RangeGrid, RangeParams, Segment};
+use brume::majorant::{DdaMode, Depth, RangeGrid, RangeParams, Segment};
 use brume::math::Aabb;
 use glam::{DVec3, IVec3};
 use proptest::prelude::*;
@@ -41,14 +41,15 @@ fn check(
     d: DVec3,
     t0: f64,
     t1: f64,
+    depth: Depth,
 ) -> Result<Vec<Segment>, String> {
-    let mut it = rg.segments(o, d, t0, t1);
+    let mut it = rg.segments_to(o, d, t0, t1, depth);
     let segs: Vec<Segment> = it.by_ref().collect();
     let steps = it.steps();
     // The internal walk (what the media use) hands over the iterator's segments, and stops
     // when told to.
     let mut walked = Vec::new();
-    assert!(rg.segments(o, d, t0, t1).walk(|s| {
+    assert!(rg.segments_to(o, d, t0, t1, depth).walk(|s| {
         walked.push(s);
         true
     }));
@@ -59,7 +60,7 @@ fn check(
     }
     if segs.len() > 1 {
         let mut n = 0;
-        let finished = rg.segments(o, d, t0, t1).walk(|_| {
+        let finished = rg.segments_to(o, d, t0, t1, depth).walk(|_| {
             n += 1;
             n < 2
         });
@@ -91,7 +92,11 @@ fn check(
     }
     // No more pieces than cells crossed (the step cap must never be what ends a walk): bricks,
     // or the 2-voxel cells of the finest level where bricks were refined.
-    let edge = if rg.refined_bricks() > 0 { 2.0 } else { 8.0 };
+    let edge = if rg.refined_bricks() > 0 && depth == Depth::Cells {
+        2.0
+    } else {
+        8.0
+    };
     let cells: f64 = (0..3)
         .map(|a| (d[a] * (tb - ta)).abs() / edge + 2.0)
         .sum::<f64>()
@@ -188,13 +193,25 @@ proptest! {
         prop_assert!(glo <= vlo && ghi >= vhi);
         for (o, d, t0, len) in rays {
             let t1 = t0 + len;
-            let a = check(&g, &raw, o, d, t0, t1).map_err(TestCaseError::fail)?;
-            let m = check(&g, &merged, o, d, t0, t1).map_err(TestCaseError::fail)?;
-            let gs = check(&g, &global, o, d, t0, t1).map_err(TestCaseError::fail)?;
-            let f = check(&g, &fine, o, d, t0, t1).map_err(TestCaseError::fail)?;
+            let cells = Depth::Cells;
+            let a = check(&g, &raw, o, d, t0, t1, cells).map_err(TestCaseError::fail)?;
+            let m = check(&g, &merged, o, d, t0, t1, cells).map_err(TestCaseError::fail)?;
+            let gs = check(&g, &global, o, d, t0, t1, cells).map_err(TestCaseError::fail)?;
+            let f = check(&g, &fine, o, d, t0, t1, cells).map_err(TestCaseError::fail)?;
             for s in &f {
                 prop_assert!(s.min >= glo && s.max <= ghi);
             }
+            // Walked to bricks only, the refined hierarchy gives fewer segments, each bounding
+            // every finer one it covers; without refined bricks the two depths agree.
+            let fb = check(&g, &fine, o, d, t0, t1, Depth::Bricks).map_err(TestCaseError::fail)?;
+            prop_assert!(fb.len() <= f.len());
+            for s in &f {
+                let tm = 0.5 * (s.t0 + s.t1);
+                let c = fb.iter().find(|b| b.t0 <= tm && tm <= b.t1);
+                prop_assert!(c.is_some_and(|c| c.min <= s.min && c.max >= s.max), "{s:?} in {c:?}");
+            }
+            let ab = check(&g, &raw, o, d, t0, t1, Depth::Bricks).map_err(TestCaseError::fail)?;
+            prop_assert_eq!(&ab, &a);
             prop_assert!(gs.len() <= 1 && m.len() <= a.len());
             // Each merged segment is exactly the union of the raw segments it spans.
             let mut i = 0;
@@ -227,7 +244,7 @@ fn empty_space_is_skipped_with_tight_bounds() {
     );
     let rg = RangeGrid::build(&g, params(0.2, 0.0, DdaMode::Hierarchy));
     let o = DVec3::new(-5.0, 3.5, 4.5);
-    let segs = check(&g, &rg, o, DVec3::X, 0.0, 1e9).unwrap();
+    let segs = check(&g, &rg, o, DVec3::X, 0.0, 1e9, Depth::Cells).unwrap();
     let empty: f64 = segs
         .iter()
         .filter(|s| s.max == 0.0)
@@ -258,7 +275,7 @@ fn ranges_include_the_high_apron() {
     let g = b.build(Storage::F32);
     let rg = RangeGrid::build(&g, params(0.0, 0.0, DdaMode::Hierarchy));
     let o = DVec3::new(7.9, 0.0, 0.5);
-    let segs = check(&g, &rg, o, DVec3::Y, -0.5, 0.5).unwrap();
+    let segs = check(&g, &rg, o, DVec3::Y, -0.5, 0.5, Depth::Cells).unwrap();
     assert!(g.sample_index(o) > 0.0);
     assert!(segs.iter().all(|s| s.max >= 1.0), "{segs:?}");
     // Far from it, ranges are exactly the background.
@@ -295,6 +312,6 @@ fn dense_noise_grid_walks_are_bounded() {
     for _ in 0..300 {
         let a = DVec3::new(u(), u(), u()) * 200.0 - 70.0;
         let t = DVec3::new(u(), u(), u()) * 66.0 - 1.0;
-        check(&g, &rg, a, (t - a).normalize(), 0.0, 1e6).unwrap();
+        check(&g, &rg, a, (t - a).normalize(), 0.0, 1e6, Depth::Cells).unwrap();
     }
 }

@@ -932,7 +932,7 @@ fn finish_render(
         }
         if out.stats.collisions > 0 {
             outln!(
-                "  {:.1} medium lookups per sample, {:.1} tentative collisions per sample, mean σt/σmaj {:.3}",
+                "  {:.1} medium lookups per sample, {:.1} tentative collisions per sample, mean σt/σmaj {:.3} (free flights)",
                 out.stats.lookups as f64 / out.samples.max(1) as f64,
                 out.stats.collisions as f64 / out.samples.max(1) as f64,
                 out.stats.mean_tightness

@@ -3,7 +3,8 @@
 //! Works in units of 2 voxels (index coordinates / 2), the edge of the finest level. The current
 //! cell `c` is tracked as integers; at each step the coarsest usable level containing `c` is
 //! chosen (node, block, brick, sub-block or cell: [`RangeGrid::coarse`], then the refined
-//! brick's own lookup, which the walk keeps while it stays in that brick), the ray's exit from
+//! brick's own lookup, which the walk keeps while it stays in that brick; a walk to
+//! [`Depth::Bricks`] takes a refined brick whole, with its brick range), the ray's exit from
 //! that box is computed with the slab formula, and `c` steps across every face hit at the exit
 //! time (corners and edges step several axes at once); in a box of several cells the other axes
 //! are re-derived from the exit point and clamped into the box, so rounding can never move `c`
@@ -12,7 +13,7 @@
 //! is then one segment with the global range). No allocation per ray.
 
 use super::fine::FineBrick;
-use super::{Coarse, DdaMode, RangeGrid, Segment, NONE};
+use super::{Coarse, DdaMode, Depth, RangeGrid, Segment, NONE};
 use glam::{DVec3, IVec3};
 
 const MAX_STEPS: u32 = 1 << 20;
@@ -88,6 +89,8 @@ pub struct Segments<'a> {
     t_end: f64,
     steps: u32,
     global: bool,
+    /// Refined bricks are walked whole ([`Depth::Bricks`]).
+    bricks: bool,
     pending: Option<Segment>,
     /// Lowest maximum and highest minimum inside `pending` (merge criterion).
     low_max: f32,
@@ -95,7 +98,14 @@ pub struct Segments<'a> {
 }
 
 impl<'a> Segments<'a> {
-    pub(crate) fn new(rg: &'a RangeGrid, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Self {
+    pub(crate) fn new(
+        rg: &'a RangeGrid,
+        o: DVec3,
+        d: DVec3,
+        t0: f64,
+        t1: f64,
+        depth: Depth,
+    ) -> Self {
         let mut s = Segments {
             rg,
             o: o / 2.0,
@@ -112,6 +122,7 @@ impl<'a> Segments<'a> {
             t_end: 0.0,
             steps: 0,
             global: rg.params.mode == DdaMode::Global,
+            bricks: depth == Depth::Bricks,
             pending: None,
             low_max: 0.0,
             high_min: 0.0,
@@ -183,6 +194,8 @@ impl<'a> Segments<'a> {
                     };
                     match found {
                         Coarse::Range(r, sh) => (r, sh),
+                        // Its brick range, never narrower than the hierarchy's (see `fine`).
+                        Coarse::Fine(fb) if self.bricks => (fb.base, 2),
                         Coarse::Fine(fb) => {
                             self.fine = Some((b, fb));
                             fb.lookup(self.c)

@@ -49,6 +49,23 @@ pub enum DdaMode {
     Global,
 }
 
+/// How deep a walk of [`RangeGrid::segments_to`] descends.
+///
+/// The sub-brick levels (module `fine`) exist for free flights: there a null collision costs a
+/// lookup and buys nothing, so tighter bounds pay for their extra walk steps. Ratio tracking
+/// is the other way round: every tentative collision multiplies in one more sample of
+/// `1 − σt/μ`, so a looser μ lowers the estimator's variance, and its extra lookups cost about
+/// what the sub-brick steps they replace did (`smoke`, 16 spp: 0.99× the instructions, 0.94×
+/// the MSE at 64 spp).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Depth {
+    /// Down to the finest level the hierarchy stores (the 2³-voxel cells of refined bricks).
+    #[default]
+    Cells,
+    /// Refined bricks are walked whole, with their brick range (shadow rays).
+    Bricks,
+}
+
 /// Build and walk parameters (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -407,7 +424,19 @@ impl RangeGrid {
     /// box, in ray order and contiguous. `d` need not be unit (see
     /// [`crate::grid::Transform::world_ray_to_index`]). Empty when the ray misses the grid.
     pub fn segments(&self, o: glam::DVec3, d: glam::DVec3, t0: f64, t1: f64) -> Segments<'_> {
-        Segments::new(self, o, d, t0, t1)
+        Segments::new(self, o, d, t0, t1, Depth::Cells)
+    }
+
+    /// [`RangeGrid::segments`] walked down to `depth` only.
+    pub fn segments_to(
+        &self,
+        o: glam::DVec3,
+        d: glam::DVec3,
+        t0: f64,
+        t1: f64,
+        depth: Depth,
+    ) -> Segments<'_> {
+        Segments::new(self, o, d, t0, t1, depth)
     }
 }
 

@@ -39,7 +39,7 @@
 
 use super::{PointProperties, Segment};
 use crate::grid::Grid;
-use crate::majorant::{RangeGrid, RangeParams};
+use crate::majorant::{Depth, RangeGrid, RangeParams};
 use crate::math::{Aabb, Ray, Rgb, Vec3};
 use crate::phase::Phase;
 use std::sync::Arc;
@@ -293,7 +293,7 @@ impl GridMedium {
     /// Majorant segments over `[tmin, tmax]`, runs of empty space fused into one segment.
     pub fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {
         let mut last: Option<Segment> = None;
-        self.walk_majorants(ray, tmin, tmax, |seg| {
+        self.walk_majorants(ray, tmin, tmax, Depth::Cells, |seg| {
             match &mut last {
                 Some(l)
                     if seg.sigma_maj == Rgb::ZERO && l.sigma_maj == Rgb::ZERO && l.t1 == seg.t0 =>
@@ -315,13 +315,15 @@ impl GridMedium {
     }
 
     /// The majorant segments over `[tmin, tmax]`, computed one at a time as `visit` asks for
-    /// them (the hierarchy's DDA is itself lazy); returns `false` when `visit` stopped the walk.
+    /// them (the hierarchy's DDA is itself lazy), down to `depth`; returns `false` when `visit`
+    /// stopped the walk.
     #[inline]
     pub fn walk_majorants<F: FnMut(&Segment) -> bool>(
         &self,
         ray: &Ray,
         tmin: f64,
         tmax: f64,
+        depth: Depth,
         mut visit: F,
     ) -> bool {
         let Some((t0, t1)) = self.bounds.intersect(ray, tmin, tmax) else {
@@ -337,7 +339,7 @@ impl GridMedium {
             sigma_maj: st * (s.max as f64).max(0.0),
             sigma_min: st * ((s.min as f64).max(0.0) * min_scale),
         };
-        let segments = self.ranges.segments(iray.o, iray.d, t0, t1);
+        let segments = self.ranges.segments_to(iray.o, iray.d, t0, t1, depth);
         if self.loose.is_none() || self.motion.is_some() {
             // The common case, a loop of its own: nothing in it takes the visitor's address.
             return segments.walk(|s| visit(&convert(s)));

@@ -20,6 +20,7 @@ pub use homogeneous::Homogeneous;
 pub use opacity::{unresolvable, MAX_OPTICAL_EXTENT};
 pub use rgb_grid::{Channel, ClipBox, RgbEmission, RgbGridMedium};
 
+use crate::majorant::Depth;
 use crate::math::{Ray, Rgb, Vec3};
 use crate::phase::Phase;
 
@@ -122,11 +123,12 @@ impl Medium {
         ray: &Ray,
         tmin: f64,
         tmax: f64,
+        depth: Depth,
         scratch: &mut Vec<Segment>,
         visit: F,
     ) -> bool {
         match self {
-            Medium::Grid(m) => m.walk_majorants(ray, tmin, tmax, visit),
+            Medium::Grid(m) => m.walk_majorants(ray, tmin, tmax, depth, visit),
             other => {
                 scratch.clear();
                 other.majorants(ray, tmin, tmax, scratch);
@@ -282,12 +284,13 @@ impl crate::tracking::Media for [Medium] {
         ray: &Ray,
         tmin: f64,
         tmax: f64,
+        depth: Depth,
         scratch: &mut Vec<Segment>,
         visit: F,
     ) -> bool {
         match self {
             [] => true,
-            [one] => one.walk_majorants(ray, tmin, tmax, scratch, visit),
+            [one] => one.walk_majorants(ray, tmin, tmax, depth, scratch, visit),
             _ => {
                 self.majorants(ray, tmin, tmax, scratch);
                 scratch.iter().all(visit)

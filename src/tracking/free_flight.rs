@@ -17,7 +17,7 @@
 //! [`crate::integrator::PathTracer`]). Where σmaj = 0 nothing is sampled at all, so such a
 //! violation is invisible here; the build-time check of grid majorants covers it.
 
-use super::{sample_optical_depth, tau, Media, MAX_TENTATIVE};
+use super::{sample_optical_depth, tau, Depth, Media, MAX_TENTATIVE};
 use crate::math::{exp_neg, Ray, Rgb};
 use crate::medium::{PointProperties, Segment};
 use crate::sampler::Sampler;
@@ -55,7 +55,7 @@ pub fn free_flight<M: Media + ?Sized>(
     let mut stopped = false;
     let mut budget = MAX_TENTATIVE;
     let mut cut = false;
-    media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
+    media.walk_majorants(ray, 0.0, tmax, Depth::Cells, segments, |seg| {
         let sm = seg.sigma_maj;
         let sh = sm[hero];
         let mut t = seg.t0;

@@ -24,6 +24,8 @@ mod transmittance;
 pub use free_flight::{free_flight, Collision};
 pub use transmittance::{transmittance, Estimator, TransmittanceOptions};
 
+pub use crate::majorant::Depth;
+
 use crate::math::{Ray, Rgb, Vec3};
 use crate::medium::{PointProperties, Segment};
 
@@ -45,16 +47,20 @@ pub trait Media {
     /// The same bounds as [`Media::majorants`], handed to `visit` one segment at a time in ray
     /// order while it returns `true`. Media that can walk lazily (grids) compute a segment only
     /// when it is asked for, so a free flight that scatters early never pays for the rest of the
-    /// ray. `scratch` is space for media that build their segments eagerly. Returns `false` when
-    /// `visit` stopped the walk.
+    /// ray. `depth` is how deep a grid's hierarchy is walked ([`Depth`]: free flights want the
+    /// tightest bounds, ratio tracking brick ones); media without levels ignore it. `scratch` is
+    /// space for media that build their segments eagerly. Returns `false` when `visit` stopped
+    /// the walk.
     fn walk_majorants<F: FnMut(&Segment) -> bool>(
         &self,
         ray: &Ray,
         tmin: f64,
         tmax: f64,
+        depth: Depth,
         scratch: &mut Vec<Segment>,
         visit: F,
     ) -> bool {
+        let _ = depth;
         self.majorants(ray, tmin, tmax, scratch);
         scratch.iter().all(visit)
     }

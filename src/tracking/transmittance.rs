@@ -7,6 +7,12 @@
 //!   T = e^(−σc·ℓ) · Π (1 − (σt(x_i) − σc)/(μ − μc)), tentative collisions at rate μ − μc;
 //! - **delta tracking**: a binary estimator per channel (for tests and comparisons).
 //!
+//! Ratio tracking walks a grid's hierarchy to bricks only ([`Depth::Bricks`]): a looser μ means
+//! more factors, each closer to 1, so less variance (for a constant σt over a length ℓ the
+//! relative variance is `exp(σt²ℓ/μ) − 1`), and the lookups it adds cost about what the
+//! sub-brick walk steps it saves did. Residual ratio tracking (whose control is the segment's
+//! lower bound) and delta tracking (binary, so loose bounds only cost) walk to the cells.
+//!
 //! A walk cut at [`super::MAX_TENTATIVE`] tentative collisions returns 0 (counted).
 //!
 //! Russian roulette: once every channel's |weight| is below `rr_threshold`, the walk stops with
@@ -23,7 +29,7 @@
 //! ([`crate::majorant::RangeGrid::verify`]) guards against that.
 
 use super::free_flight::grey_exp_neg;
-use super::{sample_optical_depth, tau, Media, MAX_TENTATIVE};
+use super::{sample_optical_depth, tau, Depth, Media, MAX_TENTATIVE};
 use crate::math::{exp_neg, max_component, Ray, Rgb};
 use crate::medium::Segment;
 use crate::sampler::Sampler;
@@ -115,7 +121,14 @@ fn ratio<M: Media + ?Sized>(
     let mut tau_c = Rgb::ZERO;
     let mut target = sample_optical_depth(sampler.next_f64_unstratified());
     let mut budget = MAX_TENTATIVE;
-    let alive = media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
+    // Ratio tracking gains from loose bounds (see [`Depth`]); the residual form's control
+    // wants tight ones.
+    let depth = if residual {
+        Depth::Cells
+    } else {
+        Depth::Bricks
+    };
+    let alive = media.walk_majorants(ray, 0.0, tmax, depth, segments, |seg| {
         let control = if residual { seg.sigma_min } else { Rgb::ZERO };
         if residual {
             tau_c += tau(control, seg.t1 - seg.t0);
@@ -125,7 +138,6 @@ fn ratio<M: Media + ?Sized>(
         if mu <= 0.0 {
             return true;
         }
-        let maj = max_component(seg.sigma_maj);
         let mut t = seg.t0;
         loop {
             let left = mu * (seg.t1 - t);
@@ -139,7 +151,7 @@ fn ratio<M: Media + ?Sized>(
             t = (t + target / mu).min(seg.t1);
             target = sample_optical_depth(sampler.next_f64_unstratified());
             let st = media.sigma_t(ray.at(t));
-            crate::stats::count_collision(max_component(st) / maj.max(1e-300));
+            crate::stats::count_shadow_collision();
             if (0..3).any(|c| crate::stats::is_violation(st[c], seg.sigma_maj[c])) {
                 crate::stats::count_violation(max_ratio(st, seg.sigma_maj));
             }
@@ -172,7 +184,7 @@ fn delta<M: Media + ?Sized>(
     let mut w = 1.0;
     let mut target = sample_optical_depth(sampler.next_f64_unstratified());
     let mut budget = MAX_TENTATIVE;
-    let alive = media.walk_majorants(ray, 0.0, tmax, segments, |seg| {
+    let alive = media.walk_majorants(ray, 0.0, tmax, Depth::Cells, segments, |seg| {
         let mu = seg.sigma_maj[c];
         if mu <= 0.0 {
             return true;
