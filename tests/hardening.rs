@@ -145,15 +145,24 @@ fn blackbody_lookup_saturates_for_huge_temperatures() {
 fn closed_stdout_exits_quietly() {
     let d = tmpdir("pipe");
     std::fs::write(d.join("s.toml"), tiny_scene("1.0")).unwrap();
-    let mut child = brume()
+    // A pipe whose reader is gone before the render starts: the reading end is the stdin of a
+    // process that has already exited (dropping the reader after the spawn raced the tiny
+    // render's summary, which then went out before the pipe closed).
+    let mut reader = brume()
+        .arg("--version")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pipe = reader.stdin.take().unwrap();
+    assert!(reader.wait().unwrap().success());
+    let child = brume()
         .args(["render", "s.toml", "-o", "o.exr"])
         .current_dir(&d)
-        .stdout(Stdio::piped())
+        .stdout(Stdio::from(pipe))
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // The reader goes away before the summary is printed.
-    drop(child.stdout.take());
     let o = bounded(child, QUICK, "render with a closed stdout");
     assert_no_panic(&o);
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
