@@ -319,3 +319,71 @@ fn a_lambert_floor_under_a_constant_sky_is_exact_per_sample_without_sky_nee() {
     assert_close("sky light-sampled", m, se, expect, 5.0, 1e-12);
     assert!(se[0] > 1e-4, "light-sampled: standard error {}", se[0]);
 }
+
+#[test]
+fn roulette_at_any_threshold_keeps_an_emitting_infinite_medium_at_its_emission() {
+    // An infinite medium of albedo α with source σa·Le is in equilibrium at L = Le
+    // (L = (σa·Le + σs·L)/σt). The throughput falls as αⁿ, so roulette ends every path:
+    // below 1 from the first event at rr_threshold = 1, only once αⁿ < 0.25 at the default,
+    // and with survival β/4 (always rouletting) at 4. Each stays unbiased.
+    let text = |threshold: f64| {
+        format!(
+            r#"
+            [integrator]
+            type = "path"
+            rr_depth = 0
+            rr_threshold = {threshold}
+            [camera]
+            type = "radiance_meter"
+            position = [0.0, 0.0, 0.0]
+            direction = [0.3, -0.2, 1.0]
+            [[medium]]
+            type = "homogeneous"
+            shape = {{ type = "everywhere" }}
+            sigma_s = [0.8, 0.5, 0.9]
+            sigma_a = [0.2, 0.5, 0.1]
+            emission = [1.0, 2.0, 0.5]
+            phase = {{ type = "hg", g = 0.5 }}
+            "#
+        )
+    };
+    for (i, threshold) in [1.0, 0.25, 4.0].into_iter().enumerate() {
+        let (m, se) = meter(&text(threshold), 20000, 31 + i as u64);
+        assert_close(
+            &format!("rr_threshold = {threshold}"),
+            m,
+            se,
+            [1.0, 2.0, 0.5],
+            5.0,
+            1e-9,
+        );
+        assert!(se[0] > 0.0, "roulette must make some noise");
+    }
+}
+
+#[test]
+fn a_floor_under_sun_and_sky_gives_the_same_light_at_any_roulette_threshold() {
+    // Roulette from the first event, so the floor's bounce (β = its albedo 0.5) is
+    // rouletted at rr_threshold = 1 and left alone at 0.25.
+    let text = |threshold: f64| {
+        sky_scene(false).replace(
+            "type = \"path\"",
+            &format!("type = \"path\"\n        rr_depth = 0\n        rr_threshold = {threshold}"),
+        )
+    };
+    let (a, sa) = meter(&text(1.0), 40000, 5);
+    let (b, sb) = meter(&text(0.25), 40000, 6);
+    for c in 0..3 {
+        let se = (sa[c] * sa[c] + sb[c] * sb[c]).sqrt();
+        assert!(
+            (a[c] - b[c]).abs() <= 5.0 * se,
+            "channel {c}: classic {} ± {}, threshold 0.25 {} ± {}",
+            a[c],
+            sa[c],
+            b[c],
+            sb[c]
+        );
+    }
+    // Fewer paths end early, so the estimate is less noisy.
+    assert!(sb[0] < sa[0], "standard errors {} and {}", sb[0], sa[0]);
+}

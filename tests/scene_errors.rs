@@ -71,6 +71,19 @@ fn out_of_range_values_name_key_and_line() {
     assert_eq!((line, key.as_str()), (Some(10), "medium[0].shape.radius"));
     let (line, key, _) = err(&GOOD.replace("look_at = [0, 0, 0]", "look_at = [0, 0, 5]"));
     assert_eq!((line, key.as_str()), (Some(5), "camera.look_at"));
+    for bad in ["0", "-0.5", "nan", "inf"] {
+        let text = GOOD.replace(
+            "name = \"t\"\n",
+            &format!("name = \"t\"\n[integrator]\ntype = \"path\"\nrr_threshold = {bad}\n"),
+        );
+        let (line, key, msg) = err(&text);
+        assert_eq!(
+            (line, key.as_str()),
+            (Some(4), "integrator.rr_threshold"),
+            "{bad}"
+        );
+        assert!(msg.contains("finite and > 0"), "{msg}");
+    }
     let (_, key, msg) = err(&GOOD.replace("sigma_a = 1", "sigma_a = [1, 2]"));
     assert!(
         key.starts_with("medium[0]") && msg.contains("three numbers"),

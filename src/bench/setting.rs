@@ -25,6 +25,9 @@ pub enum Setting {
     /// Ratio tracking (`closed_form = false`) with `environment_nee = true`: the constant sky
     /// light-sampled as well, against the first row's sky gathered by escaping rays only.
     EnvironmentNee,
+    /// Ratio tracking (`closed_form = false`) with `rr_threshold = 1`: the classic roulette,
+    /// which also ends paths right after a dark surface, against the first row's default.
+    ClassicRoulette,
     /// Every grid medium's `majorant = { mode, merge }`.
     Majorant { mode: DdaMode, merge: f32 },
     /// Every grid source's `storage`.
@@ -43,6 +46,7 @@ impl Setting {
             Setting::Estimator(e) => estimator_name(*e).into(),
             Setting::ClosedForm => "closed_form".into(),
             Setting::EnvironmentNee => "ratio + environment_nee".into(),
+            Setting::ClassicRoulette => "ratio + rr_threshold=1".into(),
             Setting::Majorant { mode, merge } => match mode {
                 DdaMode::Global => "global".into(),
                 DdaMode::Hierarchy => format!("hierarchy merge={merge}"),
@@ -87,6 +91,8 @@ pub struct Traits {
     pub grid_sources: bool,
     /// At least one constant environment light (`type = "environment"` without a map).
     pub constant_environment: bool,
+    /// At least one `[[surface]]`.
+    pub surfaces: bool,
 }
 
 fn parse(text: &str) -> Result<DocumentMut> {
@@ -129,8 +135,13 @@ pub fn traits(text: &str) -> Result<Traits> {
                     && !t.contains_key("map")
             })
         });
+    let surfaces = doc
+        .get("surface")
+        .and_then(Item::as_array_of_tables)
+        .is_some_and(|a| !a.is_empty());
     Ok(Traits {
         constant_environment,
+        surfaces,
         path: kind == "path",
         emission_absorption: kind == "emission_absorption",
         grid_media: media.iter().any(|m| m == "grid"),
@@ -167,6 +178,12 @@ pub fn apply(text: &str, setting: Setting) -> Result<String> {
             t["transmittance"] = value("ratio");
             t["closed_form"] = value(false);
             t["environment_nee"] = value(true);
+        }
+        Setting::ClassicRoulette => {
+            let t = integrator(&mut doc)?;
+            t["transmittance"] = value("ratio");
+            t["closed_form"] = value(false);
+            t["rr_threshold"] = value(1.0);
         }
         Setting::Step(s) => {
             integrator(&mut doc)?["step"] = value(s);
@@ -235,6 +252,9 @@ pub fn studies(t: &Traits) -> Vec<(super::Study, Vec<Setting>)> {
         if t.constant_environment {
             s.push(Setting::EnvironmentNee);
         }
+        if t.surfaces {
+            s.push(Setting::ClassicRoulette);
+        }
         out.push((Study::Estimator, s));
     }
     if t.grid_media {
@@ -279,4 +299,44 @@ pub fn studies(t: &Traits) -> Vec<(super::Study, Vec<Setting>)> {
         out.push((Study::Adaptive, vec![Setting::Default, Setting::Adaptive]));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FLOOR: &str = r#"
+[integrator]
+type = "path"
+
+[[medium]]
+type = "homogeneous"
+
+[[light]]
+type = "environment"
+radiance = 1.0
+
+[[surface]]
+type = "plane"
+"#;
+
+    #[test]
+    fn a_scene_with_a_surface_gets_the_classic_roulette_row() {
+        let t = traits(FLOOR).unwrap();
+        assert!(t.surfaces && t.constant_environment && t.closed_form);
+        let rows = studies(&t);
+        let estimators = &rows[0].1;
+        assert!(estimators.contains(&Setting::ClassicRoulette));
+        let text = apply(FLOOR, Setting::ClassicRoulette).unwrap();
+        let doc = parse(&text).unwrap();
+        let i = &doc["integrator"];
+        assert_eq!(i["rr_threshold"].as_float(), Some(1.0));
+        assert_eq!(i["transmittance"].as_str(), Some("ratio"));
+        assert_eq!(i["closed_form"].as_bool(), Some(false));
+        // Without a surface the row is left out.
+        let bare = FLOOR.split("[[surface]]").next().unwrap();
+        let t = traits(bare).unwrap();
+        assert!(!t.surfaces);
+        assert!(!studies(&t)[0].1.contains(&Setting::ClassicRoulette));
+    }
 }

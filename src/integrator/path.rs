@@ -28,12 +28,23 @@
 //! Parameters (`[integrator]`):
 //! - `max_depth` (u32, default 128): scattering/bounce events per path.
 //! - `rr_depth` (u32, default 3): Russian roulette on throughput after this many events.
+//!   (`rr_threshold` below says which paths it applies to.)
 //!   Beyond [`DEEP_DEPTH`] events roulette is forced whatever the throughput (survival at most
 //!   [`DEEP_SURVIVE`], unbiased), so a path in an unbounded albedo-1 medium ends even with
 //!   `max_depth = 4294967295`: about 1/(1 − DEEP_SURVIVE) = 1000 more events on average. The
 //!   survival is that close to 1 because each survivor's weight grows by 1/DEEP_SURVIVE per
 //!   event: the variance stays finite only while that growth is slower than the rate at which
 //!   paths leave the medium by themselves (deep inside an albedo-1 medium, barely below 1).
+//! - `rr_threshold` (f64, default 0.25, finite and > 0): after `rr_depth` events, a path whose
+//!   throughput β (largest channel, MIS-weighted) is below this value survives with probability
+//!   β / `rr_threshold`; at or above it, roulette leaves the path alone. 1 is the classic rule
+//!   (pbrt-v4's), which roulettes every path right after a bounce off a dark surface (β = its
+//!   albedo) although what that path gathers next is a large part of the surface's own
+//!   radiance. Measured at 64 spp over 8 seeds against 4096-spp references (MSE) and in
+//!   instructions (16 spp), 0.25 against 1: `smoke` (floor albedo 0.35) 1.32× more
+//!   efficient, the pbrt twins of smoke and cloud (roulette after depth 1) 1.62× and 1.49×;
+//!   media-only scenes and `fog` within ±2 %, since a high albedo keeps β above 0.25 for many
+//!   events either way. 0.5 and 0.1 were measured too (0.1 as good, 0.5 worse).
 //! - `transmittance` (`"ratio"` default, `"residual_ratio"`, `"delta"`): shadow-ray estimator.
 //! - `closed_form` (bool, default true): closed-form transmittance when every medium on a shadow
 //!   ray has one (homogeneous, height fog).
@@ -86,6 +97,8 @@ pub struct GradientShading {
 pub struct PathTracer {
     pub max_depth: u32,
     pub rr_depth: u32,
+    /// Roulette applies only below this throughput (see the module docs).
+    pub rr_threshold: f64,
     pub transmittance: TransmittanceOptions,
     pub gradient_shading: Option<GradientShading>,
     /// Whether next-event estimation also samples a constant environment (see the module docs).
@@ -136,6 +149,7 @@ impl Default for PathTracer {
         PathTracer {
             max_depth: 128,
             rr_depth: 3,
+            rr_threshold: 0.25,
             transmittance: TransmittanceOptions::default(),
             gradient_shading: None,
             environment_nee: false,
@@ -495,12 +509,12 @@ impl PathTracer {
                 }
                 break;
             }
-            // Russian roulette on the MIS-weighted throughput.
+            // Russian roulette on the MIS-weighted throughput, below `rr_threshold`.
             let m = average(r_u);
             if m <= 0.0 {
                 break;
             }
-            let rr = max_component((beta / m).abs());
+            let rr = max_component((beta / m).abs()) / self.rr_threshold;
             let deep = depth > DEEP_DEPTH;
             if (depth > self.rr_depth && rr < 1.0) || deep {
                 let survive = if deep { rr.min(DEEP_SURVIVE) } else { rr };

@@ -662,6 +662,7 @@ fn build_inner(
         IntegratorDesc::Path {
             max_depth,
             rr_depth,
+            rr_threshold,
             transmittance,
             closed_form,
             environment_nee,
@@ -669,6 +670,7 @@ fn build_inner(
         } => Integrator::Path(PathTracer {
             max_depth,
             rr_depth,
+            rr_threshold,
             transmittance: TransmittanceOptions {
                 estimator: transmittance,
                 closed_form,

@@ -194,6 +194,8 @@ pub enum IntegratorDesc {
         max_depth: u32,
         #[serde(default = "default_rr_depth")]
         rr_depth: u32,
+        #[serde(default = "default_rr_threshold")]
+        rr_threshold: f64,
         #[serde(default)]
         transmittance: crate::tracking::Estimator,
         #[serde(default = "default_true")]
@@ -316,6 +318,10 @@ fn default_max_depth() -> u32 {
 
 fn default_rr_depth() -> u32 {
     3
+}
+
+fn default_rr_threshold() -> f64 {
+    crate::integrator::PathTracer::default().rr_threshold
 }
 
 fn default_true() -> bool {

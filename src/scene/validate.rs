@@ -456,12 +456,19 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
     }
     if let IntegratorDesc::Path {
         max_depth,
+        rr_threshold,
         gradient_shading,
         ..
     } = &d.integrator
     {
         if *max_depth == 0 {
             return Err(problem("integrator.max_depth", "must be ≥ 1"));
+        }
+        if !(rr_threshold.is_finite() && *rr_threshold > 0.0) {
+            return Err(problem(
+                "integrator.rr_threshold",
+                format!("must be finite and > 0, got {rr_threshold}"),
+            ));
         }
         if let Some(g) = gradient_shading {
             if !(g.weight.is_finite() && (0.0..=1.0).contains(&g.weight)) {

@@ -160,8 +160,9 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
     let _ = writeln!(
         md,
         "`{}` (pbrt-v4, `volpath`, `zsobol` sampler, spectral) and brume's pbrt front end \
-         (RGB, path tracer, Russian roulette after depth 1 like pbrt) on the same files, at the \
-         listed resolution, {threads} thread(s) each. brume's seconds are its render time; \
+         (RGB, path tracer, Russian roulette after depth 1 like pbrt, on throughputs below \
+         0.25 where pbrt's is 1) on the same files, at the listed resolution, {threads} \
+         thread(s) each. brume's seconds are its render time; \
          pbrt's are its wall-clock time less its start-up, measured per scene (pbrt runs \
          with `--quiet`: its progress bar held every exit to the next multiple of 250 ms).\n",
         exe.file_name()

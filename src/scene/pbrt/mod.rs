@@ -13,7 +13,8 @@
 //! output; `pixelsamples` is the spp; the seed is 0.
 //! Integrator: `volpath` (or `path`) → brume's path tracer with `max_depth = maxdepth` — both
 //! count scattering and surface events and stop before the one beyond the limit, and both add
-//! medium emission only at depths below it — and Russian roulette after depth 1 (as pbrt-v4).
+//! medium emission only at depths below it — and Russian roulette after depth 1 (as pbrt-v4),
+//! on paths whose throughput is below brume's `rr_threshold` (0.25; pbrt-v4 roulettes below 1).
 //! Lights: `distant` → directional (travel direction `to − from`, irradiance `scale·L` on a
 //! perpendicular patch), `point` → point (intensity), `spot` → spot (same smoothstep falloff),
 //! `infinite` → environment (constant, or an equal-area octahedral map, see [`lights`]). Light
