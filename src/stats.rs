@@ -1,7 +1,7 @@
 //! Cheap per-thread counters of the work estimators do (density lookups, tentative collisions,
-//! σt/σmaj at free flights' tentative collisions) and of majorant violations (tentative collisions where σt
-//! exceeds the majorant by more than [`VIOLATION_EPS`] relative), flushed into global totals
-//! once per tile.
+//! σt/σmaj at free flights' tentative collisions) and of majorant violations (tentative
+//! collisions where σt exceeds the majorant by more than [`VIOLATION_EPS`] relative), flushed
+//! into global totals once per tile.
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};

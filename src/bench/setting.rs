@@ -159,6 +159,15 @@ fn integrator(doc: &mut DocumentMut) -> Result<&mut Table> {
         .ok_or_else(|| Error::Invalid("benchmark: the scene has no [integrator] table".into()))
 }
 
+/// `integrator.transmittance = e` with `closed_form = false` (so the estimator is really used);
+/// returns the integrator table for further keys.
+fn estimator(doc: &mut DocumentMut, e: Estimator) -> Result<&mut Table> {
+    let t = integrator(doc)?;
+    t["transmittance"] = value(estimator_name(e));
+    t["closed_form"] = value(false);
+    Ok(t)
+}
+
 /// The scene text with `setting` applied (unchanged for [`Setting::Default`] and
 /// [`Setting::Adaptive`], which is a render option).
 pub fn apply(text: &str, setting: Setting) -> Result<String> {
@@ -166,24 +175,16 @@ pub fn apply(text: &str, setting: Setting) -> Result<String> {
     match setting {
         Setting::Default | Setting::Adaptive => return Ok(text.to_string()),
         Setting::Estimator(e) => {
-            let t = integrator(&mut doc)?;
-            t["transmittance"] = value(estimator_name(e));
-            t["closed_form"] = value(false);
+            estimator(&mut doc, e)?;
         }
         Setting::ClosedForm => {
             integrator(&mut doc)?["closed_form"] = value(true);
         }
         Setting::EnvironmentNee => {
-            let t = integrator(&mut doc)?;
-            t["transmittance"] = value("ratio");
-            t["closed_form"] = value(false);
-            t["environment_nee"] = value(true);
+            estimator(&mut doc, Estimator::Ratio)?["environment_nee"] = value(true);
         }
         Setting::ClassicRoulette => {
-            let t = integrator(&mut doc)?;
-            t["transmittance"] = value("ratio");
-            t["closed_form"] = value(false);
-            t["rr_threshold"] = value(1.0);
+            estimator(&mut doc, Estimator::Ratio)?["rr_threshold"] = value(1.0);
         }
         Setting::Step(s) => {
             integrator(&mut doc)?["step"] = value(s);
