@@ -80,6 +80,7 @@ fn dda(c: &mut Criterion) {
         ("hierarchy", DdaMode::Hierarchy, 0.0),
         ("hierarchy-merge", DdaMode::Hierarchy, 0.1),
         ("global", DdaMode::Global, 0.0),
+        ("uniform16", DdaMode::Uniform, 0.0),
     ] {
         let rg = RangeGrid::build(
             &grid,

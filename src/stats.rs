@@ -1,7 +1,7 @@
 //! Cheap per-thread counters of the work estimators do (density lookups, tentative collisions,
 //! σt/σmaj at free flights' tentative collisions) and of majorant violations (tentative
-//! collisions where σt exceeds the majorant by more than [`VIOLATION_EPS`] relative), flushed
-//! into global totals once per tile.
+//! collisions where σt exceeds the majorant by more than [`VIOLATION_EPS`] relative) and of
+//! path vertices, flushed into global totals once per tile.
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -17,6 +17,8 @@ thread_local! {
     static VIOLATIONS: Cell<u64> = const { Cell::new(0) };
     static WORST: Cell<f64> = const { Cell::new(0.0) };
     static CUT: Cell<u64> = const { Cell::new(0) };
+    static SCATTERINGS: Cell<u64> = const { Cell::new(0) };
+    static SURFACE_EVENTS: Cell<u64> = const { Cell::new(0) };
 }
 
 static TOTAL_LOOKUPS: AtomicU64 = AtomicU64::new(0);
@@ -28,6 +30,8 @@ static TOTAL_VIOLATIONS: AtomicU64 = AtomicU64::new(0);
 /// Bits of the largest σt/σmaj seen at a violation (non-negative f64s order like their bits).
 static TOTAL_WORST_BITS: AtomicU64 = AtomicU64::new(0);
 static TOTAL_CUT: AtomicU64 = AtomicU64::new(0);
+static TOTAL_SCATTERINGS: AtomicU64 = AtomicU64::new(0);
+static TOTAL_SURFACE_EVENTS: AtomicU64 = AtomicU64::new(0);
 
 /// This thread's lookups since its last [`flush`] (differences of it measure one sample's work).
 #[inline]
@@ -66,6 +70,19 @@ pub fn count_violation(ratio: f64) {
     WORST.with(|c| c.set(c.get().max(r)));
 }
 
+/// Count one scattering event inside a medium (a path vertex; pbrt-v4 counts the same as
+/// "Volume interactions").
+#[inline]
+pub fn count_scattering() {
+    SCATTERINGS.with(|c| c.set(c.get() + 1));
+}
+
+/// Count one path vertex on a surface (pbrt-v4's "Surface interactions").
+#[inline]
+pub fn count_surface_event() {
+    SURFACE_EVENTS.with(|c| c.set(c.get() + 1));
+}
+
 /// Count one walk cut at [`crate::tracking::MAX_TENTATIVE`] tentative collisions.
 #[cold]
 pub fn count_cut() {
@@ -87,6 +104,8 @@ pub fn flush() {
     let v = VIOLATIONS.with(|c| c.replace(0));
     let w = WORST.with(|c| c.replace(0.0));
     let cut = CUT.with(|c| c.replace(0));
+    TOTAL_SCATTERINGS.fetch_add(SCATTERINGS.with(|c| c.replace(0)), Ordering::Relaxed);
+    TOTAL_SURFACE_EVENTS.fetch_add(SURFACE_EVENTS.with(|c| c.replace(0)), Ordering::Relaxed);
     if cut > 0 {
         TOTAL_CUT.fetch_add(cut, Ordering::Relaxed);
     }
@@ -106,6 +125,8 @@ pub struct Totals {
     pub lookups: u64,
     /// Tentative collisions of free flights and transmittance estimates.
     pub collisions: u64,
+    /// Those of free flights alone.
+    pub flight_collisions: u64,
     /// Mean σt/σmaj over free flights' tentative collisions (1 = perfectly tight majorant:
     /// no null collision is wasted).
     pub mean_tightness: f64,
@@ -118,6 +139,9 @@ pub struct Totals {
     /// [`crate::tracking::MAX_TENTATIVE`] tentative collisions and ended as if absorbed: a
     /// majorant far too loose for delta tracking; the image is darker than it should be there.
     pub cut_walks: u64,
+    /// Path vertices in media and on surfaces (path tracer).
+    pub scatterings: u64,
+    pub surface_events: u64,
 }
 
 /// Read the global totals (call [`flush`] on every thread first).
@@ -128,6 +152,7 @@ pub fn totals() -> Totals {
     Totals {
         lookups: TOTAL_LOOKUPS.load(Ordering::Relaxed),
         collisions,
+        flight_collisions: flights,
         mean_tightness: if flights > 0 {
             ratio / flights as f64
         } else {
@@ -136,6 +161,8 @@ pub fn totals() -> Totals {
         violations: TOTAL_VIOLATIONS.load(Ordering::Relaxed),
         worst_violation: f64::from_bits(TOTAL_WORST_BITS.load(Ordering::Relaxed)),
         cut_walks: TOTAL_CUT.load(Ordering::Relaxed),
+        scatterings: TOTAL_SCATTERINGS.load(Ordering::Relaxed),
+        surface_events: TOTAL_SURFACE_EVENTS.load(Ordering::Relaxed),
     }
 }
 
@@ -149,4 +176,6 @@ pub fn reset() {
     TOTAL_VIOLATIONS.store(0, Ordering::Relaxed);
     TOTAL_WORST_BITS.store(0, Ordering::Relaxed);
     TOTAL_CUT.store(0, Ordering::Relaxed);
+    TOTAL_SCATTERINGS.store(0, Ordering::Relaxed);
+    TOTAL_SURFACE_EVENTS.store(0, Ordering::Relaxed);
 }

@@ -128,8 +128,8 @@ fn report_errors_cache_and_baseline() {
         assert!(last.lookups_per_sample > 0.0 && last.tightness > 0.0 && last.tightness <= 1.0);
         checked += 1;
     }
-    // 3 estimators + the sky light-sampled + 4 majorant settings + 2 storages.
-    assert_eq!(checked, 10);
+    // 3 estimators + the sky light-sampled + 5 majorant settings + 2 storages.
+    assert_eq!(checked, 11);
     assert!(scene_result
         .study(Study::Estimator)
         .any(|s| s.label == "ratio + environment_nee"));
@@ -143,6 +143,10 @@ fn report_errors_cache_and_baseline() {
     };
     assert!(tight("global").tightness < tight("hierarchy merge=0").tightness);
     assert!(tight("global").lookups_per_sample > tight("hierarchy merge=0").lookups_per_sample);
+    // pbrt-v4's uniform 16³ grid lies between the two.
+    let uniform = tight("uniform 16³ merge=0");
+    assert!(tight("global").tightness < uniform.tightness);
+    assert!(tight("global").lookups_per_sample > uniform.lookups_per_sample);
     assert!(!scene_result.references[0].cached);
 
     // A baseline compared with itself gives ratios of exactly 1; through the JSON file, 1 up to

@@ -1,5 +1,5 @@
 //! Range hierarchy and DDA: bounds hold along rays, segments tile the ray, merging and the
-//! global mode are consistent.
+//! global and uniform modes are consistent.
 
 use brume::grid::{Grid, GridBuilder, Storage, Transform};
 use brume::majorant::{DdaMode, Depth, RangeGrid, RangeParams, Segment};
@@ -92,7 +92,11 @@ fn check(
     }
     // No more pieces than cells crossed (the step cap must never be what ends a walk): bricks,
     // or the 2-voxel cells of the finest level where bricks were refined.
-    let edge = if rg.refined_bricks() > 0 && depth == Depth::Cells {
+    let edge = if rg.params().mode == DdaMode::Uniform {
+        let (lo, hi) = g.index_bbox().unwrap();
+        let r = rg.params().resolution.unwrap_or(16) as f64;
+        (hi - lo + 2).as_dvec3().min_element() / r
+    } else if rg.refined_bricks() > 0 && depth == Depth::Cells {
         2.0
     } else {
         8.0
@@ -186,6 +190,9 @@ proptest! {
         let raw = RangeGrid::build(&g, params(tight, 0.0, DdaMode::Hierarchy));
         let merged = RangeGrid::build(&g, params(tight, 0.3, DdaMode::Hierarchy));
         let global = RangeGrid::build(&g, params(tight, 0.0, DdaMode::Global));
+        // pbrt-v4's majorant grid, and a finer one whose cells are smaller than a voxel.
+        let uniform = RangeGrid::build(&g, params(tight, 0.0, DdaMode::Uniform));
+        let uniform_fine = RangeGrid::build(&g, RangeParams { resolution: Some(100), ..params(tight, 0.3, DdaMode::Uniform) });
         // Sub-brick levels: an opacity that makes every varying brick thick, a small slack.
         let fine = RangeGrid::build(&g, RangeParams { opacity: 4.0, slack: 0.25, ..params(tight, 0.0, DdaMode::Hierarchy) });
         let (glo, ghi) = global.global_range();
@@ -197,6 +204,11 @@ proptest! {
             let a = check(&g, &raw, o, d, t0, t1, cells).map_err(TestCaseError::fail)?;
             let m = check(&g, &merged, o, d, t0, t1, cells).map_err(TestCaseError::fail)?;
             let gs = check(&g, &global, o, d, t0, t1, cells).map_err(TestCaseError::fail)?;
+            for u in [&uniform, &uniform_fine] {
+                for s in check(&g, u, o, d, t0, t1, cells).map_err(TestCaseError::fail)? {
+                    prop_assert!(s.min >= glo && s.max <= ghi);
+                }
+            }
             let f = check(&g, &fine, o, d, t0, t1, cells).map_err(TestCaseError::fail)?;
             for s in &f {
                 prop_assert!(s.min >= glo && s.max <= ghi);

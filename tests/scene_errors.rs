@@ -340,3 +340,36 @@ fn a_velocity_that_is_not_grid_names_says_what_the_key_takes() {
         "{message}"
     );
 }
+
+#[test]
+fn a_majorant_resolution_outside_its_range_or_mode_names_its_key_and_line() {
+    // Validation runs before any grid file is read.
+    let grid = "[grids.d]\ntype = \"raw\"\nfile = \"d.raw\"\ndims = [4, 4, 4]\nkind = \"f32\"\n";
+    for (majorant, want) in [
+        (
+            "{ mode = \"uniform\", resolution = 0 }",
+            "must be in 1..=256, got 0",
+        ),
+        (
+            "{ mode = \"uniform\", resolution = 257 }",
+            "must be in 1..=256, got 257",
+        ),
+        ("{ resolution = 16 }", "applies to mode = \"uniform\" only"),
+        (
+            "{ mode = \"global\", resolution = 8 }",
+            "applies to mode = \"uniform\" only",
+        ),
+    ] {
+        let text = format!(
+            "{GOOD}{grid}[[medium]]\ntype = \"grid\"\ndensity = \"d\"\nmajorant = {majorant}\n"
+        );
+        let line = text.lines().count();
+        let (l, key, message) = err(&text);
+        assert_eq!(
+            (l, key.as_str()),
+            (Some(line), "medium[1].majorant.resolution"),
+            "{majorant}: {message}"
+        );
+        assert!(message.contains(want), "{majorant}: {message}");
+    }
+}

@@ -436,13 +436,15 @@ pub fn markdown(
     if !tight.is_empty() {
         let _ = writeln!(
             md,
-            "## Majorant tightness: brick hierarchy against one global majorant\n"
+            "## Majorant tightness: brick hierarchy against a uniform 16³ grid and one global majorant\n"
         );
         let _ = writeln!(
             md,
             "Top of the ladder. *lookups ratio* and *time ratio* are global ÷ this setting: how \
              many times more density lookups (machine-independent) and seconds one global \
-             majorant costs.\n"
+             majorant costs. *uniform 16³* is the majorant grid pbrt-v4's grid media walk: 16 \
+             equal cells a side over the grid's box, each bounding the interpolant over it, \
+             walked cell by cell (no merging).\n"
         );
         let _ = writeln!(
             md,

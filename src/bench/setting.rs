@@ -28,7 +28,7 @@ pub enum Setting {
     /// Ratio tracking (`closed_form = false`) with `rr_threshold = 1`: the classic roulette,
     /// which also ends paths right after a dark surface, against the first row's default.
     ClassicRoulette,
-    /// Every grid medium's `majorant = { mode, merge }`.
+    /// Every grid medium's `majorant = { mode, merge }` (`uniform`: 16³ cells, pbrt-v4's).
     Majorant { mode: DdaMode, merge: f32 },
     /// Every grid source's `storage`.
     Storage(Storage),
@@ -50,6 +50,7 @@ impl Setting {
             Setting::Majorant { mode, merge } => match mode {
                 DdaMode::Global => "global".into(),
                 DdaMode::Hierarchy => format!("hierarchy merge={merge}"),
+                DdaMode::Uniform => format!("uniform 16³ merge={merge}"),
             },
             Setting::Storage(s) => match s {
                 Storage::F32 => "f32".into(),
@@ -202,6 +203,7 @@ pub fn apply(text: &str, setting: Setting) -> Result<String> {
                 let mode = match mode {
                     DdaMode::Global => "global",
                     DdaMode::Hierarchy => "hierarchy",
+                    DdaMode::Uniform => "uniform",
                 };
                 table.insert("mode", mode.into());
                 // f32 → f64 through the decimal text, so 0.1 stays 0.1 in the file.
@@ -273,6 +275,10 @@ pub fn studies(t: &Traits) -> Vec<(super::Study, Vec<Setting>)> {
                 Setting::Majorant {
                     mode: DdaMode::Hierarchy,
                     merge: 0.3,
+                },
+                Setting::Majorant {
+                    mode: DdaMode::Uniform,
+                    merge: 0.0,
                 },
                 Setting::Majorant {
                     mode: DdaMode::Global,

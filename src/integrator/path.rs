@@ -437,6 +437,7 @@ impl PathTracer {
                     break;
                 }
                 depth += 1;
+                crate::stats::count_scattering();
                 let wo = -ray.d;
                 let lobe = Lobe {
                     phase,
@@ -468,6 +469,7 @@ impl PathTracer {
                     break;
                 }
                 depth += 1;
+                crate::stats::count_surface_event();
                 let s = &scene.surfaces[h.index];
                 if depth == 1 && matches!(first, Prev::Camera) {
                     first_event = Some((h.t, s.albedo));

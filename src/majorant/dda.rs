@@ -88,7 +88,8 @@ pub struct Segments<'a> {
     t: f64,
     t_end: f64,
     steps: u32,
-    global: bool,
+    /// Not the hierarchy: one global segment, or the uniform grid's cells.
+    special: bool,
     /// Refined bricks are walked whole ([`Depth::Bricks`]).
     bricks: bool,
     pending: Option<Segment>,
@@ -106,22 +107,29 @@ impl<'a> Segments<'a> {
         t1: f64,
         depth: Depth,
     ) -> Self {
+        // The walk's units: 2 voxels, or the uniform grid's cells (module `uniform`).
+        let (to_units, scale, cmin, cmax) = match &rg.uniform {
+            Some(u) if rg.params.mode == DdaMode::Uniform => {
+                (u.lo, u.scale, IVec3::ZERO, IVec3::splat(u.res - 1))
+            }
+            _ => (DVec3::ZERO, DVec3::splat(0.5), rg.bmin * 4, rg.bmax * 4 + 3),
+        };
         let mut s = Segments {
             rg,
-            o: o / 2.0,
-            d: d / 2.0,
+            o: (o - to_units) * scale,
+            d: d * scale,
             o_face: DVec3::ZERO,
             inv_face: DVec3::ZERO,
             pos: glam::BVec3::FALSE,
             c: IVec3::ZERO,
-            cmin: rg.bmin * 4,
-            cmax: rg.bmax * 4 + 3,
+            cmin,
+            cmax,
             fine: None,
             block: (IVec3::ZERO, NONE),
             t: 0.0,
             t_end: 0.0,
             steps: 0,
-            global: rg.params.mode == DdaMode::Global,
+            special: rg.params.mode != DdaMode::Hierarchy,
             bricks: depth == Depth::Bricks,
             pending: None,
             low_max: 0.0,
@@ -133,11 +141,15 @@ impl<'a> Segments<'a> {
         if !(o.is_finite() && d.is_finite() && d != DVec3::ZERO && t0 <= t1) || t0.is_nan() {
             return s;
         }
-        // One slab test in 2-voxel units, its reciprocals kept for the exit times. Halving is
-        // exact, so the times equal those of the slab test in voxel units bit for bit.
+        // One slab test in the walk's units, its reciprocals kept for the exit times. Halving
+        // is exact, so in 2-voxel units the times equal those of the slab test in voxel units
+        // bit for bit.
         let moving = s.d.cmpne(DVec3::ZERO);
         let inv = DVec3::select(moving, s.d.recip(), DVec3::ONE);
-        let (blo, bhi) = (lo / 2.0, hi / 2.0);
+        let (blo, bhi) = match &rg.uniform {
+            Some(u) if s.special => (DVec3::ZERO, DVec3::splat(u.res as f64)),
+            _ => (lo / 2.0, hi / 2.0),
+        };
         // A still axis misses unless its origin lies in the slab.
         if !((s.o.cmpge(blo) & s.o.cmple(bhi)) | moving).all() {
             return s;
@@ -168,7 +180,14 @@ impl<'a> Segments<'a> {
     #[inline(always)]
     fn raw_next(&mut self) -> Option<Segment> {
         while self.t < self.t_end {
-            if self.global || self.steps >= MAX_STEPS {
+            if self.special || self.steps >= MAX_STEPS {
+                if let (Some(u), true) = (&self.rg.uniform, self.steps < MAX_STEPS) {
+                    self.steps += 1;
+                    match self.uniform_step(u) {
+                        Some(seg) => return Some(seg),
+                        None => continue,
+                    }
+                }
                 let seg = Segment {
                     t0: self.t,
                     t1: self.t_end,
@@ -248,14 +267,7 @@ impl<'a> Segments<'a> {
                 let exits = glam::BVec3::new(ta.x <= t_exit, ta.y <= t_exit, ta.z <= t_exit);
                 let c = pick(exits, across, kept);
                 if outside(c, self.cmin, self.cmax) {
-                    // Left the hierarchy: only rounding separates us from `t_end`.
-                    self.t = self.t_end;
-                    return Some(Segment {
-                        t0,
-                        t1: self.t_end,
-                        min,
-                        max,
-                    });
+                    return Some(self.finish_at_end(t0, min, max));
                 }
                 self.c = c;
             }
@@ -265,6 +277,45 @@ impl<'a> Segments<'a> {
             }
         }
         None
+    }
+}
+
+impl Segments<'_> {
+    /// The last piece, from `t0` to `t_end`, when a step has left the walk's box: only rounding
+    /// separates its exit from `t_end`.
+    #[inline(always)]
+    fn finish_at_end(&mut self, t0: f64, min: f32, max: f32) -> Segment {
+        self.t = self.t_end;
+        Segment {
+            t0,
+            t1: self.t_end,
+            min,
+            max,
+        }
+    }
+
+    /// One step of the uniform grid's walk (see module `uniform`): the current cell's piece,
+    /// `None` when it has zero length. The hierarchy's step for a single cell, with the range
+    /// from the uniform grid. Out of line, so the hierarchy's loop stays as it was.
+    #[inline(never)]
+    fn uniform_step(&mut self, u: &super::uniform::UniformCells) -> Option<Segment> {
+        let (min, max) = u.cell(self.c);
+        let (lo, hi) = (self.c, self.c + 1);
+        let face = pick(self.pos, hi, lo).as_dvec3();
+        let ta = (face - self.o_face) * self.inv_face;
+        let t_exit = max_f(min_f(ta.x, min_f(ta.y, ta.z)), self.t);
+        let t0 = self.t;
+        let t1 = min_f(t_exit, self.t_end);
+        if t_exit < self.t_end {
+            let exits = glam::BVec3::new(ta.x <= t_exit, ta.y <= t_exit, ta.z <= t_exit);
+            let c = pick(exits, pick(self.pos, hi, lo - 1), self.c);
+            if outside(c, self.cmin, self.cmax) {
+                return Some(self.finish_at_end(t0, min, max));
+            }
+            self.c = c;
+        }
+        self.t = t1;
+        (t1 > t0).then_some(Segment { t0, t1, min, max })
     }
 }
 

@@ -16,7 +16,10 @@
 //! - `merge: f32` (default 0.1, ≥ 0; 0 = no merging): neighbouring segments are merged while the
 //!   spread of their maxima and the spread of their minima both stay within
 //!   `merge·max(|max|, |min|)`.
-//! - `mode` (default `Hierarchy`): `Global` yields one segment with the whole grid's range.
+//! - `mode` (default `Hierarchy`): `Global` yields one segment with the whole grid's range;
+//!   `Uniform` walks a grid of `resolution`³ equal cells instead (module `uniform`, pbrt-v4's
+//!   16³ majorant grid).
+//! - `resolution: Option<u32>` (`Uniform` only; default 16, 1–256): cells a side.
 //! - `slack: f32` (default 1, > 0): for media (which set the hidden `opacity`, σt per unit
 //!   density times the voxel length), a box is also used as is when its slack costs at most
 //!   this many expected null collisions per crossing, `(max − min)·opacity·edge ≤ slack`; bricks
@@ -31,6 +34,7 @@
 mod dda;
 mod fine;
 pub mod loose;
+pub mod uniform;
 mod verify;
 
 pub use dda::Segments;
@@ -47,6 +51,8 @@ pub enum DdaMode {
     Hierarchy,
     /// One segment with the global range (for comparisons).
     Global,
+    /// A uniform grid of `resolution`³ cells over the support box (for comparisons).
+    Uniform,
 }
 
 /// How deep a walk of [`RangeGrid::segments_to`] descends.
@@ -74,6 +80,8 @@ pub struct RangeParams {
     pub merge: f32,
     pub mode: DdaMode,
     pub slack: f32,
+    /// Cells a side of the `Uniform` mode's grid (`None`: 16).
+    pub resolution: Option<u32>,
     /// σt per unit density times the world length of one voxel (set by the medium that owns the
     /// hierarchy; 0 = no optical-depth rule and no sub-brick levels).
     #[serde(skip)]
@@ -87,6 +95,7 @@ impl Default for RangeParams {
             merge: 0.1,
             mode: DdaMode::Hierarchy,
             slack: 1.0,
+            resolution: None,
             opacity: 0.0,
         }
     }
@@ -130,6 +139,8 @@ pub struct RangeGrid {
     pub(crate) l0_fine: Vec<[u32; 64]>,
     pub(crate) fine: Vec<fine::FineBrick>,
     pub(crate) global: (f32, f32),
+    /// The cells of `DdaMode::Uniform`.
+    pub(crate) uniform: Option<uniform::UniformCells>,
 }
 
 #[inline]
@@ -193,6 +204,7 @@ impl RangeGrid {
             l0_fine: Vec::new(),
             fine: Vec::new(),
             global: grid.value_range(),
+            uniform: None,
         };
         let Some((lo, hi)) = grid.index_bbox() else {
             return rg;
@@ -257,6 +269,16 @@ impl RangeGrid {
                     l2.push(node);
                 }
             }
+        }
+        if params.mode == DdaMode::Uniform {
+            rg.uniform = Some(uniform::UniformCells::build(
+                grid,
+                rg.bounds.unwrap_or_default(),
+                params.resolution.unwrap_or(uniform::DEFAULT_RESOLUTION),
+                (nmin, nd),
+                &l2,
+                &detailed,
+            ));
         }
         rg.l2 = l2;
         rg.global = global;
@@ -348,6 +370,7 @@ impl RangeGrid {
             + self.l0.capacity() * std::mem::size_of::<[(f32, f32); 64]>()
             + self.l0_fine.capacity() * std::mem::size_of::<[u32; 64]>()
             + self.fine.capacity() * std::mem::size_of::<fine::FineBrick>()
+            + self.uniform.as_ref().map_or(0, |u| u.memory_bytes())
     }
 
     /// Bricks refined into sub-brick levels (diagnostics).

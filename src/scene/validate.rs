@@ -61,7 +61,8 @@ fn validate_shape(key: &str, s: &ShapeDesc) -> Result<(), Problem> {
     Ok(())
 }
 
-/// Majorant build parameters: `tight` and `merge` finite and ≥ 0.
+/// Majorant build parameters: `tight` and `merge` finite and ≥ 0, `slack` > 0, `resolution`
+/// (uniform mode only) in 1..=256.
 fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), Problem> {
     for (name, v) in [("tight", m.tight), ("merge", m.merge)] {
         if !(v.is_finite() && v >= 0.0) {
@@ -70,6 +71,21 @@ fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), 
     }
     if !(m.slack.is_finite() && m.slack > 0.0) {
         return Err(problem(format!("{key}.slack"), "must be finite and > 0"));
+    }
+    if let Some(r) = m.resolution {
+        use crate::majorant::{uniform::MAX_RESOLUTION, DdaMode};
+        if m.mode != DdaMode::Uniform {
+            return Err(problem(
+                format!("{key}.resolution"),
+                "applies to mode = \"uniform\" only",
+            ));
+        }
+        if !(1..=MAX_RESOLUTION).contains(&r) {
+            return Err(problem(
+                format!("{key}.resolution"),
+                format!("must be in 1..={MAX_RESOLUTION}, got {r}"),
+            ));
+        }
     }
     Ok(())
 }
