@@ -194,7 +194,7 @@ proptest! {
         let uniform = RangeGrid::build(&g, params(tight, 0.0, DdaMode::Uniform));
         let uniform_fine = RangeGrid::build(&g, RangeParams { resolution: Some(100), ..params(tight, 0.3, DdaMode::Uniform) });
         // Sub-brick levels: an opacity that makes every varying brick thick, a small slack.
-        let fine = RangeGrid::build(&g, RangeParams { opacity: 4.0, slack: 0.25, ..params(tight, 0.0, DdaMode::Hierarchy) });
+        let fine = RangeGrid::build(&g, RangeParams { opacity: 4.0, slack: 0.25, fine_slack: 0.25, ..params(tight, 0.0, DdaMode::Hierarchy) });
         let (glo, ghi) = global.global_range();
         let (vlo, vhi) = g.value_range();
         prop_assert!(glo <= vlo && ghi >= vhi);

@@ -373,3 +373,26 @@ fn a_majorant_resolution_outside_its_range_or_mode_names_its_key_and_line() {
         assert!(message.contains(want), "{majorant}: {message}");
     }
 }
+
+#[test]
+fn a_majorant_slack_that_is_not_positive_names_its_key_and_line() {
+    let grid = "[grids.d]\ntype = \"raw\"\nfile = \"d.raw\"\ndims = [4, 4, 4]\nkind = \"f32\"\n";
+    for (key, value) in [
+        ("slack", "0"),
+        ("fine_slack", "0"),
+        ("fine_slack", "-1"),
+        ("fine_slack", "nan"),
+    ] {
+        let text = format!(
+            "{GOOD}{grid}[[medium]]\ntype = \"grid\"\ndensity = \"d\"\nmajorant = {{ {key} = {value} }}\n"
+        );
+        let line = text.lines().count();
+        let (l, k, message) = err(&text);
+        assert_eq!(
+            (l, k.as_str()),
+            (Some(line), format!("medium[1].majorant.{key}").as_str()),
+            "{key} = {value}: {message}"
+        );
+        assert!(message.contains("finite and > 0"), "{message}");
+    }
+}

@@ -15,12 +15,12 @@
 //! 168 bytes per refined brick (8 % of a 2 KiB f32 leaf), and only optically thick bricks
 //! are refined.
 //!
-//! The slack rule (see [`super::RangeParams`]): a box of edge `h` voxels with range `[m, M]` is
-//! used as is when `(M − m) · opacity · h ≤ slack`, `opacity` being σt (per unit density) times
+//! The slack rule (see [`super::RangeParams`], whose `fine_slack` is the `slack` here): a box of
+//! edge `h` voxels with range `[m, M]` is used as is when `(M − m) · opacity · h ≤ slack`, `opacity` being σt (per unit density) times
 //! the world length of one voxel: `(M − m) · opacity · h` bounds the expected number of extra
 //! null collisions one crossing of the box costs against an exact majorant.
 
-use crate::grid::Grid;
+use crate::grid::{BrickKind, Grid};
 use glam::IVec3;
 
 /// The sub-brick ranges of one brick (see the module docs).
@@ -57,33 +57,60 @@ impl FineBrick {
         if opacity <= 0.0 || is_thin(base, 8.0, opacity, slack) || base.1 <= base.0 {
             return None;
         }
-        // The 9³ voxel values the brick's box reaches, and their exact range.
+        // The 9³ voxel values the brick's box reaches: its own from its leaf (or its constant),
+        // the one-voxel apron on its high faces by lookups.
         let org = b * 8;
+        let at = |x: i32, y: i32, z: i32| ((x * 9 + y) * 9 + z) as usize;
         let mut v = [0.0f32; 729];
-        let mut exact = (f32::INFINITY, f32::NEG_INFINITY);
-        for x in 0..9 {
-            for y in 0..9 {
-                for z in 0..9 {
-                    let q = grid.value(org + IVec3::new(x, y, z));
-                    v[((x * 9 + y) * 9 + z) as usize] = q;
-                    exact = (exact.0.min(q), exact.1.max(q));
+        match grid.brick_kind(b) {
+            BrickKind::Leaf(leaf) => {
+                for off in 0..512usize {
+                    let (x, y, z) = ((off >> 6) as i32, (off >> 3 & 7) as i32, (off & 7) as i32);
+                    v[at(x, y, z)] = grid.values.get(leaf * 512 + off);
                 }
             }
-        }
-        // Never narrower than what the hierarchy already claims for the brick.
-        let base = (base.0.min(exact.0), base.1.max(exact.1));
-        let range = |lo: IVec3, n: i32| {
-            let mut r = (f32::INFINITY, f32::NEG_INFINITY);
-            for x in lo.x..=lo.x + n {
-                for y in lo.y..=lo.y + n {
-                    for z in lo.z..=lo.z + n {
-                        let q = v[((x * 9 + y) * 9 + z) as usize];
-                        r = (r.0.min(q), r.1.max(q));
+            BrickKind::Const(c) => {
+                for x in 0..8 {
+                    for y in 0..8 {
+                        v[at(x, y, 0)..at(x, y, 8)].fill(c);
                     }
                 }
             }
-            r
+        }
+        for x in 0..9 {
+            for y in 0..9 {
+                let z0 = if x == 8 || y == 8 { 0 } else { 8 };
+                for z in z0..9 {
+                    v[at(x, y, z)] = grid.value(org + IVec3::new(x, y, z));
+                }
+            }
+        }
+        // The range of each 2³-voxel cell over its closed box (3³ values); a 4³-voxel sub-block's
+        // is the union of its 8 cells', the brick's the union of all.
+        let mut cells = [(f32::INFINITY, f32::NEG_INFINITY); 64];
+        for (i, r) in cells.iter_mut().enumerate() {
+            let lo = corner4(i) * 2;
+            for x in lo.x..=lo.x + 2 {
+                for y in lo.y..=lo.y + 2 {
+                    for z in lo.z..=lo.z + 2 {
+                        *r = widen(*r, v[at(x, y, z)]);
+                    }
+                }
+            }
+        }
+        let union = |a: (f32, f32), b: (f32, f32)| (min32(a.0, b.0), max32(a.1, b.1));
+        let exact = cells
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |a, &c| union(a, c));
+        let sub_range = |i: usize| {
+            let s = corner2(i) * 2;
+            (0..8).fold((f32::INFINITY, f32::NEG_INFINITY), |a, d| {
+                let c = s + corner2(d);
+                union(a, cells[((c.x << 4) | (c.y << 2) | c.z) as usize])
+            })
         };
+        // Never narrower than what the hierarchy already claims for the brick.
+        let base = (base.0.min(exact.0), base.1.max(exact.1));
         let span = (base.1 - base.0) as f64;
         let code = |v: f32| (((v - base.0) as f64 / span).clamp(0.0, 1.0)).powf(0.25) * 255.0;
         // Rounded outwards against the very decoding the walk uses, so always conservative.
@@ -106,14 +133,14 @@ impl FineBrick {
             descend: 0,
         };
         for (i, s) in fb.sub.iter_mut().enumerate() {
-            let r = range(corner2(i) * 4, 4);
+            let r = sub_range(i);
             *s = quantise(r);
             if !is_thin(r, 4.0, opacity, slack) {
                 fb.descend |= 1 << i;
             }
         }
-        for (i, c) in fb.cell.iter_mut().enumerate() {
-            *c = quantise(range(corner4(i) * 2, 2));
+        for (c, r) in fb.cell.iter_mut().zip(&cells) {
+            *c = quantise(*r);
         }
         Some(fb)
     }
@@ -170,6 +197,32 @@ fn level(base: (f32, f32), q: u8) -> f32 {
         base.0
     } else {
         v
+    }
+}
+
+/// `r` widened to hold `q` (values are never NaN: grids refuse them).
+#[inline(always)]
+fn widen(r: (f32, f32), q: f32) -> (f32, f32) {
+    (min32(r.0, q), max32(r.1, q))
+}
+
+/// `min(a, b)` without f32::min's NaN handling.
+#[inline(always)]
+fn min32(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `max(a, b)` without f32::max's NaN handling.
+#[inline(always)]
+fn max32(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
     }
 }
 

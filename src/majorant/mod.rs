@@ -21,10 +21,20 @@
 //!   16³ majorant grid).
 //! - `resolution: Option<u32>` (`Uniform` only; default 16, 1–256): cells a side.
 //! - `slack: f32` (default 1, > 0): for media (which set the hidden `opacity`, σt per unit
-//!   density times the voxel length), a box is also used as is when its slack costs at most
-//!   this many expected null collisions per crossing, `(max − min)·opacity·edge ≤ slack`; bricks
-//!   thicker than that are refined into 4³-voxel sub-blocks and 2³-voxel cells (module `fine`).
-//!   Smaller is tighter (fewer null collisions, more walk steps).
+//!   density times the voxel length), a node or block is also used as is when its slack costs
+//!   at most this many expected null collisions per crossing, `(max − min)·opacity·edge ≤
+//!   slack`.
+//! - `fine_slack: f32` (default 0.15, > 0): the same rule for the levels below: a brick thicker
+//!   than that is refined into 4³-voxel sub-blocks, and a sub-block thicker than that into
+//!   2³-voxel cells (module `fine`). Smaller is tighter (fewer null collisions, more walk steps).
+//!   The two differ because a box's walk steps cost little where flights end inside it (thick
+//!   bricks) and are all waste where they cross it (thin nodes, and every shadow ray, which
+//!   walks to bricks only). `fine_slack` 0.15 against 1 (both `slack` 1), at 64 spp (MSE over
+//!   16 seeds against 4096-spp references, interleaved CPU time): `smoke` MSE 0.94× in
+//!   0.99× the time (free-flight σt/σmaj 0.44 → 0.62), `mitsuba_grid` 0.93×, `explosion`
+//!   0.77×, OpenVDB's 1-M-voxel smoke sample 0.95× in 1.05×; `slack` 0.15 too cost that
+//!   sample 1.10× the time. Each refined brick takes 168 bytes (`smoke`: 173 of 206 instead
+//!   of 84).
 //!
 //! Grids whose node bounding box exceeds 2²² nodes (very scattered bricks) fall back to `Global`.
 //!
@@ -80,6 +90,7 @@ pub struct RangeParams {
     pub merge: f32,
     pub mode: DdaMode,
     pub slack: f32,
+    pub fine_slack: f32,
     /// Cells a side of the `Uniform` mode's grid (`None`: 16).
     pub resolution: Option<u32>,
     /// σt per unit density times the world length of one voxel (set by the medium that owns the
@@ -95,6 +106,7 @@ impl Default for RangeParams {
             merge: 0.1,
             mode: DdaMode::Hierarchy,
             slack: 1.0,
+            fine_slack: 0.15,
             resolution: None,
             opacity: 0.0,
         }
@@ -282,6 +294,11 @@ impl RangeGrid {
         }
         rg.l2 = l2;
         rg.global = global;
+        // The levels grew by pushes; what they hold is all they keep.
+        rg.l1.shrink_to_fit();
+        rg.l0.shrink_to_fit();
+        rg.l0_fine.shrink_to_fit();
+        rg.fine.shrink_to_fit();
         rg
     }
 
@@ -329,7 +346,8 @@ impl RangeGrid {
                 let b = m * 4 + corner4(j);
                 let in_bounds = b.cmpge(self.bmin).all() && b.cmple(self.bmax).all();
                 if in_bounds && p.mode == DdaMode::Hierarchy {
-                    if let Some(fb) = fine::FineBrick::build(grid, b, block[j], p.opacity, p.slack)
+                    if let Some(fb) =
+                        fine::FineBrick::build(grid, b, block[j], p.opacity, p.fine_slack)
                     {
                         self.fine.push(fb);
                         *f = (self.fine.len() - 1) as u32;

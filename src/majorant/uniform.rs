@@ -4,7 +4,7 @@
 //! exists to compare against it (and to replay pbrt's tentative collisions on its own scenes).
 //!
 //! Parameters (`RangeParams`): `mode = "uniform"` and `resolution` (`u32`, default 16, 1–256).
-//! `tight` and `slack` do not apply (no sub-brick levels are built); `merge` still merges
+//! `tight`, `slack` and `fine_slack` do not apply (no sub-brick levels are built); `merge` still merges
 //! neighbouring cells along the ray (0 walks every cell, as pbrt does).
 //!
 //! ```toml

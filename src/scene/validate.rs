@@ -61,7 +61,7 @@ fn validate_shape(key: &str, s: &ShapeDesc) -> Result<(), Problem> {
     Ok(())
 }
 
-/// Majorant build parameters: `tight` and `merge` finite and ≥ 0, `slack` > 0, `resolution`
+/// Majorant build parameters: `tight` and `merge` finite and ≥ 0, `slack` and `fine_slack` > 0, `resolution`
 /// (uniform mode only) in 1..=256.
 fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), Problem> {
     for (name, v) in [("tight", m.tight), ("merge", m.merge)] {
@@ -69,8 +69,10 @@ fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), 
             return Err(problem(format!("{key}.{name}"), "must be finite and ≥ 0"));
         }
     }
-    if !(m.slack.is_finite() && m.slack > 0.0) {
-        return Err(problem(format!("{key}.slack"), "must be finite and > 0"));
+    for (name, v) in [("slack", m.slack), ("fine_slack", m.fine_slack)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(problem(format!("{key}.{name}"), "must be finite and > 0"));
+        }
     }
     if let Some(r) = m.resolution {
         use crate::majorant::{uniform::MAX_RESOLUTION, DdaMode};
