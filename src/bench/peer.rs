@@ -149,6 +149,7 @@ fn mitsuba_plan(quick: bool) -> (u32, Plan) {
                 reference_spp: 512,
                 ladder: vec![4, 16, 64],
                 adaptive: true,
+                top_repeats: 1,
             },
         )
     } else {
@@ -158,6 +159,7 @@ fn mitsuba_plan(quick: bool) -> (u32, Plan) {
                 reference_spp: 2048,
                 ladder: vec![4, 16, 64, 256],
                 adaptive: true,
+                top_repeats: 3,
             },
         )
     }
@@ -226,7 +228,7 @@ fn mitsuba_part(opts: &PeerOptions, threads: usize, md: &mut String) -> Result<(
          the density exported as a zero-padded `.vol` placed so the two trilinear fields \
          coincide).\n"
     );
-    md.push_str(&efficiency::method("Mitsuba"));
+    md.push_str(&efficiency::method("Mitsuba", opts.quick));
     md.push('\n');
     efficiency::tables("Mitsuba", &ms, md);
     Ok(())

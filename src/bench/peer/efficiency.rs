@@ -12,7 +12,11 @@
 //!   channels of (image − own reference)² less the reference's own variance: an unbiased
 //!   estimate of the image's variance, i.e. its MSE against the true image once the renderer is
 //!   unbiased. Efficiency 1/(MSE·seconds); the ratio brume ÷ peer.
-//! - The headline ratio is the top rung's (the longest renders, the least timing noise).
+//! - The headline ratio is the top rung's (the longest renders, the least timing noise). That
+//!   rung is rendered `top_repeats` times by each renderer, alternately, with fresh seeds: its
+//!   MSE is the mean of theirs, its seconds the fastest, since the machine's other load only
+//!   ever adds time (on the shared two-core machines one render of a renderer took up to twice
+//!   another's at the same settings).
 //! - Adaptive: brume `--adaptive` at the top rung's spp (the same sample budget), its MSE against
 //!   brume's uniform reference, so its (small) bias counts; reported apart from the unbiased
 //!   ratio.
@@ -27,6 +31,9 @@ pub struct Plan {
     pub reference_spp: u32,
     pub ladder: Vec<u32>,
     pub adaptive: bool,
+    /// Renders per renderer at the top rung (at least 1), alternating, each with its own seed:
+    /// the rung's MSE is their mean, its seconds the fastest (see the module docs).
+    pub top_repeats: u32,
 }
 
 /// One render: its spp, seconds (as the section counts them) and MSE against its reference.
@@ -96,22 +103,48 @@ pub fn measure(
     let agreement = agreement(&b.mean, &b.var, &pm, &pv);
     let mut rungs = Vec::new();
     for (k, &spp) in plan.ladder.iter().enumerate() {
-        let seed = 100 + k as u64;
-        let bs = brume(spp, seed, false)?;
-        let (pi, ps) = peer(spp, seed)?;
-        pi.check_size(&b.mean, scene)?;
-        rungs.push((
-            Rung {
-                spp,
-                seconds: bs.seconds,
-                mse: mse_against(&bs.mean, &b.mean, &b.var),
-            },
-            Rung {
-                spp,
-                seconds: ps,
-                mse: mse_against(&pi, &pm, &pv),
-            },
-        ));
+        let top = k + 1 == plan.ladder.len();
+        let repeats = if top { plan.top_repeats.max(1) } else { 1 };
+        let mut pair: Option<(Rung, Rung)> = None;
+        for r in 0..repeats {
+            let seed = 100 + k as u64 + 1000 * r as u64;
+            let bs = brume(spp, seed, false)?;
+            let (pi, ps) = peer(spp, seed)?;
+            pi.check_size(&b.mean, scene)?;
+            let this = (
+                Rung {
+                    spp,
+                    seconds: bs.seconds,
+                    mse: mse_against(&bs.mean, &b.mean, &b.var),
+                },
+                Rung {
+                    spp,
+                    seconds: ps,
+                    mse: mse_against(&pi, &pm, &pv),
+                },
+            );
+            // Sums of MSE (divided below), minima of seconds.
+            pair = Some(match pair {
+                None => this,
+                Some((pb, pp)) => (
+                    Rung {
+                        spp,
+                        seconds: pb.seconds.min(this.0.seconds),
+                        mse: pb.mse + this.0.mse,
+                    },
+                    Rung {
+                        spp,
+                        seconds: pp.seconds.min(this.1.seconds),
+                        mse: pp.mse + this.1.mse,
+                    },
+                ),
+            });
+        }
+        if let Some((mut pb, mut pp)) = pair {
+            pb.mse /= repeats as f64;
+            pp.mse /= repeats as f64;
+            rungs.push((pb, pp));
+        }
     }
     let adaptive = match (plan.adaptive, plan.ladder.last()) {
         (true, Some(&spp)) => {
@@ -136,7 +169,15 @@ pub fn measure(
 }
 
 /// The method paragraph.
-pub fn method(peer: &str) -> String {
+pub fn method(peer: &str, quick: bool) -> String {
+    let top = if quick {
+        "top rung".to_string()
+    } else {
+        "top rung, which each renderer renders three times, alternately, with fresh seeds: \
+         its MSE is their mean, its seconds the fastest (the machine's other load only adds \
+         time)"
+            .to_string()
+    };
     format!(
         "Method: one run; brume's reference at the listed spp, {peer}'s at half that with two \
          seeds (their mean, per-pixel variance (a₁ − a₂)²/4). Agreement of the references: \
@@ -145,7 +186,7 @@ pub fn method(peer: &str) -> String {
          renderers at each spp with fresh seeds, brume uniform (unbiased defaults); MSE against \
          the renderer's *own* reference less that reference's variance (an unbiased estimate \
          of its variance); efficiency 1/(MSE·s); the ratio is brume ÷ {peer}, headline at the \
-         top rung. brume `--adaptive` (slightly biased; its MSE is against brume's uniform \
+         {top}. brume `--adaptive` (slightly biased; its MSE is against brume's uniform \
          reference, so the bias counts) at the top rung's spp, reported apart.\n"
     )
 }
@@ -260,6 +301,7 @@ mod tests {
             reference_spp: 4096,
             ladder: vec![4, 16],
             adaptive: false,
+            top_repeats: 3,
         };
         let m = measure(
             "synthetic",

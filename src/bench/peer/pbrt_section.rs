@@ -118,6 +118,7 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
                     reference_spp: s.quick_reference_spp,
                     ladder: s.quick_ladder.to_vec(),
                     adaptive: true,
+                    top_repeats: 1,
                 },
             )
         } else {
@@ -127,6 +128,7 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
                     reference_spp: s.reference_spp,
                     ladder: s.ladder.to_vec(),
                     adaptive: true,
+                    top_repeats: 3,
                 },
             )
         };
@@ -148,7 +150,15 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
                 Ok((shot.image, (shot.wall_seconds - startup).max(1e-3)))
             },
         )?;
-        let wall = walls.last().copied().unwrap_or(0.0);
+        // The top rung's fastest wall-clock time, the one its seconds count.
+        let top = plan.top_repeats.max(1) as usize;
+        let wall = walls
+            .iter()
+            .rev()
+            .take(top)
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let wall = if wall.is_finite() { wall } else { 0.0 };
         m.note = format!(
             "pbrt start-up {startup:.3} s (median of three 1-spp one-pixel runs: parse, build, \
              write), subtracted from its wall-clock; top rung {wall:.3} s wall, counted \
@@ -168,7 +178,7 @@ pub(crate) fn pbrt_part(opts: &PeerOptions, threads: usize, md: &mut String) -> 
         exe.file_name()
             .map_or("pbrt".into(), |f| f.to_string_lossy())
     );
-    md.push_str(&efficiency::method("pbrt"));
+    md.push_str(&efficiency::method("pbrt", opts.quick));
     md.push('\n');
     efficiency::tables("pbrt", &ms, md);
     Ok(())
