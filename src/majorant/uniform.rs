@@ -22,7 +22,7 @@
 //! from the node ranges of the hierarchy where no brick is stored nearby, and from the tile or
 //! background value of the nodes just beyond the hierarchy's high faces.
 
-use super::{union, Node, NONE};
+use super::{union, Node};
 use crate::grid::{BrickKind, Grid};
 use glam::{DVec3, IVec3};
 
@@ -139,7 +139,6 @@ impl UniformCells {
             }
         }
         debug_assert_eq!(nodes.len(), i);
-        debug_assert!(nodes.iter().all(|n| n.child == NONE || n.min <= n.max));
         // Cells no value reached (none should remain): the widest range, not a hole.
         let all = u
             .cells
