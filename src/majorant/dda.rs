@@ -13,7 +13,7 @@
 //! is then one segment with the global range). No allocation per ray.
 
 use super::fine::FineBrick;
-use super::{Coarse, DdaMode, Depth, RangeGrid, Segment, NONE};
+use super::{max32, min32, Coarse, DdaMode, Depth, RangeGrid, Segment, NONE};
 use glam::{DVec3, IVec3};
 
 const MAX_STEPS: u32 = 1 << 20;
@@ -36,26 +36,6 @@ fn max_f(a: f64, b: f64) -> f64 {
 /// `min(a, b)` for numbers that are not NaN, in one instruction.
 #[inline(always)]
 fn min_f(a: f64, b: f64) -> f64 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
-
-/// [`max_f`] in single precision.
-#[inline(always)]
-fn max32(a: f32, b: f32) -> f32 {
-    if a > b {
-        a
-    } else {
-        b
-    }
-}
-
-/// [`min_f`] in single precision.
-#[inline(always)]
-fn min32(a: f32, b: f32) -> f32 {
     if a < b {
         a
     } else {

@@ -20,6 +20,7 @@
 //! the world length of one voxel: `(M − m) · opacity · h` bounds the expected number of extra
 //! null collisions one crossing of the box costs against an exact majorant.
 
+use super::{max32, min32};
 use crate::grid::{BrickKind, Grid};
 use glam::IVec3;
 
@@ -204,26 +205,6 @@ fn level(base: (f32, f32), q: u8) -> f32 {
 #[inline(always)]
 fn widen(r: (f32, f32), q: f32) -> (f32, f32) {
     (min32(r.0, q), max32(r.1, q))
-}
-
-/// `min(a, b)` without f32::min's NaN handling.
-#[inline(always)]
-fn min32(a: f32, b: f32) -> f32 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
-
-/// `max(a, b)` without f32::max's NaN handling.
-#[inline(always)]
-fn max32(a: f32, b: f32) -> f32 {
-    if a > b {
-        a
-    } else {
-        b
-    }
 }
 
 #[inline(always)]

@@ -155,6 +155,26 @@ pub struct RangeGrid {
     pub(crate) uniform: Option<uniform::UniformCells>,
 }
 
+/// `min(a, b)` for numbers that are not NaN, in one instruction (`f32::min` also handles NaN).
+#[inline(always)]
+fn min32(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `max(a, b)` for numbers that are not NaN, in one instruction.
+#[inline(always)]
+fn max32(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 #[inline]
 fn union(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
     (a.0.min(b.0), a.1.max(b.1))
