@@ -17,6 +17,10 @@ shape = { type = "sphere", center = [0, 0, 0], radius = 1 }
 sigma_a = 1
 "#;
 
+/// A grid the media below name; the tests fail before its file would be read.
+const RAW_GRID: &str =
+    "[grids.d]\ntype = \"raw\"\nfile = \"d.raw\"\ndims = [4, 4, 4]\nkind = \"f32\"\n";
+
 fn err(text: &str) -> (Option<usize>, String, String) {
     match Scene::from_str(text, Path::new("dir/bad.toml")) {
         Err(Error::Scene {
@@ -307,7 +311,7 @@ fn a_velocity_that_is_not_grid_names_says_what_the_key_takes() {
     // `velocity` names grids; a vector (the likely mistake) or any other value is an error at
     // the key's line saying what it takes, not serde's "did not match any variant".
     // (Parsing fails before any grid file is read.)
-    let grid = "[grids.d]\ntype = \"raw\"\nfile = \"d.raw\"\ndims = [4, 4, 4]\nkind = \"f32\"\n";
+    let grid = RAW_GRID;
     for (value, found) in [
         ("[1.0, 0.0, 0.0]", "found an array holding float 1.0"),
         ("3", "found integer 3"),
@@ -344,7 +348,7 @@ fn a_velocity_that_is_not_grid_names_says_what_the_key_takes() {
 #[test]
 fn a_majorant_resolution_outside_its_range_or_mode_names_its_key_and_line() {
     // Validation runs before any grid file is read.
-    let grid = "[grids.d]\ntype = \"raw\"\nfile = \"d.raw\"\ndims = [4, 4, 4]\nkind = \"f32\"\n";
+    let grid = RAW_GRID;
     for (majorant, want) in [
         (
             "{ mode = \"uniform\", resolution = 0 }",
@@ -376,7 +380,7 @@ fn a_majorant_resolution_outside_its_range_or_mode_names_its_key_and_line() {
 
 #[test]
 fn a_majorant_slack_that_is_not_positive_names_its_key_and_line() {
-    let grid = "[grids.d]\ntype = \"raw\"\nfile = \"d.raw\"\ndims = [4, 4, 4]\nkind = \"f32\"\n";
+    let grid = RAW_GRID;
     for (key, value) in [
         ("slack", "0"),
         ("fine_slack", "0"),
