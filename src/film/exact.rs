@@ -26,15 +26,23 @@ const SCALE: f64 = (1u64 << FRAC_BITS) as f64;
 /// conversions; it rounds exactly like the general path (half away from zero).
 #[inline]
 pub fn to_fixed(v: f64) -> (i128, bool) {
+    match to_fixed_small(v) {
+        Some(t) => (t as i128, false),
+        None => to_fixed_wide(v),
+    }
+}
+
+/// [`to_fixed`]'s fast path: `v` rounded to fixed point when that fits an `i64` (|v| < 2³).
+#[inline]
+fn to_fixed_small(v: f64) -> Option<i64> {
     let x = v * SCALE;
     if x.abs() < I64_EDGE {
         // trunc(x) is exact in i64 and in f64, and x − trunc(x) is exact (Sterbenz).
         let t = x as i64;
         let frac = x - t as f64;
-        let t = t + (frac >= 0.5) as i64 - (frac <= -0.5) as i64;
-        return (t as i128, false);
+        return Some(t + (frac >= 0.5) as i64 - (frac <= -0.5) as i64);
     }
-    to_fixed_wide(v)
+    None
 }
 
 /// 2⁶³ as f64: below it, a fixed-point value fits an `i64`.
@@ -118,6 +126,20 @@ impl Acc {
         let (s, sat) = add(*sum, x);
         *sum = s;
         self.saturated += sat as u64;
+    }
+
+    /// `*run += v`, rounded to fixed point, for a partial sum of fewer than
+    /// 2⁶³ values that is folded into its pixel's sum afterwards ([`Acc::add_fixed`]): a value
+    /// below 2³ (nearly every sample) is added without a range check, since such values cannot
+    /// take `run` more than 2⁶³·2⁶³ = 2¹²⁶ past the range, well inside `i128`; a larger one is
+    /// added with saturation as [`Acc::add_f64`] would. Folded sums equal those of adding each
+    /// value to the pixel in turn unless the pixel's sum reaches the range's edge (2⁶⁶).
+    #[inline]
+    pub fn add_to_run(&mut self, run: &mut i128, v: f64) {
+        match to_fixed_small(v) {
+            Some(t) => *run += t as i128,
+            None => self.add_f64(run, v),
+        }
     }
 }
 

@@ -396,14 +396,17 @@ impl Film {
     /// value rounded to fixed point and summed exactly.
     #[inline]
     pub fn add(&mut self, x: u32, y: u32, v: SampleValue) {
+        self.add_run(x, y, &[v]);
+    }
+
+    /// Add samples to pixel `(x, y)` in the order given, as that many [`Film::add`] calls would
+    /// (the same sums), refreshing the pixel's f64 view once at the end.
+    #[inline]
+    pub fn add_run(&mut self, x: u32, y: u32, values: &[SampleValue]) {
         let i = (y * self.width + x) as usize;
-        self.saturated += add_to(
-            &mut self.exact[i],
-            &mut self.pixels[i],
-            self.aovs.get_mut(i),
-            self.first_sample,
-            v,
-        );
+        let p = &mut self.exact[i];
+        self.saturated += add_run_to(p, self.aovs.get_mut(i), self.first_sample, values);
+        self.pixels[i] = p.view();
     }
 
     /// The film cut into bands of `rows` whole rows (the last one may be shorter), each of which
@@ -635,28 +638,13 @@ pub fn write_atomically(
     result
 }
 
-/// Add one sample to a pixel's exact sums, its f64 view and its AOV sums; returns how many of
-/// the additions saturated.
+/// Add one sample to a pixel's exact sums and its AOV sums (not to its f64 view); returns how
+/// many of the additions saturated. [`add_run_to`]'s path for a run of one.
 #[inline]
-fn add_to(
-    p: &mut ExactPixel,
-    view: &mut PixelSum,
-    aov: Option<&mut AovSum>,
-    first_sample: u32,
-    v: SampleValue,
-) -> u64 {
+fn add_to(p: &mut ExactPixel, aov: Option<&mut AovSum>, first_sample: u32, v: SampleValue) -> u64 {
     let mut acc = exact::Acc::default();
     if let Some(a) = aov {
-        if let Some((d, al)) = v.aov.first_event {
-            acc.add_f64(&mut a.depth, d);
-            for c in 0..3 {
-                acc.add_f64(&mut a.albedo[c], al[c]);
-            }
-            a.events += 1;
-        }
-        for c in 0..3 {
-            acc.add_f64(&mut a.transmittance[c], v.aov.transmittance[c]);
-        }
+        add_aov(&mut acc, a, &v);
     }
     let b = (first_sample as usize + p.n as usize) % BATCHES;
     for c in 0..3 {
@@ -668,7 +656,73 @@ fn add_to(
     }
     acc.add_f64(&mut p.alpha, v.alpha);
     p.n += 1;
-    *view = p.view();
+    acc.saturated
+}
+
+/// Add one sample's AOVs to a pixel's AOV sums.
+#[inline]
+fn add_aov(acc: &mut exact::Acc, a: &mut AovSum, v: &SampleValue) {
+    if let Some((d, al)) = v.aov.first_event {
+        acc.add_f64(&mut a.depth, d);
+        for c in 0..3 {
+            acc.add_f64(&mut a.albedo[c], al[c]);
+        }
+        a.events += 1;
+    }
+    for c in 0..3 {
+        acc.add_f64(&mut a.transmittance[c], v.aov.transmittance[c]);
+    }
+}
+
+/// Add a run of samples, in the order given, to a pixel's exact sums and its AOV sums (not to
+/// its f64 view: the caller refreshes that); returns how many of the additions saturated.
+///
+/// The run's radiance, squares and alpha are summed apart first (per batch), without range
+/// checks for the values below 2³ that nearly every sample is ([`exact::Acc::add_to_run`]),
+/// then folded into the pixel: the same integers as adding sample by sample, so the image does
+/// not depend on how samples are grouped into runs (unless a pixel's sum reaches the range's
+/// edge, where it saturates either way).
+#[inline]
+fn add_run_to(
+    p: &mut ExactPixel,
+    mut aov: Option<&mut AovSum>,
+    first_sample: u32,
+    values: &[SampleValue],
+) -> u64 {
+    if let [v] = values {
+        return add_to(p, aov, first_sample, *v);
+    }
+    let mut acc = exact::Acc::default();
+    let mut batches = [[0i128; 3]; BATCHES];
+    let mut rgb2 = [0i128; 3];
+    let mut alpha = 0i128;
+    let b0 = (first_sample as usize + p.n as usize) % BATCHES;
+    let mut n = 0u32;
+    for v in values {
+        if let Some(a) = aov.as_deref_mut() {
+            add_aov(&mut acc, a, v);
+        }
+        let b = &mut batches[(b0 + n as usize) % BATCHES];
+        for c in 0..3 {
+            acc.add_to_run(&mut b[c], v.rgb[c]);
+            acc.add_to_run(&mut rgb2[c], v.rgb[c] * v.rgb[c]);
+        }
+        acc.add_to_run(&mut alpha, v.alpha);
+        n += 1;
+    }
+    // `batches` is indexed like the pixel's; only the batches the run reached are folded in.
+    for k in 0..(n as usize).min(BATCHES) {
+        let b = (b0 + k) % BATCHES;
+        for (c, &run) in batches[b].iter().enumerate() {
+            acc.add_fixed(&mut p.batches[b][c], run);
+            p.total[c] = exact::add(p.total[c], run).0;
+        }
+    }
+    for (sum, run) in p.rgb2.iter_mut().zip(rgb2) {
+        acc.add_fixed(sum, run);
+    }
+    acc.add_fixed(&mut p.alpha, alpha);
+    p.n += n;
     acc.saturated
 }
 
@@ -694,18 +748,90 @@ impl FilmBand<'_> {
     /// of the band's rows), as [`Film::add`] does.
     #[inline]
     pub fn add(&mut self, x: u32, y: u32, v: SampleValue) {
+        self.add_run(x, y, &[v]);
+    }
+
+    /// Add samples to film pixel `(x, y)` in the order given, as that many [`FilmBand::add`]
+    /// calls would (the same sums), refreshing the pixel's f64 view once at the end.
+    #[inline]
+    pub fn add_run(&mut self, x: u32, y: u32, values: &[SampleValue]) {
         let i = ((y - self.y0) * self.width + x) as usize;
-        self.saturated += add_to(
-            &mut self.exact[i],
-            &mut self.pixels[i],
-            self.aovs.get_mut(i),
-            self.first_sample,
-            v,
-        );
+        let p = &mut self.exact[i];
+        self.saturated += add_run_to(p, self.aovs.get_mut(i), self.first_sample, values);
+        self.pixels[i] = p.view();
     }
 
     /// Additions that saturated in this band (give them to [`Film::count_saturated`]).
     pub fn saturated(&self) -> u64 {
         self.saturated
+    }
+}
+
+#[cfg(test)]
+mod run_tests {
+    use super::*;
+
+    /// Samples with small, wide (beyond 2³, their squares too) and negative values, with AOVs.
+    fn samples() -> Vec<SampleValue> {
+        let vals = [
+            0.25, 3.0, 1e-19, 17.5, -2.0, 2e9, 0.0, 7.999, 0.5, 2.9, 1e6, 0.125,
+        ];
+        vals.iter()
+            .enumerate()
+            .map(|(i, &v)| SampleValue {
+                rgb: Rgb::new(v, v * 0.5 + i as f64, -v * 0.25),
+                alpha: (i % 3) as f64 * 0.5,
+                aov: Aov {
+                    first_event: (i % 2 == 0).then_some((v.abs() + 1.0, Rgb::splat(0.7))),
+                    transmittance: Rgb::splat(0.1 * i as f64),
+                },
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_run_of_samples_sums_to_the_bits_of_adding_them_one_by_one() {
+        let s = samples();
+        for split in [
+            vec![12],
+            vec![1; 12],
+            vec![5, 7],
+            vec![3, 1, 8],
+            vec![9, 2, 1],
+        ] {
+            let mut one = Film::new(2, 1).with_aovs().starting_at(5);
+            let mut run = Film::new(2, 1).with_aovs().starting_at(5);
+            // A sample already in the pixel, so runs start part-way through the batches.
+            one.add(1, 0, s[3]);
+            run.add(1, 0, s[3]);
+            for v in &s {
+                one.add(1, 0, *v);
+            }
+            let mut at = 0;
+            for k in split.iter().copied() {
+                run.add_run(1, 0, &s[at..at + k]);
+                at += k;
+            }
+            assert_eq!(one.exact(), run.exact(), "split {split:?}");
+            assert_eq!(one.aov_sums(), run.aov_sums(), "split {split:?}");
+            assert_eq!(one.pixels()[1], run.pixels()[1], "split {split:?}");
+            assert_eq!(one.saturated(), 0);
+            assert_eq!(run.pixels()[1].n, 13);
+            // The view is the exact sums' (refreshed at the end of the run).
+            assert_eq!(run.pixels()[1], run.exact()[1].view());
+        }
+    }
+
+    #[test]
+    fn a_run_beyond_the_range_saturates_and_is_counted() {
+        let mut f = Film::new(1, 1);
+        let big = SampleValue {
+            rgb: Rgb::splat(1e30),
+            ..Default::default()
+        };
+        f.add_run(0, 0, &[big, big]);
+        assert!(f.saturated() > 0);
+        let s = f.pixels()[0];
+        assert!(s.rgb[0] > 1e19 && s.rgb[0].is_finite(), "{:?}", s.rgb);
     }
 }

@@ -179,11 +179,14 @@ pub fn run_pass(
     rayon::broadcast(|_| crate::stats::flush());
     let results = results?;
     let mut nonfinite = 0;
-    for (&(i, _, _), (values, l)) in work.iter().zip(results) {
+    for (&(i, _, _), (mut values, l)) in work.iter().zip(results) {
         lookups[i as usize] += l;
-        for v in values {
-            nonfinite += super::add_sample(film, i % w, i / w, v);
+        for v in &mut values {
+            let bad;
+            (*v, bad) = super::finite_or_zero(*v);
+            nonfinite += bad;
         }
+        film.add_run(i % w, i / w, &values);
     }
     Some(nonfinite)
 }

@@ -1,10 +1,11 @@
-//! The render loop: whole-image passes of one sample per pixel, tiles on rayon, deterministic
-//! per-pixel seeding, a time limit and a stop flag checked between passes and inside them (per
-//! tile; a pass cut short is discarded, so the image holds whole passes only).
+//! The render loop: whole-image passes of the same number of samples in every pixel (one at
+//! first, then as many as take about 0.1 s), tiles on rayon, deterministic per-pixel seeding, a
+//! time limit and a stop flag checked between passes and inside them (per tile; a pass cut short
+//! is discarded, so the image holds whole passes only).
 //!
 //! Determinism: the sample `s` of pixel `(x, y)` depends only on `(seed, x, y, s)`, and each
-//! pixel's samples are summed in sample order, so the image is bit-identical whatever the thread
-//! count or the tile schedule.
+//! pixel's samples are summed exactly (fixed-point integers), so the image is bit-identical
+//! whatever the thread count, the tile schedule or the samples per pass.
 //!
 //! This module holds the options, the output and what one camera sample is (sub-pixel strata,
 //! shutter time); `pass` runs one uniform pass, `adaptive` the adaptive passes, and `run` the
@@ -14,7 +15,7 @@ mod adaptive;
 mod pass;
 mod run;
 
-use pass::{add_sample, run_pass};
+use pass::{finite_or_zero, Pass};
 
 use crate::film::{Film, SampleValue};
 use crate::sampler::{mix64, permute, Sampler};
@@ -26,9 +27,6 @@ use std::sync::Arc;
 /// Most worker threads a render starts (`threads` above it is clamped; the CLI clamps to the
 /// cores available).
 pub const MAX_THREADS: usize = 256;
-
-/// One tile's samples (with their medium lookups), tagged by the tile's index.
-type TileSamples = (u32, Vec<(SampleValue, u64)>);
 
 /// Edge length of a square tile, pixels.
 pub const TILE: u32 = 8;

@@ -8,7 +8,7 @@
 //! Invariants (see the module docs of `render`): a pass that is cut is discarded, so the film
 //! holds whole passes only; every pixel's samples are summed in sample order.
 
-use super::{adaptive, run_pass, still_needed, target_estimate, RenderOptions, RenderOutput};
+use super::{adaptive, still_needed, target_estimate, Pass, RenderOptions, RenderOutput};
 use super::{crop_window, MAX_THREADS};
 use crate::film::Film;
 use crate::scene::Scene;
@@ -64,10 +64,62 @@ impl Plan {
         w as u64 * h as u64
     }
 
-    /// Passes of this render (one sample per pixel each).
+    /// Samples per pixel this render takes (the uniform passes take them in runs).
     fn passes(&self) -> u32 {
         self.end_sample - self.first_sample
     }
+}
+
+/// How long a uniform pass should take, seconds: long enough that the pass's fixed costs
+/// (starting the workers, the idle tail while the last tiles finish, adding into the film) are
+/// small against it, short enough for a live progress bar and checkpoints on time.
+const PASS_SECONDS: f64 = 0.1;
+
+/// Most samples a uniform pass holds at once (its samples wait in memory until every tile is
+/// done, so that a cut pass can be discarded whole).
+const PASS_SAMPLES: u64 = 1 << 19;
+
+/// What bounds the samples per pixel of the next uniform pass.
+struct PassBounds {
+    /// Samples per pixel done, and where the uniform passes end.
+    done: u32,
+    end: u32,
+    /// The previous pass's count (0 before the first).
+    previous: u32,
+    pixels: u64,
+    /// Seconds per sample per pixel so far (`None` before the first pass).
+    per_sample: Option<f64>,
+    /// Seconds left before the time limit.
+    seconds_left: Option<f64>,
+    /// Whether the target error is checked after every pass (from 2·BATCHES spp on).
+    target_checks: bool,
+}
+
+/// Samples per pixel of the next uniform pass: one first, then as many as take about
+/// [`PASS_SECONDS`] (at most twice the previous pass), within the samples left, the time left,
+/// [`PASS_SAMPLES`], and, with a target error, so that the target is checked at 2·BATCHES spp and
+/// then at least every eighth of the samples done (overshooting it by at most that much).
+/// Always at least one and at most the samples left. The image does not depend on it.
+fn pass_count(b: &PassBounds) -> u32 {
+    let left = b.end.saturating_sub(b.done).max(1);
+    let Some(per) = b.per_sample.filter(|p| *p > 0.0) else {
+        return 1;
+    };
+    let mut k = (PASS_SECONDS / per).floor().min(f64::from(u32::MAX)) as u32;
+    k = k.min(b.previous.max(1).saturating_mul(2));
+    k = k.min((PASS_SAMPLES / b.pixels.max(1)).min(u32::MAX as u64) as u32);
+    if let Some(t) = b.seconds_left {
+        k = k.min((t.max(0.0) / per).floor().min(f64::from(u32::MAX)) as u32);
+    }
+    if b.target_checks {
+        let floor = 2 * crate::film::BATCHES as u32;
+        k = k.min(if b.done < floor {
+            floor - b.done
+        } else {
+            b.done / 8
+        });
+    }
+    k.clamp(1, left)
 }
 
 /// The worker pool (`threads` clamped to [`MAX_THREADS`]: thousands of workers take seconds to
@@ -236,7 +288,7 @@ struct Run<'a> {
     taken: u64,
     taken0: u64,
     cost0: u64,
-    /// Passes done (the mean spp for adaptive passes).
+    /// Samples per pixel done by uniform passes (the mean spp once adaptive passes ran).
     done: u32,
     nonfinite: u64,
     interrupted: bool,
@@ -261,10 +313,14 @@ impl Run<'_> {
     fn uniform_passes(&mut self) -> crate::Result<()> {
         let first = self.done;
         let pixels = self.plan.pixels();
-        for s in first..self.plan.passes() {
-            if s > first {
-                let per_pass = self.limits.seconds() / (s - first) as f64;
-                if self.limits.over_time(per_pass) || self.limits.stop_requested() {
+        let mut count = 0;
+        let mut buffers = Vec::new();
+        while self.done < self.plan.passes() {
+            let s = self.done;
+            // Seconds per sample per pixel so far (none before the first pass).
+            let per_sample = (s > first).then(|| self.limits.seconds() / (s - first) as f64);
+            if let Some(per) = per_sample {
+                if self.limits.over_time(per) || self.limits.stop_requested() {
                     self.interrupted = true;
                     break;
                 }
@@ -272,25 +328,38 @@ impl Run<'_> {
             if self.opts.adaptive && s >= self.adaptive_floor() {
                 break;
             }
+            count = pass_count(&PassBounds {
+                done: s,
+                end: if self.opts.adaptive {
+                    self.adaptive_floor()
+                } else {
+                    self.plan.passes()
+                },
+                previous: count,
+                pixels,
+                per_sample,
+                seconds_left: self.opts.time_limit.map(|l| l - self.limits.seconds()),
+                target_checks: self.opts.target_error.is_some(),
+            });
             let limits = self.limits;
             let cut = move || limits.cut();
-            match run_pass(
-                self.scene,
-                self.opts.seed,
-                self.plan.strata,
-                &mut self.film,
-                self.opts.adaptive.then_some(&mut self.cost[..]),
-                self.plan.origin(),
-                &cut,
-            ) {
+            let pass = Pass {
+                scene: self.scene,
+                seed: self.opts.seed,
+                strata: self.plan.strata,
+                origin: self.plan.origin(),
+                cut: &cut,
+            };
+            let cost = self.opts.adaptive.then_some(&mut self.cost[..]);
+            match pass.run(&mut self.film, cost, count, &mut buffers) {
                 Some(n) => self.nonfinite += n,
                 None => {
                     self.interrupted = true;
                     break;
                 }
             }
-            self.taken += pixels;
-            self.done = s + 1;
+            self.taken += pixels * count as u64;
+            self.done = s + count;
             self.checkpoints
                 .periodic(&self.film, self.done, &self.cost)?;
             let secs = self.limits.seconds().max(1e-9);
@@ -475,4 +544,110 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
         stats: crate::stats::totals(),
         reached_target: run.reached_target,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bounds() -> PassBounds {
+        PassBounds {
+            done: 10,
+            end: 1000,
+            previous: 4,
+            pixels: 100,
+            per_sample: Some(0.001),
+            seconds_left: None,
+            target_checks: false,
+        }
+    }
+
+    #[test]
+    fn pass_counts_start_at_one_grow_by_at_most_twice_and_stay_in_bounds() {
+        assert_eq!(
+            pass_count(&PassBounds {
+                per_sample: None,
+                ..bounds()
+            }),
+            1
+        );
+        // 0.1 s at 1 ms per sample per pixel is 100, but at most twice the previous 4.
+        assert_eq!(pass_count(&bounds()), 8);
+        let grown = PassBounds {
+            previous: 1000,
+            ..bounds()
+        };
+        assert_eq!(pass_count(&grown), 100);
+        // The samples left, the time left and the memory bound.
+        let near_end = PassBounds { end: 13, ..grown };
+        assert_eq!(pass_count(&near_end), 3);
+        let timed = PassBounds {
+            seconds_left: Some(0.0305),
+            ..grown
+        };
+        assert_eq!(pass_count(&timed), 30);
+        let wide = PassBounds {
+            pixels: 1 << 16,
+            ..grown
+        };
+        assert_eq!(pass_count(&wide), 8);
+        // Never zero, even when nothing fits.
+        let late = PassBounds {
+            seconds_left: Some(-1.0),
+            pixels: 1 << 30,
+            ..grown
+        };
+        assert_eq!(pass_count(&late), 1);
+        // A target error is checked at 2·BATCHES spp, then every eighth of the samples done.
+        let target = PassBounds {
+            target_checks: true,
+            ..grown
+        };
+        assert_eq!(pass_count(&target), 6);
+        let later = PassBounds {
+            done: 400,
+            ..target
+        };
+        assert_eq!(pass_count(&later), 50);
+    }
+
+    /// A crop of the smoke scene rendered by passes of the given counts.
+    fn film_of(counts: &[u32]) -> Film {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/smoke.toml");
+        let mut scene = Scene::load(&path).unwrap();
+        scene.width = 13; // not a multiple of the tile size
+        scene.height = 11;
+        let mut film = Film::new(9, 10).with_aovs();
+        let mut buffers = Vec::new();
+        let mut cost = vec![0u64; 90];
+        let cut = || false;
+        let pass = Pass {
+            scene: &scene,
+            seed: 5,
+            strata: 6,
+            origin: (2, 1),
+            cut: &cut,
+        };
+        for &k in counts {
+            pass.run(&mut film, Some(&mut cost), k, &mut buffers);
+        }
+        assert!(cost.iter().any(|&c| c > 0));
+        film
+    }
+
+    #[test]
+    fn passes_of_any_counts_give_the_same_film() {
+        let a = film_of(&[1; 6]);
+        assert!(a.pixels().iter().all(|p| p.n == 6));
+        assert!(
+            a.pixels().iter().any(|p| p.alpha > 0.0),
+            "the crop sees the smoke"
+        );
+        for counts in [&[6][..], &[2, 4], &[3, 1, 2]] {
+            let b = film_of(counts);
+            assert_eq!(a.exact(), b.exact(), "{counts:?}");
+            assert_eq!(a.aov_sums(), b.aov_sums(), "{counts:?}");
+            assert_eq!(a.pixels(), b.pixels(), "{counts:?}");
+        }
+    }
 }
