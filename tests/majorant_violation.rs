@@ -8,7 +8,7 @@
 
 mod common;
 use brume::grid::{Grid, GridBuilder, Storage, Transform};
-use brume::majorant::{RangeGrid, RangeParams};
+use brume::majorant::{DdaMode, RangeGrid, RangeParams};
 use brume::math::{Aabb, Ray, Rgb, Vec3};
 use brume::medium::{
     Coefficients, GridEmission, GridMedium, Homogeneous, Medium, PointProperties, Segment,
@@ -304,6 +304,54 @@ fn verification_widens_a_corrupted_range_grid() {
     let (mean, se, st) = run(s, m, 10_000, 31);
     assert_eq!(st.violations, 0);
     assert_close("furnace, verified ranges", mean, se, [1.0; 3], 5.0, 0.0);
+}
+
+#[test]
+fn verification_widens_corrupted_uniform_cells() {
+    let _g = lock();
+    let grid = block();
+    // 8³ cells over the block's support box, walked one by one: the segments a ray gets are the
+    // cells themselves, so a cell left halved shows as a value above its segment's bound.
+    let params = RangeParams {
+        mode: DdaMode::Uniform,
+        resolution: Some(8),
+        merge: 0.0,
+        ..Default::default()
+    };
+    let mut rg = RangeGrid::build(&grid, params);
+    assert_eq!(rg.clone().verify(&grid), 0, "a fresh build verifies clean");
+    let fresh = rg.clone();
+    rg.scale_ranges_for_testing(0.5);
+    let halved = |rg: &RangeGrid, o: glam::DVec3| {
+        rg.segments(o, glam::DVec3::X, 0.0, 30.0)
+            .any(|s| s.max < 1.0 && s.t1 > 4.0 && s.t0 < 16.0)
+    };
+    let o = glam::DVec3::new(-3.0, 7.5, 7.25);
+    assert!(halved(&rg, o), "the corruption reaches the cells");
+    assert!(rg.verify(&grid) > 0);
+    assert_eq!(rg.clone().verify(&grid), 0, "verification is idempotent");
+    for y in 0..18 {
+        let o = glam::DVec3::new(-3.0, y as f64 - 0.5, 7.25);
+        let a: Vec<_> = rg.segments(o, glam::DVec3::X, 0.0, 30.0).collect();
+        let b: Vec<_> = fresh.segments(o, glam::DVec3::X, 0.0, 30.0).collect();
+        // The maxima are back to the fresh build's, not just anything larger (the halved minima
+        // stay: a lower minimum is still a bound, and verification only widens).
+        assert_eq!(a.len(), b.len(), "y {y}");
+        for (s, f) in a.iter().zip(&b) {
+            assert_eq!(s.max, f.max, "y {y}");
+            assert!(s.min <= f.min, "y {y}");
+            for j in 0..=16 {
+                let t = s.t0 + (s.t1 - s.t0) * j as f64 / 16.0;
+                let v = grid.sample_index(o + glam::DVec3::X * t);
+                assert!(
+                    bounded(s.min, s.max, v),
+                    "y {y}: {v} outside [{}, {}]",
+                    s.min,
+                    s.max
+                );
+            }
+        }
+    }
 }
 
 #[test]

@@ -38,8 +38,9 @@
 //!
 //! Grids whose node bounding box exceeds 2²² nodes (very scattered bricks) fall back to `Global`.
 //!
-//! [`RangeGrid::verify`] (module `verify`) checks a built hierarchy against its grid and widens
-//! any range that misses a value; the grid medium runs it once at build time.
+//! [`RangeGrid::verify`] (module `verify`) checks a built hierarchy (and the uniform mode's
+//! cells) against its grid and widens any range that misses a value; the grid medium runs it
+//! once at build time.
 
 mod dda;
 mod fine;
@@ -260,16 +261,7 @@ impl RangeGrid {
             let r = n - nmin;
             ((r.x * nd.y + r.y) * nd.z + r.z) as usize
         };
-        let mut detailed = vec![false; (ext.x * ext.y * ext.z) as usize];
-        grid.map.for_each(|b, _| {
-            let m = b >> 4i32;
-            for o in 0..8 {
-                let n = m - corner(o);
-                if n.cmpge(nmin).all() && n.cmple(nmax).all() {
-                    detailed[node_index(n)] = true;
-                }
-            }
-        });
+        let detailed = rg.detailed_nodes(grid);
         let brick_range = |b: IVec3| -> (f32, f32) {
             let mut r = (f32::INFINITY, f32::NEG_INFINITY);
             for o in 0..8 {
@@ -538,5 +530,27 @@ fn brick_sub(grid: &Grid, subs: &[[(f32, f32); 8]], b: IVec3, m: usize) -> (f32,
     match grid.brick_kind(b) {
         BrickKind::Leaf(i) => subs[i][m],
         BrickKind::Const(v) => (v, v),
+    }
+}
+
+impl RangeGrid {
+    /// Per level-2 node (dense from `nmin`), whether its box reaches a stored brick (a node
+    /// whose eight neighbours on its high side hold none has every value of its box in its own
+    /// range).
+    pub(crate) fn detailed_nodes(&self, grid: &Grid) -> Vec<bool> {
+        let (nmin, nd) = (self.nmin, self.ndims);
+        let nmax = nmin + nd - 1;
+        let mut detailed = vec![false; (nd.x * nd.y * nd.z).max(0) as usize];
+        grid.map.for_each(|b, _| {
+            let m = b >> 4i32;
+            for o in 0..8 {
+                let n = m - corner(o);
+                if n.cmpge(nmin).all() && n.cmple(nmax).all() {
+                    let r = n - nmin;
+                    detailed[((r.x * nd.y + r.y) * nd.z + r.z) as usize] = true;
+                }
+            }
+        });
+        detailed
     }
 }

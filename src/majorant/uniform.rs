@@ -20,7 +20,9 @@
 //! everywhere in the cell. Values come from stored leaves voxel by voxel where a leaf straddles
 //! cell faces (else from the leaf's whole range), from constant bricks and tiles by value, and
 //! from the node ranges of the hierarchy where no brick is stored nearby, and from the tile or
-//! background value of the nodes just beyond the hierarchy's high faces.
+//! background value of the nodes just beyond the hierarchy's high faces. `RangeGrid::verify`
+//! rebuilds the cells from the verified node ranges and widens any stored cell that misses part
+//! of its rebuilt range.
 
 use super::{union, Node};
 use crate::grid::{BrickKind, Grid};

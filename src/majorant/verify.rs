@@ -10,7 +10,9 @@
 //!   the box (per node: nodes with no stored brick within reach see the eight node values at
 //!   their corners; other nodes walk their 17³ reach of brick slots);
 //! - the global range (used by `DdaMode::Global` and the DDA's step-cap fallback) against all of
-//!   the above.
+//!   the above;
+//! - in `DdaMode::Uniform`, every cell of the uniform grid against the cell rebuilt from the grid
+//!   and the verified node ranges.
 //!
 //! The ranges of level 2 (node), level 1 (block, where stored) and level 0 (brick, where
 //! stored) are each checked, since the walk may stop at any of them. The cost is one pass over
@@ -74,7 +76,36 @@ impl RangeGrid {
             widened += self.verify_constants(grid, &mut global);
         }
         self.global = global;
-        widened + self.verify_fine(grid)
+        widened + self.verify_fine(grid) + self.verify_uniform(grid)
+    }
+
+    /// The uniform mode's cells (`DdaMode::Uniform`) are derived from the grid and the (just
+    /// verified) node ranges: rebuild them and widen (and count) every stored cell that misses
+    /// part of its rebuilt range.
+    fn verify_uniform(&mut self, grid: &Grid) -> usize {
+        let Some(u) = &self.uniform else {
+            return 0;
+        };
+        let fresh = super::uniform::UniformCells::build(
+            grid,
+            self.bounds.unwrap_or_default(),
+            u.res as u32,
+            (self.nmin, self.ndims),
+            &self.l2,
+            &self.detailed_nodes(grid),
+        );
+        let Some(u) = &mut self.uniform else {
+            return 0;
+        };
+        let mut widened = 0;
+        for (c, f) in u.cells.iter_mut().zip(&fresh.cells) {
+            let (mut lo, mut hi) = *c;
+            if widen(&mut lo, &mut hi, *f) {
+                *c = (lo, hi);
+                widened += 1;
+            }
+        }
+        widened
     }
 
     /// Sub-brick ranges are exact by construction: rebuild each from the grid and replace (and
@@ -103,20 +134,11 @@ impl RangeGrid {
     fn verify_constants(&mut self, grid: &Grid, global: &mut (f32, f32)) -> usize {
         let mut widened = 0;
         let (nmin, nd) = (self.nmin, self.ndims);
-        let nmax = nmin + nd - 1;
-        let mut detailed = vec![false; self.l2.len()];
+        let detailed = self.detailed_nodes(grid);
         let index = |n: IVec3| {
             let r = n - nmin;
             ((r.x * nd.y + r.y) * nd.z + r.z) as usize
         };
-        grid.map.for_each(|b, _| {
-            for o in 0..8 {
-                let n = (b >> 4i32) - corner(o);
-                if n.cmpge(nmin).all() && n.cmple(nmax).all() {
-                    detailed[index(n)] = true;
-                }
-            }
-        });
         for nx in 0..nd.x {
             for ny in 0..nd.y {
                 for nz in 0..nd.z {
@@ -247,6 +269,9 @@ impl RangeGrid {
         }
         for fb in &mut self.fine {
             fb.scale(f);
+        }
+        if let Some(u) = &mut self.uniform {
+            u.cells.iter_mut().for_each(s);
         }
     }
 }
