@@ -58,6 +58,10 @@ impl Pass<'_> {
         let complete = buffers
             .par_iter_mut()
             .enumerate()
+            // One tile per job: tiles differ in cost by orders of magnitude (empty sky beside
+            // dense smoke), and rayon's default split left one worker idle at the end of every
+            // pass (`smoke`, 2 threads: 1.76x the 1-thread speed; one tile per job, 1.91x).
+            .with_max_len(1)
             .map_init(SampleScene::default, |scratch, (t, buf)| {
                 if (self.cut)() {
                     return false;
