@@ -77,7 +77,8 @@ pub struct Profile {
     pub march_reference_spp: u32,
     /// The step of the ray-marching reference, voxels.
     pub march_reference_step: f64,
-    /// Samples per pixel of the thread-count rows.
+    /// Samples per pixel of the thread-count rows (enough that a row takes a fair fraction of a
+    /// second: at 8 spp the rows took 0.04–0.1 s, too short to measure scaling).
     pub thread_spp: u32,
 }
 
@@ -93,7 +94,7 @@ impl Profile {
             march_ladder: vec![1, 2, 4, 8],
             march_reference_spp: 64,
             march_reference_step: 0.1,
-            thread_spp: 8,
+            thread_spp: 64,
         }
     }
 

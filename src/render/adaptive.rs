@@ -138,9 +138,10 @@ pub fn predicted_fraction(film: &Film, counts: &[u32], lookups: &[u64], spent: f
 }
 
 /// One pass: `counts[i]` more samples in pixel i (row-major), their medium lookups added to
-/// `lookups[i]`. The work is a flat list of pixels, so rayon balances it however few and however
-/// clustered the chosen pixels are (a tile schedule would leave a core idle behind the one tile
-/// that still has work). Samples are added in sample order, so the image is the same for every
+/// `lookups[i]`. The work is a flat list of pixels, one pixel per rayon job, so it is balanced
+/// however few and however clustered the chosen pixels are (a tile schedule would leave a core
+/// idle behind the one tile that still has work; so did rayon's default split of the list:
+/// `smoke` at 60×80, 2 threads, 1.73–1.78 CPUs busy, one pixel per job 1.94). Samples are added in sample order, so the image is the same for every
 /// thread count. Returns the number of non-finite samples (added as zero), or `None` when `cut`
 /// said stop before a pixel's samples (the pass is then discarded: film and lookups untouched).
 /// Film pixel `(x, y)` is image pixel `(x, y) + origin` (a crop).
@@ -164,6 +165,7 @@ pub fn run_pass(
         .collect();
     let results: Option<Vec<(Vec<SampleValue>, u64)>> = work
         .par_iter()
+        .with_max_len(1)
         .map_init(SampleScene::default, |scratch, &(i, n, k)| {
             if cut() {
                 return None;
