@@ -285,16 +285,7 @@ fn verification_widens_a_corrupted_range_grid() {
     for y in 0..18 {
         let o = glam::DVec3::new(-3.0, y as f64 - 0.5, 7.25);
         for s in rg.segments(o, glam::DVec3::X, 0.0, 30.0) {
-            for j in 0..=16 {
-                let t = s.t0 + (s.t1 - s.t0) * j as f64 / 16.0;
-                let v = grid.sample_index(o + glam::DVec3::X * t);
-                assert!(
-                    bounded(s.min, s.max, v),
-                    "y {y}: value {v} outside [{}, {}]",
-                    s.min,
-                    s.max
-                );
-            }
+            assert_bounds_along_x(&grid, o, &s, y);
         }
     }
     // In a render, the verified copy shows no violation and the furnace holds.
@@ -340,16 +331,7 @@ fn verification_widens_corrupted_uniform_cells() {
         for (s, f) in a.iter().zip(&b) {
             assert_eq!(s.max, f.max, "y {y}");
             assert!(s.min <= f.min, "y {y}");
-            for j in 0..=16 {
-                let t = s.t0 + (s.t1 - s.t0) * j as f64 / 16.0;
-                let v = grid.sample_index(o + glam::DVec3::X * t);
-                assert!(
-                    bounded(s.min, s.max, v),
-                    "y {y}: {v} outside [{}, {}]",
-                    s.min,
-                    s.max
-                );
-            }
+            assert_bounds_along_x(&grid, o, s, y);
         }
     }
 }
@@ -505,4 +487,19 @@ fn verification_never_widens_a_correct_build() {
 fn bounded(min: f32, max: f32, v: f32) -> bool {
     let eps = 1e-5 * (1.0 + v.abs());
     min - eps <= v && v <= max + eps
+}
+
+/// The grid's value at 17 points along segment `s` of the ray from `o` along +x (the `y`-th of a
+/// fan of rays) lies within the segment's range.
+fn assert_bounds_along_x(grid: &Grid, o: glam::DVec3, s: &brume::majorant::Segment, y: i32) {
+    for j in 0..=16 {
+        let t = s.t0 + (s.t1 - s.t0) * j as f64 / 16.0;
+        let v = grid.sample_index(o + glam::DVec3::X * t);
+        assert!(
+            bounded(s.min, s.max, v),
+            "y {y}: value {v} outside [{}, {}]",
+            s.min,
+            s.max
+        );
+    }
 }
