@@ -19,6 +19,7 @@ pub mod error;
 pub mod farm;
 pub mod film;
 pub mod grid;
+pub mod guide;
 pub mod hash;
 pub mod input;
 pub mod inputs;

@@ -91,6 +91,8 @@ fn report_errors_cache_and_baseline() {
         "## Adaptive sampling",
         "## The error estimate against the truth",
         "## Peer renderers",
+        "## Path guiding at equal time",
+        "#### guiding",
         "#### storage",
     ] {
         assert!(md.contains(section), "report lacks {section}");
@@ -128,8 +130,12 @@ fn report_errors_cache_and_baseline() {
         assert!(last.lookups_per_sample > 0.0 && last.tightness > 0.0 && last.tightness <= 1.0);
         checked += 1;
     }
-    // 3 estimators + the sky light-sampled + 5 majorant settings + 2 storages.
-    assert_eq!(checked, 11);
+    // 3 estimators + the sky light-sampled + 5 majorant settings + 2 storages + unguided and
+    // guided.
+    assert_eq!(checked, 13);
+    assert!(scene_result
+        .study(Study::Guiding)
+        .any(|s| s.label == "guiding"));
     assert!(scene_result
         .study(Study::Estimator)
         .any(|s| s.label == "ratio + environment_nee"));

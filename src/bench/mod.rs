@@ -44,6 +44,8 @@ pub enum Study {
     Storage,
     /// Ray-marching step size (emission–absorption).
     Step,
+    /// Path guiding against the scene as written.
+    Guiding,
     /// Adaptive against uniform sampling.
     Adaptive,
 }
@@ -55,6 +57,7 @@ impl Study {
             Study::Majorant => "majorant",
             Study::Storage => "storage",
             Study::Step => "step",
+            Study::Guiding => "guiding",
             Study::Adaptive => "adaptive",
         }
     }
@@ -293,7 +296,7 @@ pub fn run_scene(path: &Path, opts: &BenchOptions) -> Result<SceneResult> {
                 size,
                 spps,
                 threads: opts.threads,
-                repeats: if study == Study::Adaptive {
+                repeats: if matches!(study, Study::Adaptive | Study::Guiding) {
                     p.adaptive_repeats
                 } else {
                     0

@@ -31,11 +31,12 @@ fn plot_name(scene: &str, study: Study) -> String {
     format!("{scene}-{}.png", study.name())
 }
 
-const STUDIES: [Study; 5] = [
+const STUDIES: [Study; 6] = [
     Study::Estimator,
     Study::Majorant,
     Study::Storage,
     Study::Step,
+    Study::Guiding,
     Study::Adaptive,
 ];
 
@@ -278,6 +279,22 @@ pub fn adaptive_summary(s: &SceneResult) -> Option<AdaptiveSummary> {
         rel_ratio_se,
         rel_time_ratio,
     })
+}
+
+/// The guiding study of one scene at the top of its ladder: [runs, MSE ratio, time ratio,
+/// efficiency ratio], guided ÷ unguided, each side the mean over its runs there.
+pub fn guiding_summary(s: &SceneResult) -> Option<[f64; 4]> {
+    let mean = |label: &str, f: fn(&super::sweep::RunPoint) -> f64| -> Option<(f64, usize)> {
+        let x = s.study(Study::Guiding).find(|x| x.label == label)?;
+        let v: Vec<f64> = x.runs_at(x.points.len().checked_sub(1)?).map(f).collect();
+        (!v.is_empty()).then(|| (v.iter().sum::<f64>() / v.len() as f64, v.len()))
+    };
+    let (mse_off, runs) = mean("default", |p| p.mse)?;
+    let (mse_on, _) = mean("guiding", |p| p.mse)?;
+    let (t_off, _) = mean("default", |p| p.seconds)?;
+    let (t_on, _) = mean("guiding", |p| p.seconds)?;
+    let (mse, time) = (mse_on / mse_off, t_on / t_off);
+    Some([runs as f64, mse, time, 1.0 / (mse * time)])
 }
 
 /// Estimated ÷ true per-pixel relative RMSE in the adaptive study, per rung of its ladder:
@@ -618,6 +635,39 @@ pub fn markdown(
                     sig(p.lookups_per_sample)
                 );
             }
+        }
+        md.push('\n');
+    }
+
+    // Path guiding.
+    let guided: Vec<(&SceneResult, [f64; 4])> = run
+        .scenes
+        .iter()
+        .filter_map(|s| Some((s, guiding_summary(s)?)))
+        .collect();
+    if !guided.is_empty() {
+        let _ = writeln!(md, "## Path guiding at equal time\n");
+        let _ = writeln!(
+            md,
+            "`guiding = true` against the scene as written, at the top of the ladder (mean MSE \
+             and mean seconds over that rung's runs, each setting with the same seeds): the MSE \
+             at equal samples, the time (the guide's training included) and the efficiency \
+             1/(MSE·seconds) (above 1: guiding is better at equal time).\n"
+        );
+        let _ = writeln!(
+            md,
+            "| scene | runs | MSE ÷ unguided | time ÷ unguided | efficiency ÷ unguided |"
+        );
+        let _ = writeln!(md, "| --- | ---: | ---: | ---: | ---: |");
+        for (s, [runs, mse, time, eff]) in &guided {
+            let _ = writeln!(
+                md,
+                "| {} | {runs} | {} | {} | {} |",
+                s.name,
+                sig(*mse),
+                sig(*time),
+                sig(*eff)
+            );
         }
         md.push('\n');
     }

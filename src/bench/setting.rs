@@ -36,6 +36,8 @@ pub enum Setting {
     Step(f64),
     /// `RenderOptions::adaptive`.
     Adaptive,
+    /// `integrator.guiding = true`: a trained guide for medium scattering directions.
+    Guiding,
 }
 
 impl Setting {
@@ -58,6 +60,7 @@ impl Setting {
             },
             Setting::Step(s) => format!("step={s}"),
             Setting::Adaptive => "adaptive".into(),
+            Setting::Guiding => "guiding".into(),
         }
     }
 
@@ -187,6 +190,9 @@ pub fn apply(text: &str, setting: Setting) -> Result<String> {
         Setting::ClassicRoulette => {
             estimator(&mut doc, Estimator::Ratio)?["rr_threshold"] = value(1.0);
         }
+        Setting::Guiding => {
+            integrator(&mut doc)?["guiding"] = value(true);
+        }
         Setting::Step(s) => {
             integrator(&mut doc)?["step"] = value(s);
         }
@@ -303,6 +309,7 @@ pub fn studies(t: &Traits) -> Vec<(super::Study, Vec<Setting>)> {
         ));
     }
     if t.path {
+        out.push((Study::Guiding, vec![Setting::Default, Setting::Guiding]));
         out.push((Study::Adaptive, vec![Setting::Default, Setting::Adaptive]));
     }
     out

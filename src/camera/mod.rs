@@ -72,6 +72,15 @@ impl Camera {
         }
     }
 
+    /// Whether this is a measurement sensor (radiance or irradiance meter) rather than a camera
+    /// with a frame.
+    pub fn is_meter(&self) -> bool {
+        matches!(
+            self,
+            Camera::RadianceMeter { .. } | Camera::IrradianceMeter { .. }
+        )
+    }
+
     /// Where the camera sits.
     pub fn position(&self) -> Vec3 {
         match self {

@@ -57,10 +57,22 @@
 //!   `explosion`, `mitsuba_grid` and the pbrt twins: leaving it out was 1.2–1.6× more
 //!   efficient, and the MSE itself fell as well. pbrt-v4 drops uniform infinite lights from
 //!   light sampling in the same way. An environment map stays light-sampled.
+//! - `guiding` (bool, default false): volume path guiding (`crate::guide`). A render first
+//!   traces training paths, then at medium scattering events (not Lambert-mixed ones) samples
+//!   the direction from the learned histogram with probability `GUIDE_FRACTION` (1/8) and from
+//!   the phase function otherwise; the weight is phase / (mixture pdf), at most 8/7, and light
+//!   sampling's MIS takes the mixture pdf. A training path reports each event with `Recorder`
+//!   (a no-op `()` when rendering). Measured (MSE against 1024-spp references, half
+//!   resolution, default spp, 4 seeds): `fog` 0.72×, `cloud` 0.98×, `smoke` 1.00×,
+//!   `explosion` 1.03×. Sampling the histogram half the time instead made dense,
+//!   forward-scattering media worse (`cloud` ~3× the error): the weights of many guided events
+//!   multiply along a path, and where the light is nearly isotropic the histogram has nothing
+//!   to add to the phase function.
 //!
 //! Scene snippet: `[integrator] type = "path", max_depth = 128, transmittance = "ratio"`.
 
 use crate::film::SampleValue;
+use crate::guide::{DirHist, Recorder, GUIDE_FRACTION};
 
 /// Events after which Russian roulette is forced (see the module docs).
 pub const DEEP_DEPTH: u32 = 1024;
@@ -103,6 +115,12 @@ pub struct PathTracer {
     pub gradient_shading: Option<GradientShading>,
     /// Whether next-event estimation also samples a constant environment (see the module docs).
     pub environment_nee: bool,
+    /// Whether a render trains a guide before its first pass and samples medium scattering
+    /// directions from it (one in eight; see `crate::guide`).
+    pub guiding: bool,
+    /// The trained guide (set by [`crate::guide::train`] for a render; `None` before, and
+    /// always `None` without `guiding`).
+    pub guide: Option<std::sync::Arc<crate::guide::Guide>>,
 }
 
 /// The directional lobe at a scattering event: the phase function, optionally mixed with a
@@ -153,6 +171,8 @@ impl Default for PathTracer {
             transmittance: TransmittanceOptions::default(),
             gradient_shading: None,
             environment_nee: false,
+            guiding: false,
+            guide: None,
         }
     }
 }
@@ -245,9 +265,11 @@ impl PathTracer {
         sum
     }
 
-    /// Radiance of lights seen by a ray escaping along `d`, MIS-weighted against light sampling.
-    fn escaped(&self, scene: &Scene, d: Vec3, prev: Prev) -> Rgb {
+    /// Radiance of lights seen by a ray escaping along `d`, MIS-weighted against light sampling,
+    /// and the part of it from lights that next-event estimation samples.
+    fn escaped(&self, scene: &Scene, d: Vec3, prev: Prev) -> (Rgb, Rgb) {
         let mut l = scene.background;
+        let mut sampled = Rgb::ZERO;
         for light in scene.lights.iter().filter(|l| l.at_infinity()) {
             let le = light.le(d);
             if le == Rgb::ZERO {
@@ -258,16 +280,14 @@ impl PathTracer {
                 Prev::Sampled(_) if !self.light_sampled(light) => 1.0,
                 Prev::Sampled(p) => {
                     let pl = light.pdf(d);
-                    if p + pl > 0.0 {
-                        p / (p + pl)
-                    } else {
-                        0.0
-                    }
+                    let w = if p + pl > 0.0 { p / (p + pl) } else { 0.0 };
+                    sampled += le * w;
+                    w
                 }
             };
             l += le * w;
         }
-        l
+        (l, sampled)
     }
 
     /// The Lambert part of the lobe at `p`, if gradient shading is on and the gradient is usable.
@@ -288,7 +308,19 @@ impl PathTracer {
 
     /// Radiance and alpha along a camera ray.
     pub fn radiance(&self, scene: &Scene, camera_ray: &Ray, sampler: &mut Sampler) -> SampleValue {
-        self.trace(scene, camera_ray, Prev::Camera, sampler)
+        self.trace(scene, camera_ray, Prev::Camera, sampler, &mut ())
+    }
+
+    /// [`PathTracer::radiance`], reporting the path's scattering events to `rec` (guide
+    /// training).
+    pub fn trace_recorded(
+        &self,
+        scene: &Scene,
+        camera_ray: &Ray,
+        sampler: &mut Sampler,
+        rec: &mut impl Recorder,
+    ) -> SampleValue {
+        self.trace(scene, camera_ray, Prev::Camera, sampler, rec)
     }
 
     /// One sample of the irradiance at `p` on a surface facing `n`: next-event estimation of
@@ -317,7 +349,13 @@ impl PathTracer {
         if pdf > 0.0 {
             let wi = Frame::from_z(n).to_world(local).normalize();
             let l = self
-                .trace(scene, &Ray { o: p, d: wi }, Prev::Sampled(pdf), sampler)
+                .trace(
+                    scene,
+                    &Ray { o: p, d: wi },
+                    Prev::Sampled(pdf),
+                    sampler,
+                    &mut (),
+                )
                 .rgb;
             rgb += l * std::f64::consts::PI; // cos/pdf = π
         }
@@ -334,6 +372,7 @@ impl PathTracer {
         camera_ray: &Ray,
         first: Prev,
         sampler: &mut Sampler,
+        rec: &mut impl Recorder,
     ) -> SampleValue {
         let hero = ((sampler.next_f64() * 3.0) as usize).min(2);
         // Taken, not borrowed, so a nested trace (none today) would just start empty lists.
@@ -443,24 +482,49 @@ impl PathTracer {
                     phase,
                     lambert: self.gradient_lobe(scene, p, wo),
                 };
+                // The guide's distribution here (medium events without a Lambert part).
+                let guide = match (&self.guide, lobe.lambert) {
+                    (Some(g), None) => g.at(p),
+                    _ => None,
+                };
+                let mixed = |h: &DirHist, wi: Vec3, v: f64| {
+                    GUIDE_FRACTION * h.pdf(wi) + (1.0 - GUIDE_FRACTION) * v
+                };
                 let m = average(r_u);
                 let ld = self.next_event(scene, p, sampler, &mut shadow_segs, |wi| {
                     let v = lobe.eval(wo, wi);
-                    (Rgb::splat(v), v)
+                    (Rgb::splat(v), guide.map_or(v, |h| mixed(h, wi, v)))
                 });
                 l += beta * ld / m;
-                let u_lobe = if lobe.lambert.is_some() {
-                    sampler.next_f64()
+                let (wi, value, pdf) = if let Some(h) = guide {
+                    let u_sel = sampler.next_f64();
+                    let u = sampler.next_2d();
+                    if u_sel < GUIDE_FRACTION {
+                        let (wi, p_guide) = h.sample(u);
+                        let v = lobe.phase.eval(wo, wi);
+                        (wi, v, GUIDE_FRACTION * p_guide + (1.0 - GUIDE_FRACTION) * v)
+                    } else {
+                        let Some(s) = lobe.phase.sample(wo, u) else {
+                            break;
+                        };
+                        (s.wi, s.value, mixed(h, s.wi, s.pdf))
+                    }
                 } else {
-                    0.0
-                };
-                let Some((wi, value, pdf)) = lobe.sample(wo, sampler.next_2d(), u_lobe) else {
-                    break;
+                    let u_lobe = if lobe.lambert.is_some() {
+                        sampler.next_f64()
+                    } else {
+                        0.0
+                    };
+                    let Some(s) = lobe.sample(wo, sampler.next_2d(), u_lobe) else {
+                        break;
+                    };
+                    s
                 };
                 if pdf <= 0.0 {
                     break;
                 }
                 beta *= value / pdf;
+                rec.vertex(p, wi, pdf, average(beta) / m, l);
                 prev = Prev::Sampled(pdf);
                 ray = Ray { o: p, d: wi };
             } else if let Some(h) = hit {
@@ -504,7 +568,9 @@ impl PathTracer {
             } else {
                 let m = average(r_u);
                 if m > 0.0 {
-                    l += beta * self.escaped(scene, ray.d, prev) / m;
+                    let (le, sampled) = self.escaped(scene, ray.d, prev);
+                    l += beta * le / m;
+                    rec.escaped(beta * sampled / m);
                     if alpha_t.is_none() {
                         alpha_t = Some(beta / m);
                     }
@@ -528,6 +594,7 @@ impl PathTracer {
             }
         }
         SCRATCH.with(|s| *s.borrow_mut() = (segs, shadow_segs));
+        rec.finish(l);
         let t = alpha_t.unwrap_or(Rgb::ZERO);
         SampleValue {
             rgb: l,

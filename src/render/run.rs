@@ -486,8 +486,12 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
     let pool = thread_pool(opts.threads)?;
     let plan = Plan::new(scene, opts)?;
     let bar = progress_bar(plan.passes(), opts.progress);
-    crate::stats::reset();
     let start = Instant::now();
+    // The guide (if the scene asks for one) is trained first; its time counts as the render's,
+    // its work counters do not.
+    let guided = pool.install(|| crate::guide::train(scene, opts.seed));
+    let scene = guided.as_ref().unwrap_or(scene);
+    crate::stats::reset();
     let (film, first) = starting_film(opts, &plan)?;
     let cost = match &opts.resume {
         Some((_, _, Some(l))) => l.clone(),

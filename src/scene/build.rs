@@ -666,6 +666,7 @@ fn build_inner(
             transmittance,
             closed_form,
             environment_nee,
+            guiding,
             gradient_shading,
         } => Integrator::Path(PathTracer {
             max_depth,
@@ -681,6 +682,8 @@ fn build_inner(
                 scale: g.scale,
             }),
             environment_nee,
+            guiding,
+            guide: None,
         }),
     };
     let scene_err = |key: String, message: String| Error::Scene {

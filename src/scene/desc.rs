@@ -202,6 +202,8 @@ pub enum IntegratorDesc {
         closed_form: bool,
         #[serde(default)]
         environment_nee: bool,
+        #[serde(default)]
+        guiding: bool,
         /// Off by default; `{ weight = 1, scale = 1 }`.
         gradient_shading: Option<GradientShadingDesc>,
     },
