@@ -62,9 +62,12 @@
 //!   the direction from the learned histogram with probability `GUIDE_FRACTION` (1/8) and from
 //!   the phase function otherwise; the weight is phase / (mixture pdf), at most 8/7, and light
 //!   sampling's MIS takes the mixture pdf. A training path reports each event with `Recorder`
-//!   (a no-op `()` when rendering). Measured (MSE against 1024-spp references, half
-//!   resolution, default spp, 4 seeds): `fog` 0.72×, `cloud` 0.98×, `smoke` 1.00×,
-//!   `explosion` 1.03×. Sampling the histogram half the time instead made dense,
+//!   (a no-op `()` when rendering). Measured, guided ÷ unguided (MSE against 1024-spp
+//!   references at half resolution and default spp, 6 seeds, 2 threads; MSE, time,
+//!   efficiency): `fog` 0.72, 1.16, 1.20; `cloud` 0.96, 1.17, 0.89; `smoke` 0.99, 1.16, 0.87;
+//!   `explosion` 1.02, 1.13, 0.87. Of the extra time, the training's 65 536 paths are 5–13 %
+//!   more samples there; the rest is the guide's lookup at every medium event. Sampling the
+//!   histogram half the time instead made dense,
 //!   forward-scattering media worse (`cloud` ~3× the error): the weights of many guided events
 //!   multiply along a path, and where the light is nearly isotropic the histogram has nothing
 //!   to add to the phase function.
