@@ -32,6 +32,12 @@
 //!
 //! Directions are world-space unit vectors pointing away from the scattering point, towards
 //! where the light comes from (the `wi` convention of `crate::phase`).
+//!
+//! Parameters: `guiding` (bool, default false) in the path tracer's `[integrator]`; the sizes
+//! above are constants ([`TRAINING_PATHS`], [`LEAF_RECORDS`], [`BINS_Z`], [`BINS_PHI`],
+//! [`GUIDE_FRACTION`]).
+//!
+//! Scene snippet: `[integrator] type = "path", guiding = true`.
 
 mod train;
 
@@ -88,8 +94,8 @@ pub struct DirHist {
 }
 
 impl DirHist {
-    /// The distribution proportional to `weights` plus a [`UNIFORM_FLOOR`]; `None` when the
-    /// weights sum to zero (or are not finite).
+    /// The distribution proportional to `weights` plus a uniform floor (`UNIFORM_FLOOR`);
+    /// `None` when the weights sum to zero (or are not finite).
     pub fn from_weights(weights: &[f64; BINS]) -> Option<DirHist> {
         let total: f64 = weights.iter().sum();
         if !(total.is_finite() && total > 0.0) {
