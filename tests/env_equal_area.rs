@@ -11,7 +11,7 @@ use brume::light::equal_area::{sphere_to_square, square_to_sphere, JACOBIAN};
 use brume::math::{luminance, Rgb, Vec3};
 use brume::sampler::Sampler;
 use common::chi2::chi2_counts;
-use common::scenes::{assert_close, meter};
+use common::scenes::{assert_agree, assert_close, meter};
 use glam::DMat3;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -389,15 +389,7 @@ fn the_same_field_as_equal_area_and_equirect_gives_the_same_irradiance() {
         20_000,
         6,
     );
-    for c in 0..3 {
-        let se = (sa[c] * sa[c] + sb[c] * sb[c]).sqrt();
-        assert!(
-            (ma[c] - mb[c]).abs() < 5.0 * se,
-            "channel {c}: {} vs {} (σ {se})",
-            ma[c],
-            mb[c]
-        );
-    }
+    assert_agree("equal-area against equirect", (ma, sa), (mb, sb), 5.0);
     // Quadrature error of the reference: the kink of max(0, n·ω) on a 1024² grid, ≲ 1e-4·E.
     let tol = 1e-4 * luminance(exact);
     assert_close("equal-area", ma, sa, exact.to_array(), 5.0, tol);

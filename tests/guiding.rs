@@ -10,7 +10,7 @@ use brume::math::Vec3;
 use brume::render::{render, RenderOptions};
 use brume::scene::Scene;
 use common::chi2::SphereChi2;
-use common::scenes::scene;
+use common::scenes::{assert_agree, scene};
 
 /// Thin fog in a box lit by a sun behind the camera, plus a dim sky: most of the multiple
 /// scattering the camera sees comes back from near the sun's direction.
@@ -151,23 +151,12 @@ fn image_mean(text: &str, spp: u32, seed: u64) -> ([f64; 3], [f64; 3]) {
 #[test]
 fn a_guided_render_converges_to_the_unguided_one() {
     // Both estimators are unbiased; their means over a small image agree within 5σ.
-    let (a, sa) = image_mean(&fog(false, 6), 4096, 1);
-    let (b, sb) = image_mean(&fog(true, 6), 4096, 2);
+    let unguided = image_mean(&fog(false, 6), 4096, 1);
+    let guided = image_mean(&fog(true, 6), 4096, 2);
+    assert_agree("unguided against guided", unguided, guided, 5.0);
     for c in 0..3 {
-        let se = (sa[c] * sa[c] + sb[c] * sb[c]).sqrt();
-        assert!(
-            (a[c] - b[c]).abs() <= 5.0 * se,
-            "channel {c}: unguided {} ± {}, guided {} ± {}",
-            a[c],
-            sa[c],
-            b[c],
-            sb[c]
-        );
-        assert!(
-            a[c] > 0.01 && se < 0.02 * a[c],
-            "channel {c}: {} ± {se}",
-            a[c]
-        );
+        let (m, se) = (unguided.0[c], unguided.1[c]);
+        assert!(m > 0.01 && se < 0.02 * m, "channel {c}: {m} ± {se}");
     }
 }
 

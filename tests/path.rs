@@ -2,7 +2,7 @@
 //! limit, and chromatic media (spectral MIS). Fixed seeds; tolerances are 5 standard errors.
 
 mod common;
-use common::scenes::{assert_close, film, meter, scene};
+use common::scenes::{assert_agree, assert_close, film, meter, scene};
 
 fn furnace(sigma_s: &str, g: f64, radius: f64) -> String {
     format!(
@@ -269,19 +269,11 @@ fn sky_scene(environment_nee: bool) -> String {
 fn a_constant_sky_gives_the_same_light_with_and_without_next_event_estimation() {
     // Unbiased either way: escaping rays take the sky with weight 1 when it is not
     // light-sampled, with the balance heuristic when it is.
-    let (a, sa) = meter(&sky_scene(false), 40000, 3);
-    let (b, sb) = meter(&sky_scene(true), 40000, 4);
+    let without = meter(&sky_scene(false), 40000, 3);
+    let with = meter(&sky_scene(true), 40000, 4);
+    assert_agree("sky without NEE against with it", without, with, 5.0);
     for c in 0..3 {
-        let se = (sa[c] * sa[c] + sb[c] * sb[c]).sqrt();
-        assert!(
-            (a[c] - b[c]).abs() <= 5.0 * se,
-            "channel {c}: without {} ± {}, with {} ± {}",
-            a[c],
-            sa[c],
-            b[c],
-            sb[c]
-        );
-        assert!(a[c] > 0.01, "channel {c}: {}", a[c]);
+        assert!(without.0[c] > 0.01, "channel {c}: {}", without.0[c]);
     }
 }
 

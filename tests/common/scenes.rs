@@ -52,6 +52,22 @@ pub fn assert_close(what: &str, mean: [f64; 3], se: [f64; 3], expect: [f64; 3], 
     }
 }
 
+/// Assert that two independent estimates (mean, standard error per channel) agree:
+/// |a − b| ≤ k·√(σa² + σb²) for every channel.
+pub fn assert_agree(what: &str, a: ([f64; 3], [f64; 3]), b: ([f64; 3], [f64; 3]), k: f64) {
+    for c in 0..3 {
+        let se = (a.1[c] * a.1[c] + b.1[c] * b.1[c]).sqrt();
+        assert!(
+            (a.0[c] - b.0[c]).abs() <= k * se,
+            "{what}: channel {c}: {} ± {} against {} ± {}",
+            a.0[c],
+            a.1[c],
+            b.0[c],
+            b.1[c]
+        );
+    }
+}
+
 /// A 32×32 view of a scattering sphere lit by a directional light, with an optional constant
 /// environment (`env`, e.g. `"[0.1, 0.15, 0.25]"`; `None` leaves the background empty).
 pub fn lit_sphere(env: Option<&str>) -> Scene {
