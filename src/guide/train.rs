@@ -17,8 +17,8 @@
 
 use super::{bin_of, Guide};
 use crate::integrator::{Integrator, PathTracer};
-use crate::math::{average, Ray, Rgb, Vec3};
-use crate::render::SampleScene;
+use crate::math::{average, Rgb, Vec3};
+use crate::render::{film_ray, SampleScene};
 use crate::sampler::{mix64, Sampler};
 use crate::scene::Scene;
 use rayon::prelude::*;
@@ -143,15 +143,7 @@ fn train_chunk(scene: &Scene, tracer: &PathTracer, key: u64, chunk: u32) -> Vec<
         let mut sampler = Sampler::for_pixel(key, i, u32::MAX, 0);
         let (u, v) = sampler.next_2d();
         let (fx, fy) = (u * scene.width as f64, v * scene.height as f64);
-        let (ray, at): (Ray, &Scene) = match &scene.shutter {
-            None => (scene.camera.ray(fx, fy, scene.width, scene.height), scene),
-            Some(sh) => {
-                let t = sh.time(sampler.next_f64());
-                crate::grid::velocity::set_time(t);
-                let ray = sh.ray(t, fx, fy, scene.width, scene.height);
-                (ray, scratch.at(scene, t))
-            }
-        };
+        let (ray, at) = film_ray(scene, &mut scratch, fx, fy, || sampler.next_f64());
         tracer.trace_recorded(at, &ray, &mut sampler, &mut rec);
     }
     // Into the totals, which the render resets after training: its work counters count its

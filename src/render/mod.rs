@@ -186,17 +186,28 @@ pub fn pixel_sample(
     }
     let (u, v) = subpixel(seed, x, y, s, total, &mut sampler);
     let (fx, fy) = (x as f64 + u, y as f64 + v);
+    let (ray, scene) = film_ray(scene, scratch, fx, fy, || shutter_u(seed, x, y, s, total));
+    scene.integrator.radiance(scene, &ray, &mut sampler)
+}
+
+/// The camera ray through film position `(fx, fy)` (pixels) and the scene it sees: `scene`
+/// itself without a shutter; with one, the shutter time at `shutter()` ∈ [0, 1) (called only
+/// then) is set for moving grids and the worker's `scratch` copy holds the keyframed values.
+#[inline]
+pub fn film_ray<'a>(
+    scene: &'a Scene,
+    scratch: &'a mut SampleScene,
+    fx: f64,
+    fy: f64,
+    shutter: impl FnOnce() -> f64,
+) -> (crate::math::Ray, &'a Scene) {
     match &scene.shutter {
-        None => {
-            let ray = scene.camera.ray(fx, fy, scene.width, scene.height);
-            scene.integrator.radiance(scene, &ray, &mut sampler)
-        }
+        None => (scene.camera.ray(fx, fy, scene.width, scene.height), scene),
         Some(sh) => {
-            let t = sh.time(shutter_u(seed, x, y, s, total));
+            let t = sh.time(shutter());
             crate::grid::velocity::set_time(t);
             let ray = sh.ray(t, fx, fy, scene.width, scene.height);
-            let scene = scratch.at(scene, t);
-            scene.integrator.radiance(scene, &ray, &mut sampler)
+            (ray, scratch.at(scene, t))
         }
     }
 }
