@@ -44,6 +44,7 @@ mod train;
 pub use train::{train, Record, Recorder, TrainingRecorder, TRAINING_PATHS};
 
 use crate::math::Vec3;
+use crate::sampler::distribution::Distribution1D;
 
 /// Cells of the directional histogram along cos θ.
 pub const BINS_Z: usize = 8;
@@ -84,14 +85,15 @@ pub fn bin_of(w: Vec3) -> usize {
     iz * BINS_PHI + 4 * q + sub
 }
 
-/// A distribution over directions, piecewise constant on [`BINS`] equal-area cells.
+/// A distribution over directions, piecewise constant on [`BINS`] equal-area cells: a
+/// [`Distribution1D`] over the cells in `bin_of` order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DirHist {
-    /// Probability of each cell.
-    prob: [f32; BINS],
-    /// Running sums of `prob` (the last is 1).
-    cdf: [f32; BINS],
+    cells: Distribution1D,
 }
+
+/// Density per steradian of a cell of probability 1.
+const PER_SR: f64 = BINS as f64 / (4.0 * std::f64::consts::PI);
 
 impl DirHist {
     /// The distribution proportional to `weights` plus a uniform floor (`UNIFORM_FLOOR`);
@@ -101,29 +103,17 @@ impl DirHist {
         if !(total.is_finite() && total > 0.0) {
             return None;
         }
-        let mut prob = [0f32; BINS];
-        let mut cdf = [0f32; BINS];
-        let mut acc = 0.0f64;
-        for b in 0..BINS {
-            let p =
-                (1.0 - UNIFORM_FLOOR) * weights[b].max(0.0) / total + UNIFORM_FLOOR / BINS as f64;
-            prob[b] = p as f32;
-            acc += p;
-            cdf[b] = acc as f32;
-        }
-        // The f32 sums end within rounding of 1; pin the last one so sampling stays in range.
-        for (c, p) in cdf.iter_mut().zip(prob.iter_mut()) {
-            *c /= acc as f32;
-            *p /= acc as f32;
-        }
-        cdf[BINS - 1] = 1.0;
-        Some(DirHist { prob, cdf })
+        let floored = weights
+            .map(|w| (1.0 - UNIFORM_FLOOR) * w.max(0.0) / total + UNIFORM_FLOOR / BINS as f64);
+        Some(DirHist {
+            cells: Distribution1D::new(&floored).ok()?,
+        })
     }
 
     /// Solid-angle pdf of direction `w` (unit).
     #[inline]
     pub fn pdf(&self, w: Vec3) -> f64 {
-        self.prob[bin_of(w)] as f64 * (BINS as f64 / (4.0 * std::f64::consts::PI))
+        self.cells.pmf(bin_of(w)) * PER_SR
     }
 
     /// A direction for the numbers `u` in `[0, 1)²`, with its pdf: a cell by its probability,
@@ -131,22 +121,17 @@ impl DirHist {
     /// angle).
     #[inline]
     pub fn sample(&self, u: (f64, f64)) -> (Vec3, f64) {
-        let u0 = u.0 as f32;
-        let b = self.cdf.partition_point(|&c| c <= u0).min(BINS - 1);
-        let lo = if b == 0 { 0.0 } else { self.cdf[b - 1] };
-        let p = self.prob[b];
-        // The number's position inside the cell's slice of [0, 1), reused for cos θ.
-        let r = if p > 0.0 {
-            (((u0 - lo) / p) as f64).clamp(0.0, 1.0 - f64::EPSILON)
-        } else {
-            0.5
-        };
+        // Every cell has the floor's weight, so sampling cannot fail.
+        let s = self.cells.sample(u.0).expect("positive weights");
+        let b = s.index;
+        // The sample's position inside its cell, reused for cos θ.
+        let r = (s.x * BINS as f64 - b as f64).clamp(0.0, 1.0 - f64::EPSILON);
         let (iz, ip) = (b / BINS_PHI, b % BINS_PHI);
         let z = -1.0 + 2.0 * (iz as f64 + r) / BINS_Z as f64;
         let phi = (ip as f64 + u.1) * (2.0 * std::f64::consts::PI / BINS_PHI as f64);
-        let s = (1.0 - z * z).max(0.0).sqrt();
-        let w = Vec3::new(s * phi.cos(), s * phi.sin(), z);
-        (w, p as f64 * (BINS as f64 / (4.0 * std::f64::consts::PI)))
+        let sin = (1.0 - z * z).max(0.0).sqrt();
+        let w = Vec3::new(sin * phi.cos(), sin * phi.sin(), z);
+        (w, self.cells.pmf(b) * PER_SR)
     }
 }
 
