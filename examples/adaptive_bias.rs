@@ -6,9 +6,9 @@
 //!
 //! `cargo run --release --example adaptive_bias -- scenes/smoke.toml 16 bench-out/refs`
 
-use brume::bench::reference::{compare, reference};
 use brume::render::{render, RenderOptions};
 use brume::scene::Scene;
+use brume_bench::reference::{compare, reference};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();

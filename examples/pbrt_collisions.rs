@@ -16,13 +16,13 @@
 //! `cargo run --release --example pbrt_collisions -- [DIVISOR [SPP [THREADS]]]` (default 4, 64
 //! and 2: a 60×80 image). pbrt is found like `brume bench` finds it.
 
-use brume::bench::peer::pbrt::{find_pbrt, startup_seconds};
-use brume::bench::peer::{prepare_pbrt_scene, PBRT_SCENES};
 use brume::integrator::Integrator;
 use brume::majorant::{DdaMode, RangeGrid, RangeParams};
 use brume::medium::Medium;
 use brume::render::{render, RenderOptions};
 use brume::scene::Scene;
+use brume_bench::peer::pbrt::{find_pbrt, startup_seconds};
+use brume_bench::peer::{prepare_pbrt_scene, PBRT_SCENES};
 use std::process::Command;
 use std::sync::Arc;
 use std::time::Instant;

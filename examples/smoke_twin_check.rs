@@ -7,11 +7,11 @@
 //! `cargo run --release --example smoke_twin_check -- [DIVISOR [SPP]]` (default 4 and 1024: a
 //! 60×80 image; about a minute on two cores). pbrt is found like `brume bench` finds it.
 
-use brume::bench::peer::pbrt::{find_pbrt, run_pbrt};
-use brume::bench::peer::{
+use brume::scene::Scene;
+use brume_bench::peer::pbrt::{find_pbrt, run_pbrt};
+use brume_bench::peer::{
     agreement, prepare_pbrt_scene, render_brume, Agreement, Image, PBRT_SCENES,
 };
-use brume::scene::Scene;
 use std::path::Path;
 
 fn show(what: &str, a: &Agreement) {

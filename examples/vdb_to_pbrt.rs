@@ -1,6 +1,6 @@
 //! Write a scalar grid of a `.vdb` file as a pbrt-v4 `uniformgrid` medium (an `Include`-able
 //! statement with its interface box), placed so pbrt and brume see the same density function
-//! (see `brume::bench::peer::uniformgrid_text`).
+//! (see `brume_bench::peer::uniformgrid_text`).
 //!
 //! - `cargo run --release --example vdb_to_pbrt -- --smoke-twin` writes
 //!   `scenes/pbrt/smoke_density.pbrt`, the medium `scenes/pbrt/smoke.pbrt` includes (1.2 MB,
@@ -9,8 +9,8 @@
 //!   remaining arguments are the medium's other pbrt parameters, one per argument, e.g.
 //!   `'"rgb sigma_a" [ 1 1 1 ]' '"rgb sigma_s" [ 9 9 9 ]' '"float g" 0.3'`.
 
-use brume::bench::peer::{smoke_density_text, uniformgrid_text, SMOKE_TWIN};
 use brume::grid::Storage;
+use brume_bench::peer::{smoke_density_text, uniformgrid_text, SMOKE_TWIN};
 use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -2,7 +2,7 @@
 //! report and plots are written, the error falls with the sample count, the reference is cached
 //! between runs, comparing a baseline with itself gives ratios of 1, and the CLI runs end to end.
 
-use brume::bench::{self, baseline, BenchOptions, Profile, Study};
+use brume_bench::{self as bench, baseline, BenchOptions, Profile, Study};
 use std::path::{Path, PathBuf};
 
 const TINY: &str = r#"

@@ -3,9 +3,9 @@
 //! noise; the committed Mitsuba jobs and `.vol` are what brume's translation produces today; the
 //! `.vol` writer places the density so Mitsuba's cell-centred field equals brume's.
 
-use brume::bench::peer::{self, agreement, Image, PeerOptions};
-use brume::bench::vol;
 use brume::grid::{Grid, Transform};
+use brume_bench::peer::{self, agreement, Image, PeerOptions};
+use brume_bench::vol;
 use glam::{DAffine3, DMat3, DVec3, IVec3};
 use std::path::{Path, PathBuf};
 

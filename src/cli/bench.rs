@@ -3,7 +3,7 @@
 //! that runs one scaling configuration in a fresh process.
 
 use anyhow::{Context, Result};
-use brume::bench::{self, BenchOptions, Profile};
+use brume_bench::{self as bench, BenchOptions, Profile};
 use std::path::{Path, PathBuf};
 
 /// The scenes benchmarked when none are named.

@@ -409,7 +409,7 @@ fn load_pbrt(args: &RenderArgs) -> Result<(Scene, brume::grid::budget::MemoryBud
         eprintln!("warning: {w}");
     }
     let scene = loaded.scene;
-    let grids = brume::bench::memory::data_bytes(&scene) as u64;
+    let grids = brume::scene::data_bytes(&scene) as u64;
     budget.check(
         &format!("{}: the media's grids", args.scene.display()),
         grids,

@@ -7,15 +7,15 @@
 //! `perspective` camera (vertical `fov` → `fov_axis = "y"`), a black background, exactly one
 //! medium — `homogeneous` in a `box` (σt = σa + σs, albedo σs/σt per channel, no emission) or
 //! `grid` with a grey σt (σt·`scale` becomes the heterogeneous medium's `scale`, the density
-//! grid its `gridvolume` through [`crate::bench::vol`]) — with an isotropic or HG phase (same
+//! grid its `gridvolume` through [`crate::vol`]) — with an isotropic or HG phase (same
 //! sign convention: g > 0 forward), `directional` lights without an angular radius (travel
 //! direction and irradiance on a perpendicular patch, as Mitsuba's `directional`) and constant
 //! `environment` lights (Mitsuba's `constant` emitter), and no surfaces.
 
-use crate::scene::desc::{
+use brume::scene::desc::{
     CameraDesc, IntegratorDesc, LightDesc, MediumDesc, PhaseDesc, SceneDesc, ShapeDesc,
 };
-use crate::{Error, Result};
+use brume::{Error, Result};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -60,9 +60,9 @@ fn sigma_t_albedo(a: [f64; 3], s: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 /// scene's own).
 pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
     let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
-    let d: SceneDesc = crate::scene::parse_toml(file, &text)?;
+    let d: SceneDesc = brume::scene::parse_toml(file, &text)?;
     // Validate the scene as brume would first.
-    crate::scene::Scene::from_str(&text, file)?;
+    brume::scene::Scene::from_str(&text, file)?;
     let name = d.name.clone().unwrap_or_else(|| {
         file.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -163,7 +163,7 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
             let src = d.grids.get(density).ok_or_else(|| {
                 unsupported(file, "medium[0].density", format!("no grid `{density}`"))
             })?;
-            let grid = crate::scene::load_grid(density, src, file)?;
+            let grid = brume::scene::load_grid(density, src, file)?;
             if grid.value_range().0 < 0.0 {
                 return Err(unsupported(
                     file,
@@ -171,7 +171,7 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
                     "negative densities (brume clamps them, Mitsuba would not)",
                 ));
             }
-            let (bytes, place) = crate::bench::vol::vol_bytes(&grid)?;
+            let (bytes, place) = crate::vol::vol_bytes(&grid)?;
             vol = Some(bytes);
             json!({
                 "type": "grid",

@@ -13,7 +13,6 @@
 //!   Both are unit vectors. A ray travelling along `d` has `wo = -d` at the next vertex.
 #![forbid(unsafe_code)]
 
-pub mod bench;
 pub mod camera;
 pub mod error;
 pub mod farm;

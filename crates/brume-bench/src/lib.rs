@@ -28,7 +28,7 @@ pub mod setting;
 pub mod sweep;
 pub mod vol;
 
-use crate::{Error, Result};
+use brume::{Error, Result};
 use setting::Setting;
 use std::path::{Path, PathBuf};
 use sweep::{Ladder, Series};
@@ -214,7 +214,7 @@ pub fn run_scene(path: &Path, opts: &BenchOptions) -> Result<SceneResult> {
     };
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let name = scene_name(&text, path);
-    let base = crate::scene::Scene::from_str(&text, path)?;
+    let base = brume::scene::Scene::from_str(&text, path)?;
     let p = &opts.profile;
     let d = p.divisor.max(1);
     let size = (
@@ -346,7 +346,7 @@ fn peers_only(opts: &BenchOptions) -> Result<BenchRun> {
             std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         }
     }
-    crate::film::write_atomically(&opts.report, |tmp| {
+    brume::film::write_atomically(&opts.report, |tmp| {
         std::fs::write(tmp, &md).map_err(|e| Error::io(tmp, e))
     })?;
     Ok(BenchRun {
@@ -420,7 +420,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchRun> {
         .join("bench");
     run.plots = report::figures(&run, &images)?;
     let md = report::markdown(&run, opts, peers.as_deref(), &images)?;
-    crate::film::write_atomically(&opts.report, |tmp| {
+    brume::film::write_atomically(&opts.report, |tmp| {
         std::fs::write(tmp, &md).map_err(|e| Error::io(tmp, e))
     })?;
     log(&format!("report written ({} plots)", run.plots.len()));

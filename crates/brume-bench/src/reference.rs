@@ -11,10 +11,10 @@
 //! of the squared standard error of that mean (4 × f64). A file whose length does not match its
 //! header is rejected and re-rendered.
 
-use crate::film::Film;
-use crate::render::{render, RenderOptions};
-use crate::scene::Scene;
-use crate::{Error, Result};
+use brume::film::Film;
+use brume::render::{render, RenderOptions};
+use brume::scene::Scene;
+use brume::{Error, Result};
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"BRUMERF1";
@@ -106,7 +106,7 @@ impl Reference {
             }
             bytes.extend_from_slice(&v.to_le_bytes());
         }
-        crate::film::write_atomically(path, |tmp| {
+        brume::film::write_atomically(path, |tmp| {
             std::fs::write(tmp, &bytes).map_err(|e| Error::io(tmp, e))
         })
     }

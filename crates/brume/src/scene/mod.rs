@@ -13,6 +13,7 @@ mod build;
 pub mod desc;
 pub mod frames;
 mod locate;
+mod memory;
 pub mod motion;
 pub mod overrides;
 pub mod pbrt;
@@ -24,6 +25,7 @@ pub use build::{
     with_line, GridCache, GridReport, LoadOptions, LoadReport,
 };
 pub use locate::{line_of_key, parse_toml};
+pub use memory::data_bytes;
 pub use sequence::SceneTemplate;
 
 use crate::camera::Camera;

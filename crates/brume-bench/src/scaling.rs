@@ -6,9 +6,9 @@
 //! then is the process's peak so far, reported as such).
 
 use super::memory::{data_bytes, peak_rss_kib};
-use crate::render::{render, RenderOptions};
-use crate::scene::Scene;
-use crate::{Error, Result};
+use brume::render::{render, RenderOptions};
+use brume::scene::Scene;
+use brume::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -5,7 +5,7 @@ use super::plot::{log_log, Line, Plot};
 use super::scaling::ScalingRow;
 use super::sweep::{fit_loglog, Series};
 use super::{BenchOptions, BenchRun, SceneResult, Study};
-use crate::Result;
+use brume::Result;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -812,7 +812,7 @@ fn join(v: &[u32]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::Profile;
+    use crate::Profile;
 
     #[test]
     fn the_report_names_the_command_line_that_made_it() {
@@ -826,7 +826,7 @@ mod tests {
             profile: Profile::full(),
             threads: None,
             skip_peers: false,
-            peers: crate::bench::peer::Peers::All,
+            peers: crate::peer::Peers::All,
             peers_only: false,
             scaling: true,
             child_exe: None,

@@ -14,8 +14,8 @@ use super::efficiency::{self, measure, Plan};
 use super::pbrt::{find_pbrt, run_pbrt, startup_seconds, with_resolution};
 use super::pbrt_grid::{twin_text, GridTwin, SMOKE_TWIN};
 use super::{render_brume_with, PeerOptions};
-use crate::scene::Scene;
-use crate::{Error, Result};
+use brume::scene::Scene;
+use brume::{Error, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

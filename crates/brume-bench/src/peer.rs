@@ -30,9 +30,9 @@ pub use pbrt_grid::{
 };
 pub use pbrt_section::{prepare_pbrt_scene, PbrtBenchScene, PBRT_SCENES};
 
-use crate::render::{render, RenderOptions};
-use crate::scene::Scene;
-use crate::{Error, Result};
+use brume::render::{render, RenderOptions};
+use brume::scene::Scene;
+use brume::{Error, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -247,7 +247,7 @@ pub enum Peers {
 }
 
 /// The peer section.
-pub fn peer_section(opts: &PeerOptions) -> crate::Result<PeerSection> {
+pub fn peer_section(opts: &PeerOptions) -> brume::Result<PeerSection> {
     let threads = opts
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));

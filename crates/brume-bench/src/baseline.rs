@@ -6,7 +6,7 @@
 //! are machine-independent; their ratio above 1 means more work per sample).
 
 use super::SceneResult;
-use crate::{Error, Result};
+use brume::{Error, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -60,7 +60,7 @@ pub fn read(path: &Path) -> Result<Baseline> {
 pub fn write(path: &Path, b: &Baseline) -> Result<()> {
     let text = serde_json::to_string_pretty(b)
         .map_err(|e| Error::Invalid(format!("cannot encode the baseline: {e}")))?;
-    crate::film::write_atomically(path, |tmp| {
+    brume::film::write_atomically(path, |tmp| {
         std::fs::write(tmp, format!("{text}\n")).map_err(|e| Error::io(tmp, e))
     })
 }

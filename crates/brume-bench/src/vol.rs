@@ -17,8 +17,8 @@
 //! are zero in the half-cell shell and outside. Parameters: the grid (any invertible affine
 //! transform), a size limit of [`MAX_VALUES`] values.
 
-use crate::grid::Grid;
-use crate::{Error, Result};
+use brume::grid::Grid;
+use brume::{Error, Result};
 use glam::{DVec3, IVec3};
 use std::path::Path;
 

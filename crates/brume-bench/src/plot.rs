@@ -4,7 +4,7 @@
 //! usual system locations (DejaVu Sans, Liberation Sans, Arial). Without one, the plots are
 //! drawn without text (lines and grid only) and [`font_found`] says so.
 
-use crate::{Error, Result};
+use brume::{Error, Result};
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -156,7 +156,7 @@ pub fn log_log(path: &Path, plot: &Plot, (width, height): (u32, u32)) -> Result<
         }
         root.present().map_err(plot_error)?;
     }
-    crate::film::write_atomically(path, |tmp| {
+    brume::film::write_atomically(path, |tmp| {
         image::save_buffer_with_format(
             tmp,
             &buf,

@@ -5,12 +5,12 @@
 //! storage, threads — they share one reference), changes it slightly on purpose (f16 storage:
 //! quantised data, measured against the f32 reference so its error includes that bias), or
 //! changes it (ray-marching step: measured against a fine-step reference, see
-//! [`crate::bench::reference`]).
+//! [`crate::reference`]).
 
-use crate::grid::Storage;
-use crate::majorant::DdaMode;
-use crate::tracking::Estimator;
-use crate::{Error, Result};
+use brume::grid::Storage;
+use brume::majorant::DdaMode;
+use brume::tracking::Estimator;
+use brume::{Error, Result};
 use toml_edit::{value, DocumentMut, Item, Table};
 
 /// One benchmark variant of a scene.

@@ -4,9 +4,9 @@
 use super::reference::{compare, Reference};
 use super::setting::{apply, Setting};
 use super::Study;
-use crate::render::{render, RenderOptions};
-use crate::scene::Scene;
-use crate::Result;
+use brume::render::{render, RenderOptions};
+use brume::scene::Scene;
+use brume::Result;
 use std::path::Path;
 use std::time::Instant;
 
@@ -26,7 +26,7 @@ pub struct RunPoint {
     pub rel_rmse: f64,
     /// Per-pixel relative RMSE ([`super::reference::ImageError::pixel_rel_rmse`]).
     pub pixel_rel_rmse: f64,
-    /// The film's own estimate of it ([`crate::film::Film::error_summary`]), which
+    /// The film's own estimate of it ([`brume::film::Film::error_summary`]), which
     /// `--target-error` stops on and the EXR header records.
     pub estimated_rel_rmse: f64,
     /// Medium property lookups per camera sample.

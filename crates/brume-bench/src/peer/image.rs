@@ -1,7 +1,7 @@
 //! Linear RGB images for the peer comparison, read from EXR, and the statistics the comparison
 //! reports: RMSE against the expected noise, mean-image ratios, and MSE against a reference.
 
-use crate::{Error, Result};
+use brume::{Error, Result};
 use std::path::Path;
 
 /// A linear RGB image, row-major, top row first.
@@ -24,7 +24,7 @@ impl Image {
 
     /// Read channels `R`, `G`, `B` of an EXR file.
     pub fn read_exr(path: &Path) -> Result<Image> {
-        let img = crate::film::read_exr(path)?;
+        let img = brume::film::read_exr(path)?;
         let (Some(r), Some(g), Some(b)) = (img.channel("R"), img.channel("G"), img.channel("B"))
         else {
             return Err(Error::format(path, "expected channels R, G and B"));

@@ -22,7 +22,7 @@
 //!   ratio.
 
 use super::{agreement, mse_against, Agreement, BrumeRun, Image};
-use crate::{Error, Result};
+use brume::{Error, Result};
 use std::fmt::Write as _;
 
 /// Sample counts of one scene's measurement.
@@ -283,7 +283,7 @@ mod tests {
     /// (c_p·t_p)/(c_b·t_b) up to the noise of the synthetic images.
     #[test]
     fn ratio_of_synthetic_renderers() {
-        use crate::sampler::{mix64, Sampler};
+        use brume::sampler::{mix64, Sampler};
         let (w, h) = (64, 64);
         let noisy = |spp: u32, seed: u64, c: f64| {
             let mut s = Sampler::from_seed(mix64(seed));

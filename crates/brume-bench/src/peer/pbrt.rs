@@ -15,7 +15,7 @@
 //! `xresolution`/`yresolution` in a copy of the scene text; both renderers read that copy.
 
 use super::Image;
-use crate::{Error, Result};
+use brume::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;

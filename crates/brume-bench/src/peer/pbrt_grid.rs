@@ -25,8 +25,8 @@
 //! `cargo run --release --example vdb_to_pbrt -- --smoke-twin` writes
 //! `scenes/pbrt/smoke_density.pbrt` (ignored by git) for rendering the twin by hand.
 
-use crate::grid::{Grid, Storage};
-use crate::{Error, Result};
+use brume::grid::{Grid, Storage};
+use brume::{Error, Result};
 use glam::{DMat4, IVec3};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -57,7 +57,7 @@ pub const SMOKE_TWIN: GridTwin = GridTwin {
 /// The `Include` text of `twin`, its `.vdb` read from under `root`.
 pub fn twin_text(twin: &GridTwin, root: &Path) -> Result<String> {
     let vdb = root.join(twin.vdb);
-    let g = crate::vdb::load_grid(&vdb, twin.grid, Storage::F32)?;
+    let g = brume::vdb::load_grid(&vdb, twin.grid, Storage::F32)?;
     let head = format!(
         "# The grid \"{}\" of {} as pbrt-v4 medium \"{}\" (brume::bench::peer::twin_text).\n",
         twin.grid, twin.vdb, twin.medium
@@ -195,7 +195,7 @@ pub fn uniformgrid_text(grid: &Grid, name: &str, params: &str) -> Result<String>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::Transform;
+    use brume::grid::Transform;
     use glam::DVec3;
 
     #[test]
