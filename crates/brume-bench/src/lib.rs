@@ -29,6 +29,12 @@ pub mod sweep;
 pub mod vol;
 
 use brume::{Error, Result};
+
+/// The repository this crate was built from (two folders above it): the bundled scenes, the
+/// peers' driver scripts and `../shared/` are found from here.
+pub fn source_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
 use setting::Setting;
 use std::path::{Path, PathBuf};
 use sweep::{Ladder, Series};

@@ -137,7 +137,7 @@ pub fn load_at(file: &Path, resolution: Option<[u32; 2]>) -> Result<Scene> {
 }
 
 fn source_path(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+    crate::source_root().join(rel)
 }
 
 /// The Mitsuba twins' resolution divisor and sample counts.

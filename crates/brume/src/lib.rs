@@ -27,6 +27,7 @@ pub mod light;
 pub mod majorant;
 pub mod math;
 pub mod medium;
+pub mod param;
 pub mod pbrt;
 pub mod phase;
 pub mod render;

@@ -12,6 +12,7 @@
 //! direction and irradiance on a perpendicular patch, as Mitsuba's `directional`) and constant
 //! `environment` lights (Mitsuba's `constant` emitter), and no surfaces.
 
+use brume::light::{DirectionalDesc, EnvironmentDesc};
 use brume::scene::desc::{
     CameraDesc, IntegratorDesc, LightDesc, MediumDesc, PhaseDesc, SceneDesc, ShapeDesc,
 };
@@ -195,11 +196,11 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
     let mut lights = Vec::new();
     for (i, l) in d.lights.iter().enumerate() {
         match l {
-            LightDesc::Directional {
+            LightDesc::Directional(DirectionalDesc {
                 direction,
                 irradiance,
                 angular_radius,
-            } => {
+            }) => {
                 if *angular_radius != 0.0 {
                     return Err(unsupported(
                         file,
@@ -210,11 +211,11 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
                 lights.push(json!({"type": "directional", "direction": direction,
                                    "irradiance": irradiance.0}));
             }
-            LightDesc::Environment {
+            LightDesc::Environment(EnvironmentDesc {
                 radiance,
                 map: None,
                 ..
-            } => lights.push(json!({"type": "constant", "radiance": radiance.0})),
+            }) => lights.push(json!({"type": "constant", "radiance": radiance.0})),
             _ => {
                 return Err(unsupported(
                     file,
@@ -263,7 +264,7 @@ pub struct MitsubaRun {
 
 /// The driver script in the source tree.
 pub fn driver_script() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("bench/peers/mitsuba_render.py")
+    crate::source_root().join("bench/peers/mitsuba_render.py")
 }
 
 /// The Python interpreter (`BRUME_PYTHON`, default `python3`) when it imports Mitsuba 3 with

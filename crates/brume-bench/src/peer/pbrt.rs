@@ -33,7 +33,7 @@ pub fn find_pbrt() -> Option<PathBuf> {
             .find(|p| p.is_file())
     });
     on_path.or_else(|| {
-        let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bin/pbrt");
+        let shared = crate::source_root().join("../shared/bin/pbrt");
         shared.is_file().then_some(shared)
     })
 }

@@ -64,8 +64,8 @@ pub const PBRT_SCENES: [PbrtBenchScene; 3] = [
     },
 ];
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+fn root() -> PathBuf {
+    crate::source_root()
 }
 
 /// Copy `s`'s file into `dir` at its resolution divided by `divisor` (and write its grid twin
@@ -83,7 +83,7 @@ pub fn prepare_pbrt_scene(
     let copy = dir.join(name);
     if let Some(t) = s.twin {
         let p = dir.join(t.include);
-        std::fs::write(&p, twin_text(t, root())?).map_err(|e| Error::io(&p, e))?;
+        std::fs::write(&p, twin_text(t, &root())?).map_err(|e| Error::io(&p, e))?;
     }
     std::fs::write(&copy, &text).map_err(|e| Error::io(&copy, e))?;
     let full = Scene::load_pbrt(&copy, false)?.scene;

@@ -5,9 +5,11 @@
 //! `right = normalize(forward × up)`, `up' = right × forward` (right-handed world, y up by
 //! convention). The image's +x is `right`, its +y is `−up'`.
 
+mod desc;
 mod orthographic;
 mod perspective;
 
+pub use desc::CameraDesc;
 pub use orthographic::Orthographic;
 pub use perspective::Perspective;
 

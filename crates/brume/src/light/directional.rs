@@ -20,7 +20,11 @@
 
 use super::LightSample;
 use crate::math::{Frame, Rgb, Vec3};
+use crate::param::exact_array;
+use crate::param::{lerp, lerp3, lerp_rgb, non_negative_rgb, nonzero_direction, one_rgb};
+use crate::param::{problem, Problem, RgbDesc};
 use crate::sampler::warp::uniform_cone;
+use serde::Deserialize;
 
 /// A distant light.
 #[derive(Clone, Debug, PartialEq)]
@@ -89,6 +93,53 @@ impl Directional {
             1.0 / self.solid_angle
         } else {
             0.0
+        }
+    }
+}
+
+/// `[[light]] type = "directional"`: the scene file's description (parameters above).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DirectionalDesc {
+    #[serde(deserialize_with = "exact_array::direction::deserialize")]
+    pub direction: [f64; 3],
+    #[serde(default = "one_rgb")]
+    pub irradiance: RgbDesc,
+    /// Degrees.
+    #[serde(default)]
+    pub angular_radius: f64,
+}
+
+impl DirectionalDesc {
+    /// Ranges, with `key` the light's key path (`light[0]`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        nonzero_direction(&format!("{key}.direction"), &self.direction)?;
+        non_negative_rgb(&format!("{key}.irradiance"), &self.irradiance)?;
+        let r = self.angular_radius;
+        if !(r.is_finite() && (0.0..90.0).contains(&r)) {
+            return Err(problem(
+                format!("{key}.angular_radius"),
+                format!("must be in [0, 90) degrees, got {r}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The runtime light.
+    pub fn build(&self) -> Directional {
+        Directional::new(
+            Vec3::from_array(self.direction),
+            Rgb::from(self.irradiance),
+            self.angular_radius.to_radians(),
+        )
+    }
+
+    /// Keyframe interpolation towards `b` (`[[animate]]`).
+    pub fn lerp(&self, b: &Self, f: f64) -> Self {
+        Self {
+            direction: lerp3(self.direction, b.direction, f),
+            irradiance: lerp_rgb(&self.irradiance, &b.irradiance, f),
+            angular_radius: lerp(self.angular_radius, b.angular_radius, f),
         }
     }
 }

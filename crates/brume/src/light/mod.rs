@@ -15,13 +15,15 @@ pub mod equal_area;
 mod point;
 mod spot;
 
-pub use directional::Directional;
+pub use directional::{Directional, DirectionalDesc};
 pub use env_map::estimated_bytes as env_map_bytes;
-pub use environment::Environment;
-pub use point::Point;
-pub use spot::Spot;
+pub use environment::{Environment, EnvironmentDesc};
+pub use point::{Point, PointDesc};
+pub use spot::{Spot, SpotDesc};
 
 use crate::math::{Rgb, Vec3};
+use crate::param::Problem;
+use serde::Deserialize;
 
 /// A sampled light direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,6 +101,56 @@ impl Light {
             Light::Directional(l) => !l.is_delta(),
             Light::Environment(_) => true,
             Light::Point(_) | Light::Spot(_) => false,
+        }
+    }
+}
+
+/// `[[light]]`: the scene file's description of a light, one variant per light type; each
+/// variant's file holds its parameters, checks, build and keyframe interpolation.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum LightDesc {
+    Directional(DirectionalDesc),
+    Point(PointDesc),
+    Spot(SpotDesc),
+    Environment(EnvironmentDesc),
+}
+
+impl LightDesc {
+    /// Ranges, with `key` the light's key path (`light[0]`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        match self {
+            LightDesc::Directional(l) => l.check(key),
+            LightDesc::Point(l) => l.check(key),
+            LightDesc::Spot(l) => l.check(key),
+            LightDesc::Environment(l) => l.check(key),
+        }
+    }
+
+    /// A directional, point or spot light (`None` for an environment light, whose map the
+    /// scene loads: [`EnvironmentDesc::build`]).
+    pub fn build_analytic(&self) -> Option<Light> {
+        Some(match self {
+            LightDesc::Directional(l) => Light::Directional(l.build()),
+            LightDesc::Point(l) => Light::Point(l.build()),
+            LightDesc::Spot(l) => Light::Spot(l.build()),
+            LightDesc::Environment(_) => return None,
+        })
+    }
+
+    /// This light's description interpolated towards `b` (same kind: a light's `type` is never
+    /// keyframed; of different kinds, `self`).
+    pub fn lerp(&self, b: &LightDesc, f: f64) -> LightDesc {
+        match (self, b) {
+            (LightDesc::Directional(x), LightDesc::Directional(y)) => {
+                LightDesc::Directional(x.lerp(y, f))
+            }
+            (LightDesc::Point(x), LightDesc::Point(y)) => LightDesc::Point(x.lerp(y, f)),
+            (LightDesc::Spot(x), LightDesc::Spot(y)) => LightDesc::Spot(x.lerp(y, f)),
+            (LightDesc::Environment(x), LightDesc::Environment(y)) => {
+                LightDesc::Environment(x.lerp(y, f))
+            }
+            _ => self.clone(),
         }
     }
 }

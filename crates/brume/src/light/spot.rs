@@ -20,6 +20,10 @@
 
 use super::LightSample;
 use crate::math::{Rgb, Vec3};
+use crate::param::exact_array;
+use crate::param::{finite3, lerp, lerp3, lerp_rgb, non_negative_rgb, one_rgb};
+use crate::param::{problem, Problem, RgbDesc};
+use serde::Deserialize;
 
 /// A spot light.
 #[derive(Clone, Debug, PartialEq)]
@@ -112,5 +116,78 @@ mod tests {
         let mid = at(25.0);
         assert!(mid > 0.0 && mid < 1.0);
         assert!(at(22.0) > at(28.0));
+    }
+}
+
+fn default_cone() -> f64 {
+    30.0
+}
+
+fn default_cone_delta() -> f64 {
+    5.0
+}
+
+/// `[[light]] type = "spot"`: the scene file's description (parameters above).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SpotDesc {
+    #[serde(deserialize_with = "exact_array::position::deserialize")]
+    pub position: [f64; 3],
+    #[serde(deserialize_with = "exact_array::look_at::deserialize")]
+    pub look_at: [f64; 3],
+    #[serde(default = "one_rgb")]
+    pub intensity: RgbDesc,
+    #[serde(default = "default_cone")]
+    pub cone_angle: f64,
+    #[serde(default = "default_cone_delta")]
+    pub cone_delta: f64,
+}
+
+impl SpotDesc {
+    /// Ranges, with `key` the light's key path (`light[0]`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        let k = key;
+        finite3(&format!("{k}.position"), &self.position)?;
+        finite3(&format!("{k}.look_at"), &self.look_at)?;
+        if self.position == self.look_at {
+            return Err(problem(format!("{k}.look_at"), "must differ from position"));
+        }
+        non_negative_rgb(&format!("{k}.intensity"), &self.intensity)?;
+        let (cone_angle, cone_delta) = (self.cone_angle, self.cone_delta);
+        if !(cone_angle.is_finite() && cone_angle > 0.0 && cone_angle <= 90.0) {
+            return Err(problem(
+                format!("{k}.cone_angle"),
+                format!("must be in (0, 90] degrees, got {cone_angle}"),
+            ));
+        }
+        if !(cone_delta.is_finite() && cone_delta >= 0.0 && cone_delta <= cone_angle) {
+            return Err(problem(
+                format!("{k}.cone_delta"),
+                format!("must be in [0, cone_angle], got {cone_delta}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The runtime light.
+    pub fn build(&self) -> Spot {
+        Spot::new(
+            Vec3::from_array(self.position),
+            Vec3::from_array(self.look_at),
+            Rgb::from(self.intensity),
+            self.cone_angle.to_radians(),
+            self.cone_delta.to_radians(),
+        )
+    }
+
+    /// Keyframe interpolation towards `b` (`[[animate]]`).
+    pub fn lerp(&self, b: &Self, f: f64) -> Self {
+        Self {
+            position: lerp3(self.position, b.position, f),
+            look_at: lerp3(self.look_at, b.look_at, f),
+            intensity: lerp_rgb(&self.intensity, &b.intensity, f),
+            cone_angle: lerp(self.cone_angle, b.cone_angle, f),
+            cone_delta: lerp(self.cone_delta, b.cone_delta, f),
+        }
     }
 }

@@ -43,6 +43,8 @@ pub use isotropic::Isotropic;
 pub use two_lobe::TwoLobe;
 
 use crate::math::{Frame, Vec3};
+use crate::param::{problem, Problem};
+use serde::Deserialize;
 
 /// A sampled incident direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,4 +131,68 @@ pub(crate) fn direction_from_scattering_angle(
     let local = Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta);
     let wi = frame.to_world(local);
     wi.is_finite().then_some(wi)
+}
+
+/// `phase = { type = ... }` of a medium: the scene file's description of a phase function.
+/// Its checks ([`PhaseDesc::check`]) and its build ([`PhaseDesc::build`]) live here with it.
+///
+/// ```toml
+/// phase = { type = "isotropic" }                      # the default
+/// phase = { type = "hg", g = 0.6 }                    # g in (−1, 1)
+/// phase = { type = "two_lobe_hg", g1 = 0.8, g2 = -0.3, w = 0.7 }   # w in [0, 1]
+/// ```
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PhaseDesc {
+    #[default]
+    Isotropic,
+    Hg {
+        g: f64,
+    },
+    TwoLobeHg {
+        g1: f64,
+        g2: f64,
+        w: f64,
+    },
+}
+
+impl PhaseDesc {
+    /// Ranges: every `g` in (−1, 1), `w` in [0, 1]; `key` is the table's key path
+    /// (`medium[0].phase`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        let inside = |k: &str, g: f64| {
+            if g.is_finite() && g > -1.0 && g < 1.0 {
+                Ok(())
+            } else {
+                Err(problem(
+                    format!("{key}.{k}"),
+                    format!("must be in (−1, 1), got {g}"),
+                ))
+            }
+        };
+        match self {
+            PhaseDesc::Isotropic => Ok(()),
+            PhaseDesc::Hg { g } => inside("g", *g),
+            PhaseDesc::TwoLobeHg { g1, g2, w } => {
+                inside("g1", *g1)?;
+                inside("g2", *g2)?;
+                if !(w.is_finite() && (0.0..=1.0).contains(w)) {
+                    return Err(problem(
+                        format!("{key}.w"),
+                        format!("must be in [0, 1], got {w}"),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The runtime phase function.
+    pub fn build(&self) -> crate::Result<Phase> {
+        Ok(match self {
+            PhaseDesc::Isotropic => Phase::Isotropic(Isotropic),
+            PhaseDesc::Hg { g } => Phase::HenyeyGreenstein(Hg::new(*g)?),
+            PhaseDesc::TwoLobeHg { g1, g2, w } => Phase::TwoLobeHg(TwoLobe::new(*g1, *g2, *w)?),
+        })
+    }
 }

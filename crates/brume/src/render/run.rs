@@ -617,7 +617,7 @@ mod tests {
 
     /// A crop of the smoke scene rendered by passes of the given counts.
     fn film_of(counts: &[u32]) -> Film {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/smoke.toml");
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/smoke.toml");
         let mut scene = Scene::load(&path).unwrap();
         scene.width = 13; // not a multiple of the tile size
         scene.height = 11;

@@ -2,7 +2,7 @@
 
 use super::desc::*;
 use super::Scene;
-use crate::camera::{Camera, LookAt, Orthographic, Perspective};
+use crate::camera::Camera;
 use crate::film::ToneSettings;
 use crate::grid::array::Arrays;
 use crate::grid::budget::{film_bytes, MemoryBudget};
@@ -10,12 +10,12 @@ use crate::grid::policy::{BadValues, Loaded, Requirement, ValuePolicy};
 use crate::grid::Grid;
 use crate::integrator::{EmissionAbsorption, Integrator, PathTracer};
 use crate::light::environment::EnvMap;
-use crate::light::{Directional, Environment, Light, Point, Spot};
+use crate::light::Light;
 use crate::math::{Aabb, Rgb, Vec3};
 use crate::medium::{
     BlackbodyTable, Coefficients, GridEmission, GridMedium, HeightFog, Homogeneous, Medium,
 };
-use crate::phase::{Hg, Isotropic, Phase, TwoLobe};
+use crate::phase::Phase;
 use crate::shape::{Cuboid, Shape, Sphere};
 use crate::surface::{Geometry, Surface};
 use crate::tracking::TransmittanceOptions;
@@ -39,14 +39,6 @@ fn shape(s: &ShapeDesc) -> Shape {
         }),
         ShapeDesc::Everywhere {} => Shape::Everywhere,
     }
-}
-
-fn phase(p: &PhaseDesc) -> Result<Phase> {
-    Ok(match p {
-        PhaseDesc::Isotropic => Phase::Isotropic(Isotropic),
-        PhaseDesc::Hg { g } => Phase::HenyeyGreenstein(Hg::new(*g)?),
-        PhaseDesc::TwoLobeHg { g1, g2, w } => Phase::TwoLobeHg(TwoLobe::new(*g1, *g2, *w)?),
-    })
 }
 
 /// Read an equirectangular environment map from an EXR file (R, G, B channels, or Y).
@@ -547,81 +539,6 @@ pub fn build_cached_at(
     out
 }
 
-/// A directional, point or spot light from its description (`None` for an environment light,
-/// whose map is loaded by the build).
-pub(crate) fn analytic_light(l: &LightDesc) -> Option<Light> {
-    Some(match l {
-        LightDesc::Directional {
-            direction,
-            irradiance,
-            angular_radius,
-        } => Light::Directional(Directional::new(
-            v3(*direction),
-            Rgb::from(*irradiance),
-            angular_radius.to_radians(),
-        )),
-        LightDesc::Point {
-            position,
-            intensity,
-        } => Light::Point(Point {
-            position: v3(*position),
-            intensity: Rgb::from(*intensity),
-        }),
-        LightDesc::Spot {
-            position,
-            look_at,
-            intensity,
-            cone_angle,
-            cone_delta,
-        } => Light::Spot(Spot::new(
-            v3(*position),
-            v3(*look_at),
-            Rgb::from(*intensity),
-            cone_angle.to_radians(),
-            cone_delta.to_radians(),
-        )),
-        LightDesc::Environment { .. } => return None,
-    })
-}
-
-/// The camera of a description.
-pub(crate) fn build_camera(c: &CameraDesc, file: &Path) -> Result<Camera> {
-    let frame = |position: &[f64; 3], look_at: &[f64; 3], up: &[f64; 3]| {
-        LookAt::new(v3(*position), v3(*look_at), v3(*up)).ok_or_else(|| Error::Scene {
-            file: file.to_path_buf(),
-            line: None,
-            key: "camera".into(),
-            message: "degenerate camera frame".into(),
-        })
-    };
-    Ok(match c {
-        CameraDesc::Perspective {
-            position,
-            look_at,
-            up,
-            fov,
-            ..
-        } => Camera::Perspective(Perspective::new(frame(position, look_at, up)?, *fov)),
-        CameraDesc::Orthographic {
-            position,
-            look_at,
-            up,
-            width,
-            ..
-        } => Camera::Orthographic(Orthographic::new(frame(position, look_at, up)?, *width)),
-        CameraDesc::RadianceMeter {
-            position,
-            direction,
-        } => Camera::RadianceMeter {
-            ray: crate::math::Ray::new(v3(*position), v3(*direction)),
-        },
-        CameraDesc::IrradianceMeter { position, normal } => Camera::IrradianceMeter {
-            position: v3(*position),
-            normal: v3(*normal).normalize(),
-        },
-    })
-}
-
 fn build_inner(
     mut d: SceneDesc,
     at_times: &[(f64, SceneDesc)],
@@ -645,7 +562,7 @@ fn build_inner(
     };
     let budget = limit.map_or_else(MemoryBudget::system_default, MemoryBudget::new);
     let uses = grid_uses(&d);
-    let camera = build_camera(&d.camera, file)?;
+    let camera = d.camera.build(file)?;
     let meter = matches!(
         camera,
         Camera::RadianceMeter { .. } | Camera::IrradianceMeter { .. }
@@ -705,7 +622,8 @@ fn build_inner(
     let mut media = Vec::with_capacity(d.media.len());
     for (i, m) in d.media.iter().enumerate() {
         let ph = |p: &PhaseDesc| {
-            phase(p).map_err(|e| scene_err(format!("medium[{i}].phase"), e.to_string()))
+            p.build()
+                .map_err(|e| scene_err(format!("medium[{i}].phase"), e.to_string()))
         };
         media.push(match m {
             MediumDesc::Homogeneous {
@@ -821,17 +739,12 @@ fn build_inner(
     budget.commit(film);
     let mut lights = Vec::with_capacity(d.lights.len());
     for (i, l) in d.lights.iter().enumerate() {
-        let LightDesc::Environment {
-            radiance,
-            map,
-            mapping,
-        } = l
-        else {
-            lights.extend(analytic_light(l));
+        let LightDesc::Environment(env) = l else {
+            lights.extend(l.build_analytic());
             continue;
         };
         lights.push({
-            let map = match map {
+            let map = match &env.map {
                 None => None,
                 Some(p) => {
                     let path = resolve(file, p);
@@ -844,14 +757,12 @@ fn build_inner(
                         .map_err(|e| scene_err(key.clone(), e.to_string()))?;
                     budget.commit(bytes);
                     Some(Arc::new(
-                        EnvMap::load(&path, *mapping).map_err(|e| scene_err(key, e.to_string()))?,
+                        EnvMap::load(&path, env.mapping)
+                            .map_err(|e| scene_err(key, e.to_string()))?,
                     ))
                 }
             };
-            Light::Environment(Environment {
-                radiance: Rgb::from(*radiance),
-                map,
-            })
+            Light::Environment(env.build(map))
         });
     }
     let surfaces: Vec<crate::surface::Surface> = d

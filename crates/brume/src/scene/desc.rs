@@ -2,53 +2,14 @@
 //! Every table rejects unknown keys; tagged enums use `type = "..."`. `docs/scene-format.md`
 //! documents each key (type, default, range, units).
 
-use serde::de::{self, Deserializer, SeqAccess, Visitor};
+pub use crate::camera::CameraDesc;
+pub use crate::light::LightDesc;
+pub use crate::param::{exact_array, RgbDesc};
+use crate::param::{half_rgb, one_rgb, zero_rgb};
+pub use crate::phase::PhaseDesc;
+use serde::de::Deserializer;
 use serde::Deserialize;
 use std::path::PathBuf;
-
-/// An RGB triple written either as one number (grey) or as `[r, g, b]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RgbDesc(pub [f64; 3]);
-
-impl<'de> Deserialize<'de> for RgbDesc {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = RgbDesc;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a number or an array of three numbers [r, g, b]")
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RgbDesc, E> {
-                Ok(RgbDesc([v; 3]))
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RgbDesc, E> {
-                Ok(RgbDesc([v as f64; 3]))
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RgbDesc, E> {
-                Ok(RgbDesc([v as f64; 3]))
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RgbDesc, A::Error> {
-                let mut out = [0.0; 3];
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o = seq
-                        .next_element::<f64>()?
-                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
-                }
-                if seq.next_element::<de::IgnoredAny>()?.is_some() {
-                    return Err(de::Error::invalid_length(4, &self));
-                }
-                Ok(RgbDesc(out))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-impl From<RgbDesc> for crate::math::Rgb {
-    fn from(c: RgbDesc) -> Self {
-        crate::math::Rgb::from_array(c.0)
-    }
-}
 
 /// The whole scene file.
 #[derive(Clone, Debug, Deserialize)]
@@ -341,73 +302,6 @@ impl Default for IntegratorDesc {
     }
 }
 
-fn default_up() -> [f64; 3] {
-    [0.0, 1.0, 0.0]
-}
-
-fn default_fov() -> f64 {
-    40.0
-}
-
-/// `[camera]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum CameraDesc {
-    Perspective {
-        #[serde(deserialize_with = "exact_array::position::deserialize")]
-        position: [f64; 3],
-        #[serde(deserialize_with = "exact_array::look_at::deserialize")]
-        look_at: [f64; 3],
-        #[serde(
-            default = "default_up",
-            deserialize_with = "exact_array::up::deserialize"
-        )]
-        up: [f64; 3],
-        /// Vertical field of view, degrees.
-        #[serde(default = "default_fov")]
-        fov: f64,
-        /// Shutter `[open, close]`, frames relative to the frame (motion blur, default none).
-        #[serde(default, deserialize_with = "exact_array::shutter::option")]
-        shutter: Option<[f64; 2]>,
-        /// Frames per second (for velocities in units per second).
-        #[serde(default = "default_fps")]
-        fps: f64,
-    },
-    Orthographic {
-        #[serde(deserialize_with = "exact_array::position::deserialize")]
-        position: [f64; 3],
-        #[serde(deserialize_with = "exact_array::look_at::deserialize")]
-        look_at: [f64; 3],
-        #[serde(
-            default = "default_up",
-            deserialize_with = "exact_array::up::deserialize"
-        )]
-        up: [f64; 3],
-        /// Horizontal extent of the view, world units.
-        width: f64,
-        /// Shutter `[open, close]`, frames relative to the frame (motion blur, default none).
-        #[serde(default, deserialize_with = "exact_array::shutter::option")]
-        shutter: Option<[f64; 2]>,
-        /// Frames per second (for velocities in units per second).
-        #[serde(default = "default_fps")]
-        fps: f64,
-    },
-    /// Radiance along one ray; the film is 1×1.
-    RadianceMeter {
-        #[serde(deserialize_with = "exact_array::position::deserialize")]
-        position: [f64; 3],
-        #[serde(deserialize_with = "exact_array::direction::deserialize")]
-        direction: [f64; 3],
-    },
-    /// Irradiance at a point on a surface facing `normal`; the film is 1×1.
-    IrradianceMeter {
-        #[serde(deserialize_with = "exact_array::position::deserialize")]
-        position: [f64; 3],
-        #[serde(deserialize_with = "exact_array::normal::deserialize")]
-        normal: [f64; 3],
-    },
-}
-
 /// `[film]`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -444,10 +338,6 @@ impl Default for FilmDesc {
 pub struct BackgroundDesc {
     #[serde(default = "zero_rgb")]
     pub color: RgbDesc,
-}
-
-fn zero_rgb() -> RgbDesc {
-    RgbDesc([0.0; 3])
 }
 
 impl Default for BackgroundDesc {
@@ -885,10 +775,6 @@ pub enum VelocityUnits {
     Frame,
 }
 
-fn default_fps() -> f64 {
-    24.0
-}
-
 fn ones3() -> [f64; 3] {
     [1.0; 3]
 }
@@ -917,79 +803,6 @@ pub enum EmissionDesc {
         cutoff: f64,
         #[serde(default = "default_true")]
         normalized: bool,
-    },
-}
-
-fn one_rgb() -> RgbDesc {
-    RgbDesc([1.0; 3])
-}
-
-fn half_rgb() -> RgbDesc {
-    RgbDesc([0.5; 3])
-}
-
-/// A phase function.
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum PhaseDesc {
-    #[default]
-    Isotropic,
-    Hg {
-        g: f64,
-    },
-    TwoLobeHg {
-        g1: f64,
-        g2: f64,
-        w: f64,
-    },
-}
-
-fn default_cone() -> f64 {
-    30.0
-}
-
-fn default_cone_delta() -> f64 {
-    5.0
-}
-
-/// `[[light]]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum LightDesc {
-    Directional {
-        #[serde(deserialize_with = "exact_array::direction::deserialize")]
-        direction: [f64; 3],
-        #[serde(default = "one_rgb")]
-        irradiance: RgbDesc,
-        /// Degrees.
-        #[serde(default)]
-        angular_radius: f64,
-    },
-    Point {
-        #[serde(deserialize_with = "exact_array::position::deserialize")]
-        position: [f64; 3],
-        #[serde(default = "one_rgb")]
-        intensity: RgbDesc,
-    },
-    Spot {
-        #[serde(deserialize_with = "exact_array::position::deserialize")]
-        position: [f64; 3],
-        #[serde(deserialize_with = "exact_array::look_at::deserialize")]
-        look_at: [f64; 3],
-        #[serde(default = "one_rgb")]
-        intensity: RgbDesc,
-        #[serde(default = "default_cone")]
-        cone_angle: f64,
-        #[serde(default = "default_cone_delta")]
-        cone_delta: f64,
-    },
-    Environment {
-        #[serde(default = "one_rgb")]
-        radiance: RgbDesc,
-        map: Option<PathBuf>,
-        /// The map's parameterisation: `"equirect"` (default) or `"equal_area"` (square).
-        #[serde(default)]
-        mapping: crate::light::environment::Mapping,
     },
 }
 
@@ -1032,169 +845,4 @@ pub enum SurfaceDesc {
         #[serde(default = "half_rgb")]
         albedo: RgbDesc,
     },
-}
-
-/// Fixed-size arrays that refuse extra and missing elements (`resolution = [480, 320, 3]`,
-/// `position = [0, 0]`): serde's own `[T; N]` stops reading after N and the TOML reader does not
-/// complain about the rest. Every fixed-size array key of the scene format goes through here:
-/// `exact_array::KEY::deserialize` for `[T; N]`, `::option` for `Option<[T; N]>`, `::vec` for
-/// `Vec<[T; N]>`, `::option_vec` for `Option<Vec<[T; N]>>`, and [`pairs`] for the
-/// `[frame, value]` pairs of `[[animate]]`. The error ([`message`]) carries the key's name, so
-/// [`crate::scene::parse_toml`] can point at the key even inside a tagged table (where serde
-/// loses the path), and shows "expected an array of N elements, got M".
-pub mod exact_array {
-    use serde::{Deserialize, Deserializer};
-
-    /// The error for an array `key` of `got` elements where `n` are expected.
-    pub fn message(key: &str, n: usize, got: usize) -> String {
-        format!("array `{key}`: expected an array of {n} elements, got {got}")
-    }
-
-    /// A [`message`] taken apart: the key's name, the elements given and the text to show.
-    pub fn parse_message(m: &str) -> Option<(&str, usize, &str)> {
-        let rest = m.strip_prefix("array `")?;
-        let (key, shown) = rest.split_once("`: ")?;
-        let got = shown.rsplit("got ").next()?.trim().parse().ok()?;
-        Some((key, got, shown))
-    }
-
-    fn exact<T, const N: usize, E: serde::de::Error>(key: &str, v: Vec<T>) -> Result<[T; N], E> {
-        let len = v.len();
-        v.try_into().map_err(|_| E::custom(message(key, N, len)))
-    }
-
-    pub fn array<'de, D, T, const N: usize>(key: &str, d: D) -> Result<[T; N], D::Error>
-    where
-        D: Deserializer<'de>,
-        T: Deserialize<'de>,
-    {
-        exact(key, Vec::deserialize(d)?)
-    }
-
-    pub fn option<'de, D, T, const N: usize>(key: &str, d: D) -> Result<Option<[T; N]>, D::Error>
-    where
-        D: Deserializer<'de>,
-        T: Deserialize<'de>,
-    {
-        Option::<Vec<T>>::deserialize(d)?
-            .map(|v| exact(key, v))
-            .transpose()
-    }
-
-    pub fn vec<'de, D, T, const N: usize>(key: &str, d: D) -> Result<Vec<[T; N]>, D::Error>
-    where
-        D: Deserializer<'de>,
-        T: Deserialize<'de>,
-    {
-        Vec::<Vec<T>>::deserialize(d)?
-            .into_iter()
-            .map(|v| exact(key, v))
-            .collect()
-    }
-
-    pub fn option_vec<'de, D, T, const N: usize>(
-        key: &str,
-        d: D,
-    ) -> Result<Option<Vec<[T; N]>>, D::Error>
-    where
-        D: Deserializer<'de>,
-        T: Deserialize<'de>,
-    {
-        Option::<Vec<Vec<T>>>::deserialize(d)?
-            .map(|rows| rows.into_iter().map(|v| exact(key, v)).collect())
-            .transpose()
-    }
-
-    /// One module per fixed-size array key, holding the four readers for that key's name.
-    macro_rules! keys {
-        ($($key:ident)*) => {$(
-            pub mod $key {
-                use serde::{Deserialize, Deserializer};
-
-                pub fn deserialize<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
-                where
-                    D: Deserializer<'de>,
-                    T: Deserialize<'de>,
-                {
-                    super::array(stringify!($key), d)
-                }
-
-                pub fn option<'de, D, T, const N: usize>(d: D) -> Result<Option<[T; N]>, D::Error>
-                where
-                    D: Deserializer<'de>,
-                    T: Deserialize<'de>,
-                {
-                    super::option(stringify!($key), d)
-                }
-
-                pub fn vec<'de, D, T, const N: usize>(d: D) -> Result<Vec<[T; N]>, D::Error>
-                where
-                    D: Deserializer<'de>,
-                    T: Deserialize<'de>,
-                {
-                    super::vec(stringify!($key), d)
-                }
-
-                pub fn option_vec<'de, D, T, const N: usize>(
-                    d: D,
-                ) -> Result<Option<Vec<[T; N]>>, D::Error>
-                where
-                    D: Deserializer<'de>,
-                    T: Deserialize<'de>,
-                {
-                    super::option_vec(stringify!($key), d)
-                }
-            }
-        )*};
-    }
-
-    keys!(
-        center centre dims direction grids half_size look_at max min normal opacity origin p0 p1
-        point points position radii range resolution rotate shutter sigma_a sigma_s spacing
-        stretch translate up window
-    );
-
-    /// A `[a, b]` pair of `[[animate]]` `keys`, read as a sequence of exactly two elements.
-    struct Pair<A, B>(A, B);
-
-    impl<'de, A: Deserialize<'de>, B: Deserialize<'de>> Deserialize<'de> for Pair<A, B> {
-        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-            use serde::de::{Error, IgnoredAny, SeqAccess, Visitor};
-            use std::marker::PhantomData;
-            struct V<A, B>(PhantomData<(A, B)>);
-            impl<'de, A: Deserialize<'de>, B: Deserialize<'de>> Visitor<'de> for V<A, B> {
-                type Value = Pair<A, B>;
-                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                    f.write_str("an array [frame, value]")
-                }
-                fn visit_seq<S: SeqAccess<'de>>(self, mut seq: S) -> Result<Pair<A, B>, S::Error> {
-                    let short = |got| S::Error::custom(message("keys", 2, got));
-                    let a = seq.next_element::<A>()?.ok_or_else(|| short(0))?;
-                    let b = seq.next_element::<B>()?.ok_or_else(|| short(1))?;
-                    let mut got = 2;
-                    while seq.next_element::<IgnoredAny>()?.is_some() {
-                        got += 1;
-                    }
-                    if got != 2 {
-                        return Err(S::Error::custom(message("keys", 2, got)));
-                    }
-                    Ok(Pair(a, b))
-                }
-            }
-            d.deserialize_seq(V(PhantomData))
-        }
-    }
-
-    /// `[[frame, value], ...]`: pairs of exactly two elements.
-    pub fn pairs<'de, D, A, B>(d: D) -> Result<Vec<(A, B)>, D::Error>
-    where
-        D: Deserializer<'de>,
-        A: Deserialize<'de>,
-        B: Deserialize<'de>,
-    {
-        Ok(Vec::<Pair<A, B>>::deserialize(d)?
-            .into_iter()
-            .map(|p| (p.0, p.1))
-            .collect())
-    }
 }

@@ -65,6 +65,7 @@ use crate::math::Ray;
 use crate::math::Rgb;
 use crate::medium::GridEmission;
 use crate::medium::Medium;
+use crate::param::{lerp, lerp3};
 use crate::{Error, Result};
 use glam::DMat3;
 use std::path::Path;
@@ -121,14 +122,6 @@ enum MediumValues {
         sigma_a: [f64; 3],
         sigma_s: [f64; 3],
     },
-}
-
-fn lerp3(a: [f64; 3], b: [f64; 3], f: f64) -> [f64; 3] {
-    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * f)
-}
-
-fn lerp(a: f64, b: f64, f: f64) -> f64 {
-    a + (b - a) * f
 }
 
 fn mul3(a: [f64; 3], k: f64) -> [f64; 3] {
@@ -301,78 +294,6 @@ impl MediumValues {
     }
 }
 
-/// The description of light `a`'s kind interpolated towards `b` (same kind: a light's `type`
-/// is never keyframed).
-fn lerp_light(a: &LightDesc, b: &LightDesc, f: f64) -> LightDesc {
-    let c = |x: &RgbDesc, y: &RgbDesc| RgbDesc(lerp3(x.0, y.0, f));
-    match (a, b) {
-        (
-            LightDesc::Directional {
-                direction: d0,
-                irradiance: e0,
-                angular_radius: r0,
-            },
-            LightDesc::Directional {
-                direction: d1,
-                irradiance: e1,
-                angular_radius: r1,
-            },
-        ) => LightDesc::Directional {
-            direction: lerp3(*d0, *d1, f),
-            irradiance: c(e0, e1),
-            angular_radius: lerp(*r0, *r1, f),
-        },
-        (
-            LightDesc::Point {
-                position: p0,
-                intensity: i0,
-            },
-            LightDesc::Point {
-                position: p1,
-                intensity: i1,
-            },
-        ) => LightDesc::Point {
-            position: lerp3(*p0, *p1, f),
-            intensity: c(i0, i1),
-        },
-        (
-            LightDesc::Spot {
-                position: p0,
-                look_at: l0,
-                intensity: i0,
-                cone_angle: a0,
-                cone_delta: e0,
-            },
-            LightDesc::Spot {
-                position: p1,
-                look_at: l1,
-                intensity: i1,
-                cone_angle: a1,
-                cone_delta: e1,
-            },
-        ) => LightDesc::Spot {
-            position: lerp3(*p0, *p1, f),
-            look_at: lerp3(*l0, *l1, f),
-            intensity: c(i0, i1),
-            cone_angle: lerp(*a0, *a1, f),
-            cone_delta: lerp(*e0, *e1, f),
-        },
-        (
-            LightDesc::Environment {
-                radiance: r0,
-                map,
-                mapping,
-            },
-            LightDesc::Environment { radiance: r1, .. },
-        ) => LightDesc::Environment {
-            radiance: c(r0, r1),
-            map: map.clone(),
-            mapping: *mapping,
-        },
-        _ => a.clone(),
-    }
-}
-
 impl ShutterValues {
     /// The values that change over `at_times` (the scene at the tabulated shutter times);
     /// `None` when nothing does.
@@ -440,16 +361,16 @@ impl ShutterValues {
     pub fn apply(&self, t: f64, scene: &mut Scene) {
         let (a, b, f) = self.at(t);
         for (i, table) in &self.lights {
-            let desc = lerp_light(&table[a], &table[b], f);
+            let desc = table[a].lerp(&table[b], f);
             let Some(light) = scene.lights.get_mut(*i) else {
                 continue;
             };
             match (light, &desc) {
-                (Light::Environment(e), LightDesc::Environment { radiance, .. }) => {
-                    e.radiance = Rgb::from(*radiance)
+                (Light::Environment(e), LightDesc::Environment(env)) => {
+                    e.radiance = Rgb::from(env.radiance)
                 }
                 (light, desc) => {
-                    if let Some(l) = super::build::analytic_light(desc) {
+                    if let Some(l) = desc.build_analytic() {
                         *light = l;
                     }
                 }
@@ -623,7 +544,7 @@ pub(crate) fn attach(
     if !at_times.is_empty() {
         let table = at_times
             .iter()
-            .map(|(t, dt)| Ok((*t, super::build::build_camera(&dt.camera, file)?)))
+            .map(|(t, dt)| Ok((*t, dt.camera.build(file)?)))
             .collect::<Result<Vec<_>>>()?;
         if table.iter().any(|(_, c)| c != camera) {
             cameras = table;

@@ -1,39 +1,10 @@
 //! Range and consistency checks on a parsed scene, before anything is built.
 
 use super::desc::*;
-
-/// One problem: the key path (`medium[0].sigma_a`) and what is wrong.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Problem {
-    pub key: String,
-    pub message: String,
-}
-
-fn problem(key: impl Into<String>, message: impl Into<String>) -> Problem {
-    Problem {
-        key: key.into(),
-        message: message.into(),
-    }
-}
-
-fn finite3(key: &str, v: &[f64; 3]) -> Result<(), Problem> {
-    if v.iter().all(|x| x.is_finite()) {
-        Ok(())
-    } else {
-        Err(problem(key, format!("must be finite, got {v:?}")))
-    }
-}
-
-fn non_negative_rgb(key: &str, c: &RgbDesc) -> Result<(), Problem> {
-    if c.0.iter().all(|x| x.is_finite() && *x >= 0.0) {
-        Ok(())
-    } else {
-        Err(problem(
-            key,
-            format!("must be finite and ≥ 0, got {:?}", c.0),
-        ))
-    }
-}
+pub use crate::param::Problem;
+use crate::param::{
+    finite, finite3, non_negative_rgb, nonzero_direction, positive, problem, unit_rgb,
+};
 
 fn validate_shape(key: &str, s: &ShapeDesc) -> Result<(), Problem> {
     match s {
@@ -92,34 +63,6 @@ fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), 
     Ok(())
 }
 
-fn validate_phase(key: &str, p: &PhaseDesc) -> Result<(), Problem> {
-    let inside = |k: &str, g: f64| {
-        if g.is_finite() && g > -1.0 && g < 1.0 {
-            Ok(())
-        } else {
-            Err(problem(
-                format!("{key}.{k}"),
-                format!("must be in (−1, 1), got {g}"),
-            ))
-        }
-    };
-    match p {
-        PhaseDesc::Isotropic => Ok(()),
-        PhaseDesc::Hg { g } => inside("g", *g),
-        PhaseDesc::TwoLobeHg { g1, g2, w } => {
-            inside("g1", *g1)?;
-            inside("g2", *g2)?;
-            if !(w.is_finite() && (0.0..=1.0).contains(w)) {
-                return Err(problem(
-                    format!("{key}.w"),
-                    format!("must be in [0, 1], got {w}"),
-                ));
-            }
-            Ok(())
-        }
-    }
-}
-
 fn grid_name(d: &SceneDesc, key: &str, name: &str) -> Result<(), Problem> {
     if d.grids.contains_key(name) {
         return Ok(());
@@ -131,30 +74,6 @@ fn grid_name(d: &SceneDesc, key: &str, name: &str) -> Result<(), Problem> {
         None => format!("; grids: {}", names.join(", ")),
     };
     Err(problem(key, format!("no grid named `{name}`{hint}")))
-}
-
-fn positive(key: &str, v: f64) -> Result<(), Problem> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(problem(key, format!("must be finite and > 0, got {v}")))
-    }
-}
-
-fn unit_rgb(key: &str, c: &RgbDesc) -> Result<(), Problem> {
-    if c.0.iter().all(|x| x.is_finite() && (0.0..=1.0).contains(x)) {
-        Ok(())
-    } else {
-        Err(problem(key, format!("must be in [0, 1], got {:?}", c.0)))
-    }
-}
-
-fn nonzero_direction(key: &str, v: &[f64; 3]) -> Result<(), Problem> {
-    finite3(key, v)?;
-    if v.iter().all(|x| *x == 0.0) {
-        return Err(problem(key, "must not be the zero vector"));
-    }
-    Ok(())
 }
 
 /// Check everything that serde cannot: ranges, finiteness, degenerate cameras.
@@ -218,70 +137,14 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
             ));
         }
     }
-    let frame = match &d.camera {
-        CameraDesc::Perspective {
-            position,
-            look_at,
-            up,
-            fov,
-            ..
-        } => {
-            if !(fov.is_finite() && *fov > 0.0 && *fov < 180.0) {
-                return Err(problem(
-                    "camera.fov",
-                    format!("must be in (0, 180) degrees, got {fov}"),
-                ));
-            }
-            Some((position, look_at, up))
-        }
-        CameraDesc::Orthographic {
-            position,
-            look_at,
-            up,
-            width,
-            ..
-        } => {
-            if !(width.is_finite() && *width > 0.0) {
-                return Err(problem(
-                    "camera.width",
-                    format!("must be finite and > 0, got {width}"),
-                ));
-            }
-            Some((position, look_at, up))
-        }
-        CameraDesc::RadianceMeter {
-            position,
-            direction,
-        } => {
-            finite3("camera.position", position)?;
-            nonzero_direction("camera.direction", direction)?;
-            None
-        }
-        CameraDesc::IrradianceMeter { position, normal } => {
-            finite3("camera.position", position)?;
-            nonzero_direction("camera.normal", normal)?;
-            if !matches!(d.integrator, IntegratorDesc::Path { .. }) {
-                return Err(problem(
-                    "camera.type",
-                    "an irradiance meter needs integrator type = \"path\"",
-                ));
-            }
-            None
-        }
-    };
-    if let Some((position, look_at, up)) = frame {
-        finite3("camera.position", position)?;
-        finite3("camera.look_at", look_at)?;
-        finite3("camera.up", up)?;
-        let p = glam::DVec3::from_array(*position);
-        let l = glam::DVec3::from_array(*look_at);
-        let u = glam::DVec3::from_array(*up);
-        if crate::camera::LookAt::new(p, l, u).is_none() {
-            return Err(problem(
-                "camera.look_at",
-                "must differ from position, and up must not be parallel to the view direction",
-            ));
-        }
+    d.camera.check()?;
+    if matches!(d.camera, CameraDesc::IrradianceMeter { .. })
+        && !matches!(d.integrator, IntegratorDesc::Path { .. })
+    {
+        return Err(problem(
+            "camera.type",
+            "an irradiance meter needs integrator type = \"path\"",
+        ));
     }
     non_negative_rgb("background.color", &d.background.color)?;
     for (i, m) in d.media.iter().enumerate() {
@@ -298,7 +161,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
                 non_negative_rgb(&format!("{k}.emission"), emission)?;
-                validate_phase(&format!("{k}.phase"), phase)?;
+                phase.check(&format!("{k}.phase"))?;
             }
             MediumDesc::Grid {
                 density,
@@ -336,7 +199,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                         format!("must be finite and ≥ 0, got {scale}"),
                     ));
                 }
-                validate_phase(&format!("{k}.phase"), phase)?;
+                phase.check(&format!("{k}.phase"))?;
                 validate_majorant(&format!("{k}.majorant"), majorant)?;
                 match emission {
                     None => {}
@@ -390,7 +253,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 }
                 non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
-                validate_phase(&format!("{k}.phase"), phase)?;
+                phase.check(&format!("{k}.phase"))?;
                 if matches!(d.integrator, IntegratorDesc::EmissionAbsorption { .. }) {
                     return Err(problem(
                         format!("{k}.type"),
@@ -429,7 +292,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                     }
                     non_negative_rgb(&format!("{k}.emission.scale"), &e.scale)?;
                 }
-                validate_phase(&format!("{k}.phase"), phase)?;
+                phase.check(&format!("{k}.phase"))?;
                 validate_majorant(&format!("{k}.majorant"), majorant)?;
             }
             MediumDesc::PbrtCloud {
@@ -462,7 +325,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 }
                 non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
                 non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
-                validate_phase(&format!("{k}.phase"), phase)?;
+                phase.check(&format!("{k}.phase"))?;
                 if !finite(translate) {
                     return Err(problem(format!("{k}.translate"), "must be finite"));
                 }
@@ -504,59 +367,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
         }
     }
     for (i, l) in d.lights.iter().enumerate() {
-        let k = format!("light[{i}]");
-        match l {
-            LightDesc::Directional {
-                direction,
-                irradiance,
-                angular_radius,
-            } => {
-                nonzero_direction(&format!("{k}.direction"), direction)?;
-                non_negative_rgb(&format!("{k}.irradiance"), irradiance)?;
-                if !(angular_radius.is_finite() && (0.0..90.0).contains(angular_radius)) {
-                    return Err(problem(
-                        format!("{k}.angular_radius"),
-                        format!("must be in [0, 90) degrees, got {angular_radius}"),
-                    ));
-                }
-            }
-            LightDesc::Point {
-                position,
-                intensity,
-            } => {
-                finite3(&format!("{k}.position"), position)?;
-                non_negative_rgb(&format!("{k}.intensity"), intensity)?;
-            }
-            LightDesc::Spot {
-                position,
-                look_at,
-                intensity,
-                cone_angle,
-                cone_delta,
-            } => {
-                finite3(&format!("{k}.position"), position)?;
-                finite3(&format!("{k}.look_at"), look_at)?;
-                if position == look_at {
-                    return Err(problem(format!("{k}.look_at"), "must differ from position"));
-                }
-                non_negative_rgb(&format!("{k}.intensity"), intensity)?;
-                if !(cone_angle.is_finite() && *cone_angle > 0.0 && *cone_angle <= 90.0) {
-                    return Err(problem(
-                        format!("{k}.cone_angle"),
-                        format!("must be in (0, 90] degrees, got {cone_angle}"),
-                    ));
-                }
-                if !(cone_delta.is_finite() && *cone_delta >= 0.0 && cone_delta <= cone_angle) {
-                    return Err(problem(
-                        format!("{k}.cone_delta"),
-                        format!("must be in [0, cone_angle], got {cone_delta}"),
-                    ));
-                }
-            }
-            LightDesc::Environment { radiance, .. } => {
-                non_negative_rgb(&format!("{k}.radiance"), radiance)?;
-            }
-        }
+        l.check(&format!("light[{i}]"))?;
     }
     for (i, s) in d.surfaces.iter().enumerate() {
         let k = format!("surface[{i}]");
@@ -618,14 +429,6 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
         ));
     }
     validate_viz(d)
-}
-
-fn finite(key: &str, v: f64) -> Result<(), Problem> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(problem(key, format!("must be finite, got {v}")))
-    }
 }
 
 fn window(key: &str, w: &Option<[f64; 2]>) -> Result<(), Problem> {

@@ -9,7 +9,7 @@
 //! [`super::TransferFunction::new`]. Errors name the file and, for CSV, the line.
 
 use super::TransferFunction;
-use crate::scene::desc::exact_array;
+use crate::param::exact_array;
 use crate::{Error, Result};
 use std::path::Path;
 
