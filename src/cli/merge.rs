@@ -30,6 +30,14 @@ pub fn run(args: MergeArgs) -> Result<()> {
             out.display()
         );
     }
+    // Every output is checked as `brume render` checks its own: against the files the parts
+    // were rendered from (the scene and what it read, as each part recorded them), and against
+    // each other.
+    let mut outs: Vec<(&str, &std::path::Path, &str)> = vec![("-o", &args.output, "exr")];
+    if let Some(p) = &args.preview {
+        outs.push(("--preview", p, "png"));
+    }
+    super::outputs::check_files(&recorded_inputs(&args.parts), &outs)?;
     let start = std::time::Instant::now();
     let m = merge::merge_parts(&args.parts).context("merging parts")?;
     let scene_file = m.header.scene_file.clone();
@@ -148,10 +156,35 @@ fn inside(outer: &merge::Window, inner: &merge::Window) -> bool {
     outer[0] <= inner[0] && outer[1] <= inner[1] && inner[2] <= outer[2] && inner[3] <= outer[3]
 }
 
-/// Whether `a` and `b` name the same existing file (or the same path).
+/// Whether `a` and `b` name the same file (one path, a symbolic or a hard link).
 fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => a == b,
+    super::outputs::same_file(a, b)
+}
+
+/// The input files the parts recorded (read from their headers; a part whose header does not
+/// read is left to the merge to report). A relative path is relative to the folder its render
+/// ran in, which is not known here: it is taken both from the current folder and from the part
+/// file's folder.
+fn recorded_inputs(parts: &[PathBuf]) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = Vec::new();
+    for part in parts {
+        let Ok(header) = brume::film::filmfile::read_film_header(part) else {
+            continue;
+        };
+        let dir = part.parent().unwrap_or(std::path::Path::new(""));
+        for input in &header.inputs {
+            let p = PathBuf::from(&input.path);
+            let found = if p.is_absolute() {
+                vec![p]
+            } else {
+                vec![dir.join(&p), p]
+            };
+            for f in found {
+                if !out.contains(&f) {
+                    out.push(f);
+                }
+            }
+        }
     }
+    out
 }

@@ -94,39 +94,123 @@ fn collect_strings(v: &toml::Value, out: &mut Vec<String>) {
     }
 }
 
-/// Refuse outputs that would destroy an input or each other, or that cannot be written, before
-/// rendering. `what` names each output for the messages (`-o`, `--preview`, ...).
-pub fn check(scene_file: &Path, outputs: &[(&str, &Path, &str)]) -> Result<()> {
+/// One file compared by identity: its normalized path, and (for an existing file) its device and
+/// inode, so a hard link or another spelling of the same file is the same file.
+#[derive(Debug)]
+struct FileId {
+    path: PathBuf,
+    #[cfg(unix)]
+    inode: Option<(u64, u64)>,
+}
+
+impl FileId {
+    fn of(path: &Path) -> FileId {
+        FileId {
+            path: normalized(path),
+            #[cfg(unix)]
+            inode: {
+                use std::os::unix::fs::MetadataExt;
+                std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+            },
+        }
+    }
+
+    fn same(&self, other: &FileId) -> bool {
+        #[cfg(unix)]
+        if let (Some(a), Some(b)) = (self.inode, other.inode) {
+            return a == b;
+        }
+        self.path == other.path
+    }
+}
+
+/// Whether `a` and `b` name the same file: the same path once normalized (symbolic links
+/// resolved), or, when both exist, the same device and inode (hard links).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    FileId::of(a).same(&FileId::of(b))
+}
+
+/// What a file written with extension `ext` holds, for messages.
+fn format_name(ext: &str) -> &'static str {
+    match ext {
+        "exr" => "OpenEXR",
+        "png" => "PNG",
+        "brpart" => "a brume part file",
+        _ => "its own format",
+    }
+}
+
+/// Refuse `brume render`'s outputs when one would destroy an input or another output, or
+/// cannot be written, before rendering. The inputs are `read` (the files the frame's scene
+/// actually read while it loaded: after `--set` and frame patterns) and every file the scene
+/// file names ([`input_files`]). `what` names each output for the messages (`-o`, `--preview`,
+/// ...); `ext` is the extension its format needs.
+pub fn check(scene_file: &Path, read: &[PathBuf], outputs: &[(&str, &Path, &str)]) -> Result<()> {
+    let mut inputs = input_files(scene_file);
+    inputs.extend(read.iter().cloned());
+    check_files(&inputs, outputs)
+}
+
+/// Refuse outputs that would destroy one of `inputs` or each other, or that cannot be written.
+///
+/// Devices and FIFOs (symbolic links followed) are written in place: they need no extension
+/// and no writable folder, and two outputs may both be a character device (`/dev/null`).
+/// A symbolic link is checked as the file it leads to, which is what is written.
+pub fn check_files(inputs: &[PathBuf], outputs: &[(&str, &Path, &str)]) -> Result<()> {
+    let mut targets = Vec::with_capacity(outputs.len());
     for (what, path, ext) in outputs {
-        if !has_ext(path, ext) {
+        let target =
+            brume::film::atomic::target(path).map_err(|e| anyhow::anyhow!("{what} {e}"))?;
+        let stream = matches!(target, brume::film::atomic::Target::Stream(_));
+        if !stream && !has_ext(path, ext) {
             bail!(
                 "{what} {}: the file is written as {}, so its name must end in .{ext}",
                 path.display(),
-                if *ext == "exr" { "OpenEXR" } else { "PNG" }
+                format_name(ext)
             );
         }
+        targets.push((target, stream));
     }
-    let inputs = input_files(scene_file);
-    for (i, (what, path, _)) in outputs.iter().enumerate() {
-        let n = normalized(path);
-        if let Some(input) = inputs.iter().find(|p| **p == n) {
+    let inputs: Vec<(FileId, &PathBuf)> = inputs.iter().map(|p| (FileId::of(p), p)).collect();
+    let mut ids: Vec<FileId> = Vec::with_capacity(outputs.len());
+    for (i, ((what, path, _), (target, stream))) in outputs.iter().zip(&targets).enumerate() {
+        let id = FileId::of(target.path());
+        if let Some((_, input)) = inputs.iter().find(|(p, _)| p.same(&id)) {
             bail!(
                 "{what} {}: that is an input of the scene ({}); choose another output",
                 path.display(),
                 input.display()
             );
         }
-        for (other, opath, _) in &outputs[..i] {
-            if normalized(opath) == n {
+        for (j, (other, _, _)) in outputs[..i].iter().enumerate() {
+            let both_devices = is_char_device(target.path()) && is_char_device(targets[j].0.path());
+            if !both_devices && ids[j].same(&id) {
                 bail!(
                     "{what} {} is the same file as {other}; choose two different files",
                     path.display()
                 );
             }
         }
-        writable(what, path)?;
+        if !stream {
+            writable(what, target.path())?;
+        }
+        ids.push(id);
     }
     Ok(())
+}
+
+/// Whether `path` is a character device (symbolic links followed).
+fn is_char_device(path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        std::fs::metadata(path).is_ok_and(|m| m.file_type().is_char_device())
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        false
+    }
 }
 
 /// Whether a file can be created next to `path` (in its folder, or in the nearest existing
@@ -151,7 +235,7 @@ fn writable(what: &str, path: &Path) -> Result<()> {
             shown.display()
         );
     }
-    let probe = shown.join(format!(".brume-write-test.{}", std::process::id()));
+    let probe = shown.join(format!(".brume-write-test.{:016x}", rand::random::<u64>()));
     match std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)

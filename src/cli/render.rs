@@ -534,11 +534,16 @@ fn run_scene(
         None => None,
     };
     {
-        let mut outs: Vec<(&str, &std::path::Path, &str)> = vec![("the output", &output, "exr")];
-        if let Some(p) = &preview {
+        // A part is the only file a part render writes; the inputs are what this frame read.
+        let mut outs: Vec<(&str, &std::path::Path, &str)> = match &args.part {
+            Some(part) => vec![("--part", part, "brpart")],
+            None => vec![("the output", &output, "exr")],
+        };
+        if let (Some(p), None) = (&preview, &args.part) {
             outs.push(("the preview", p, "png"));
         }
-        super::outputs::check(&args.scene, &outs)?;
+        let read: Vec<PathBuf> = inputs.iter().map(|i| PathBuf::from(&i.path)).collect();
+        super::outputs::check(&args.scene, &read, &outs)?;
     }
     for a in &args.aov {
         anyhow::ensure!(

@@ -125,7 +125,11 @@ fn wu_line(img: &mut image::RgbImage, a: (f64, f64), b: (f64, f64), c: [u8; 3]) 
 }
 
 pub fn run(args: SliceArgs) -> Result<()> {
-    let grid = load(&args.file, args.grid.as_deref())?;
+    // The output is checked against every file the load read (a scene's grid files too).
+    let (grid, mut read) = brume::inputs::record(|| load(&args.file, args.grid.as_deref()));
+    let grid = grid?;
+    read.push(args.file.clone());
+    super::outputs::check_files(&read, &[("-o", &args.output, "png")])?;
     let axis = Axis::from_name(&args.axis)
         .with_context(|| format!("--axis must be x, y or z, got `{}`", args.axis))?;
     let map = Colormap::from_name(&args.colormap).with_context(|| {
@@ -178,8 +182,14 @@ pub fn run(args: SliceArgs) -> Result<()> {
             wu_line(&mut img, to_px(a.0, a.1), to_px(b.0, b.1), [255, 255, 255]);
         }
     }
-    img.save(&args.output)
-        .with_context(|| format!("writing {}", args.output.display()))?;
+    brume::film::write_with(&args.output, |w| {
+        img.write_to(w, image::ImageFormat::Png)
+            .map_err(|e| brume::Error::Image {
+                path: args.output.clone(),
+                message: e.to_string(),
+            })
+    })
+    .with_context(|| format!("writing {}", args.output.display()))?;
     outln!(
         "{}: {} slice {index} of `{}`, {}×{} voxels, range {lo:.6}..{hi:.6}, {} contour levels → {}",
         args.file.display(),

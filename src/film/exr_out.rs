@@ -2,7 +2,7 @@
 //! attributes. Channels are flat and may carry a layer prefix (`depth.Z`, `R.stderr`), the
 //! convention Nuke and Blender read as layers.
 
-use super::write_atomically;
+use super::write_with;
 use exr::prelude::*;
 use std::path::Path;
 
@@ -102,7 +102,7 @@ pub fn write_exr_window(
     );
     let display = IntegerBounds::new(Vec2(0, 0), Vec2(w.display.0, w.display.1));
     let image = Image::new(ImageAttributes::new(display), layer);
-    write_atomically(path, |tmp| image.write().to_file(tmp).map_err(err))
+    write_with(path, |w| image.write().to_buffered(w).map_err(err))
 }
 
 /// Bytes per channel sample while an EXR file is read: the decoder's sample (at most 4 bytes) and

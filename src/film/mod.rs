@@ -1,8 +1,10 @@
 //! The film: per-pixel accumulation of radiance and alpha in exact fixed-point sums
 //! ([`exact`]: order-independent, so threads, tiles and merged parts give the same bits), and the writers
 //! (linear EXR, tone-mapped PNG). Every output is written to a temporary file beside the target
-//! and renamed over it, so an interrupted write never leaves a half file or destroys the old one.
+//! and renamed over it, so an interrupted write never leaves a half file or destroys the old one
+//! (devices and FIFOs are written in place, symbolic links followed: [`atomic`]).
 
+pub mod atomic;
 mod checkpoint;
 pub mod exact;
 mod exr_out;
@@ -11,6 +13,7 @@ pub mod layers;
 mod png_out;
 mod tonemap;
 
+pub use atomic::{write_atomically, write_with};
 pub use checkpoint::{read_checkpoint, read_checkpoint_bytes, write_checkpoint, CheckpointMeta};
 pub use exr_out::{
     read_exr, read_exr_window, write_exr, write_exr_window, ExrImage, ExrMeta, ExrWindow,
@@ -611,31 +614,6 @@ impl Film {
         }
         out
     }
-}
-
-/// Write `bytes` to `path` through a temporary file in the same folder and an atomic rename.
-pub fn write_atomically(
-    path: &std::path::Path,
-    write: impl FnOnce(&std::path::Path) -> crate::Result<()>,
-) -> crate::Result<()> {
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| crate::Error::Invalid(format!("{}: not a file name", path.display())))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() && !dir.exists() {
-            std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, e))?;
-        }
-    }
-    let result = write(&tmp)
-        .and_then(|_| std::fs::rename(&tmp, path).map_err(|e| crate::Error::io(path, e)));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 /// Add one sample to a pixel's exact sums and its AOV sums (not to its f64 view); returns how

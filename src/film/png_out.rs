@@ -1,6 +1,6 @@
 //! The tone-mapped 8-bit sRGB PNG preview.
 
-use super::{write_atomically, Film, ToneSettings};
+use super::{write_with, Film, ToneSettings};
 use std::path::Path;
 
 /// Write the film's mean radiance as an sRGB PNG through `tone`.
@@ -12,8 +12,8 @@ pub fn write_png(film: &Film, tone: &ToneSettings, path: &Path) -> crate::Result
             img.put_pixel(x, y, image::Rgb(tone.apply(c)));
         }
     }
-    write_atomically(path, |tmp| {
-        img.save_with_format(tmp, image::ImageFormat::Png)
+    write_with(path, |w| {
+        img.write_to(w, image::ImageFormat::Png)
             .map_err(|e| crate::Error::Image {
                 path: path.to_path_buf(),
                 message: e.to_string(),
