@@ -58,7 +58,16 @@ pub fn target(path: &Path) -> Result<Target> {
     for _ in 0..=MAX_LINKS {
         let meta = match std::fs::symlink_metadata(&p) {
             Ok(m) => m,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Target::File(p)),
+            // Nothing there (a missing folder on the way, or a file where a folder should be,
+            // which creating the output reports).
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+                ) =>
+            {
+                return Ok(Target::File(p))
+            }
             Err(e) => return Err(Error::io(&p, e)),
         };
         let t = meta.file_type();
