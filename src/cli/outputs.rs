@@ -1,5 +1,10 @@
-//! Checks on `brume render`'s outputs before any work is done: the format matches the file
-//! name, no output is an input or the other output, and each output's folder is writable.
+//! Checks on the outputs of `brume render` (`-o`, `--preview`, `--part`), `brume merge` and
+//! `brume slice` before any work is done: the format matches the file name, no output is an
+//! input (the files the frame actually read, and every file the scene file names) or another
+//! output — compared by normalized path and, for existing files, by device and inode — and each
+//! output's folder is writable. An output is checked as the file a write reaches
+//! ([`brume::film::atomic::target`]: symbolic links followed); a device or FIFO is written in
+//! place, so it needs neither the extension nor a writable folder.
 //!
 //! Where outputs go: a relative path — from `-o`/`--preview` or from the scene's
 //! `render.output`/`render.preview` (or pbrt's `Film "filename"`) — is relative to the current
