@@ -147,7 +147,7 @@ fn plan_cmd(args: PlanArgs) -> Result<()> {
     };
     let mut render_args = Vec::new();
     if !args.aov.is_empty() {
-        render_args.extend(["--aov".to_string(), args.aov.join(",")]);
+        render_args.extend(plan::flag("--aov", args.aov.join(",")));
     }
     let opts = PlanOptions {
         scene: scene_path.clone(),
@@ -180,7 +180,7 @@ fn plan_cmd(args: PlanArgs) -> Result<()> {
                 retries: args.retries,
                 job_name: format!("brume-{}", scene.name),
             },
-        ),
+        )?,
     };
     if args.submit {
         anyhow::ensure!(

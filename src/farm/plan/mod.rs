@@ -9,6 +9,13 @@
 //! Every path in a plan is absolute: the plan assumes a file system shared by all nodes under
 //! the same paths, the same brume build on every node, and inputs that do not change while it
 //! runs ([`Plan::assumptions`]).
+//!
+//! Quoting: every value a script holds goes through [`shell_quote`] (a word, inert whatever it
+//! contains) or [`comment`] (a `#` line that nothing can end early), and [`plan`] refuses
+//! control characters in every value ([`check_no_control`]) and paths that are not absolute or
+//! not UTF-8, so a writer built from these is safe by construction. A flag whose value starts
+//! with `-` is written `--flag=value` ([`flag`]), as `brume render` would otherwise read the
+//! value as a flag.
 
 pub mod json;
 pub mod shell;
@@ -111,6 +118,49 @@ fn path(p: &std::path::Path) -> String {
     p.display().to_string()
 }
 
+/// Refuse a value with a control character (a newline would end the `#` comment or the command
+/// line a script writes it into; a carriage return or an escape sequence would hide what a
+/// script does from whoever reads it): `what` names the value in the error.
+pub fn check_no_control(what: &str, value: &str) -> Result<()> {
+    match value.chars().find(|c| c.is_control()) {
+        Some(c) => Err(Error::Invalid(format!(
+            "{what} {value:?} contains a control character (U+{:04X}): farm plans write it into \
+             shell scripts; rename it",
+            c as u32
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// `p` as a plan writes it: absolute, UTF-8 (a lossy conversion would name another file) and
+/// free of control characters; `what` names it in the error.
+fn plan_path(what: &str, p: &std::path::Path) -> Result<String> {
+    let s = p.to_str().ok_or_else(|| {
+        Error::Invalid(format!(
+            "{what} {:?} is not valid UTF-8: a plan could not name it",
+            p.display().to_string()
+        ))
+    })?;
+    if !p.is_absolute() {
+        return Err(Error::Invalid(format!(
+            "{what} {s:?} is not an absolute path (every node must find it)"
+        )));
+    }
+    check_no_control(what, s)?;
+    Ok(s.to_string())
+}
+
+/// `flag value` as command words: two words, or `flag=value` when the value starts with `-`
+/// (`--frames -2` would read as two flags). `flag` is a long flag (`--name`).
+pub fn flag(flag: &str, value: impl Into<String>) -> Vec<String> {
+    let value = value.into();
+    if value.starts_with('-') {
+        vec![format!("{flag}={value}")]
+    } else {
+        vec![flag.to_string(), value]
+    }
+}
+
 /// The plan for `opts`; `inputs` are the files the scene reads (the scene file first).
 pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
     if opts.split == 0 || opts.split > opts.spp {
@@ -142,8 +192,15 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
     } else {
         vec![None]
     };
-    let brume = path(&opts.brume);
-    let scene = path(&opts.scene);
+    // Every value the scripts hold: a control character could end a comment or a command.
+    // The name first: the default --out-dir holds it.
+    check_no_control("scene name", &opts.name)?;
+    let brume = plan_path("--brume", &opts.brume)?;
+    let scene = plan_path("scene file", &opts.scene)?;
+    let out_dir = plan_path("--out-dir", &opts.out_dir)?;
+    for a in &opts.render_args {
+        check_no_control("render argument", a)?;
+    }
     let frames: Vec<Option<i64>> = match &opts.frames {
         Some(f) => f.iter().map(|&f| Some(f)).collect(),
         None => vec![None],
@@ -172,26 +229,22 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
                     .join(format!("{}{t}.p{i:03}.brpart", stem(frame)));
                 let mut command = vec![brume.clone(), "render".into(), scene.clone()];
                 if let Some(f) = frame {
-                    command.extend(["--frames".into(), f.to_string()]);
+                    command.extend(flag("--frames", f.to_string()));
                 }
-                command.extend(["--spp".into(), opts.spp.to_string()]);
+                command.extend(flag("--spp", opts.spp.to_string()));
                 if let Some(s) = opts.seed {
-                    command.extend(["--seed".into(), s.to_string()]);
+                    command.extend(flag("--seed", s.to_string()));
                 }
                 if let Some(t) = opts.threads {
-                    command.extend(["--threads".into(), t.to_string()]);
+                    command.extend(flag("--threads", t.to_string()));
                 }
                 command.extend(opts.render_args.iter().cloned());
                 if let Some([x0, y0, x1, y1]) = tile {
-                    command.extend(["--crop".into(), format!("{x0},{y0},{x1},{y1}")]);
+                    command.extend(flag("--crop", format!("{x0},{y0},{x1},{y1}")));
                 }
-                command.extend([
-                    "--samples".into(),
-                    format!("{a}..{b}"),
-                    "--part".into(),
-                    path(&part),
-                    "--quiet".into(),
-                ]);
+                command.extend(flag("--samples", format!("{a}..{b}")));
+                command.extend(flag("--part", path(&part)));
+                command.push("--quiet".into());
                 let id = format!("render-{}{}-p{i:03}", stem(frame), t.replace('.', "-"));
                 tasks.push(Task {
                     id: id.clone(),
@@ -211,13 +264,14 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
             .out_dir
             .join("frames")
             .join(format!("{}.exr", stem(frame)));
+        // The parts and the outputs are absolute: none starts with `-`.
         let mut command = vec![brume.clone(), "merge".into()];
         command.extend(parts.iter().cloned());
         command.extend(["-o".into(), path(&exr)]);
         let mut outputs = vec![path(&exr)];
         if opts.preview {
             let png = exr.with_extension("png");
-            command.extend(["--preview".into(), path(&png)]);
+            command.extend(flag("--preview", path(&png)));
             outputs.push(path(&png));
         }
         tasks.push(Task {
@@ -240,7 +294,7 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
         spp: opts.spp,
         seed: opts.seed,
         brume_version: env!("CARGO_PKG_VERSION").into(),
-        out_dir: path(&opts.out_dir),
+        out_dir,
         assumptions: vec![
             "every path in this plan is on a file system shared by all nodes, under the same \
              absolute path"
@@ -262,16 +316,50 @@ pub fn plan(opts: &PlanOptions, inputs: &[PathBuf]) -> Result<Plan> {
     })
 }
 
-/// `s` quoted for a POSIX shell.
+/// `s` as one inert shell word: bare when it holds only safe characters, else single-quoted
+/// (nothing inside is special to the shell). The result never holds a control character: a
+/// string with one (which [`plan`] refuses) is written in bash's `$'…'` form with the control
+/// characters escaped, so no value can break a script's line structure (a comment, a here-doc).
 pub fn shell_quote(s: &str) -> String {
     if !s.is_empty()
         && s.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
     {
         s.to_string()
-    } else {
+    } else if !s.chars().any(|c| c.is_control()) {
         format!("'{}'", s.replace('\'', r"'\''"))
+    } else {
+        let mut q = String::from("$'");
+        for c in s.chars() {
+            match c {
+                '\\' => q += r"\\",
+                '\'' => q += r"\'",
+                // Its UTF-8 bytes as `\xHH` (whatever the locale).
+                c if c.is_control() => {
+                    let mut b = [0; 4];
+                    for byte in c.encode_utf8(&mut b).bytes() {
+                        q += &format!("\\x{byte:02x}");
+                    }
+                }
+                c => q.push(c),
+            }
+        }
+        q + "'"
     }
+}
+
+/// A `#` comment line (with its newline) that shows `text`: control characters are escaped, so
+/// nothing in `text` can end the comment and start a command.
+pub fn comment(text: &str) -> String {
+    let mut s = String::from("# ");
+    for c in text.chars() {
+        if c.is_control() {
+            s.extend(c.escape_default());
+        } else {
+            s.push(c);
+        }
+    }
+    s + "\n"
 }
 
 /// A command line for a POSIX shell.
@@ -325,5 +413,80 @@ mod tests {
         assert_eq!(shell_quote("a/b.toml"), "a/b.toml");
         assert_eq!(shell_quote("it's here"), r"'it'\''s here'");
         assert_eq!(shell_quote(""), "''");
+        assert_eq!(shell_quote("a\nb'c\\"), r"$'a\x0ab\'c\\'");
+        assert_eq!(comment("a\nrm x"), "# a\\nrm x\n");
+        assert_eq!(flag("--frames", "-2"), ["--frames=-2"]);
+        assert_eq!(flag("--frames", "2"), ["--frames", "2"]);
+    }
+
+    /// Every quoted word reads back as itself in bash, and runs nothing.
+    #[test]
+    fn quoted_words_round_trip_through_bash() {
+        let words = [
+            "plain",
+            "sp ace",
+            "it's",
+            "\"dq\" $(echo PWNED) `echo PWNED` ${HOME} \\ ! * ? [a] ~ # ; & | < >",
+            "'; echo PWNED; '",
+            "\"; echo PWNED; \"",
+            "new\nline\ttab\r\u{1b}[0m\u{85}",
+            "-x",
+            "%A_%a",
+            "",
+        ];
+        let script: String = words
+            .iter()
+            .map(|w| format!("printf '%s\\0' {}\n", shell_quote(w)))
+            .collect();
+        assert!(!script.contains('\r'));
+        let out = match std::process::Command::new("bash")
+            .args(["-c", &script])
+            .output()
+        {
+            Ok(o) => o,
+            Err(_) => return, // no bash here: the writers' scripts are bash scripts.
+        };
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let got: Vec<String> = String::from_utf8(out.stdout)
+            .unwrap()
+            .split_terminator('\0')
+            .map(String::from)
+            .collect();
+        assert_eq!(got, words);
+    }
+
+    #[test]
+    fn control_characters_and_relative_paths_are_refused() {
+        let ok = PlanOptions {
+            scene: "/s/scene.toml".into(),
+            name: "smoke".into(),
+            split: 1,
+            spp: 1,
+            resolution: [4, 4],
+            out_dir: "/s/farm".into(),
+            brume: "/s/brume".into(),
+            ..Default::default()
+        };
+        assert!(plan(&ok, &[]).is_ok());
+        let bad = |f: &dyn Fn(&mut PlanOptions)| {
+            let mut o = ok.clone();
+            f(&mut o);
+            plan(&o, &[]).unwrap_err().to_string()
+        };
+        let e = bad(&|o| o.name = "a\nb".into());
+        assert!(
+            e.contains("scene name \"a\\nb\"") && e.contains("control character"),
+            "{e}"
+        );
+        let e = bad(&|o| o.out_dir = "/s/x\ry".into());
+        assert!(e.contains("--out-dir") && e.contains("U+000D"), "{e}");
+        let e = bad(&|o| o.brume = "brume".into());
+        assert!(e.contains("--brume") && e.contains("absolute"), "{e}");
+        let e = bad(&|o| o.render_args = vec!["--aov".into(), "d\x1b".into()]);
+        assert!(e.contains("render argument"), "{e}");
     }
 }

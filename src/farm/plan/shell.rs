@@ -1,18 +1,22 @@
 //! A plan as a shell script that runs every task in sequence on one machine (each frame's parts,
 //! then its merge), stopping at the first failure.
 
-use super::{shell_command, shell_quote, Plan};
+//!
+//! Every value is a [`shell_quote`]d word and every comment a [`comment`] line (see
+//! [`super`]'s quoting rules).
+
+use super::{comment, shell_command, shell_quote, Plan};
 
 /// The script.
 pub fn write(plan: &Plan) -> String {
     let mut s = String::from("#!/usr/bin/env bash\n");
-    s += &format!(
-        "# brume farm plan (shell): {} tasks for {}, run in sequence.\n",
+    s += &comment(&format!(
+        "brume farm plan (shell): {} tasks for {}, run in sequence.",
         plan.tasks.len(),
         plan.scene
-    );
+    ));
     for a in &plan.assumptions {
-        s += &format!("# Assumes: {a}.\n");
+        s += &comment(&format!("Assumes: {a}."));
     }
     s += "set -euo pipefail\n";
     s += &format!(

@@ -6,12 +6,21 @@
 //!
 //! Options: `--partition`, `--time` (per task), `--cpus-per-task` (also each render's
 //! `--threads`), `--mem`, `--throttle` (array tasks running at once), `--retries` (extra
-//! attempts of a failed task, default 2).
+//! attempts of a failed task, default 2, at most [`MAX_RETRIES`]).
+//!
+//! Every value is a [`shell_quote`]d word and every comment a [`comment`] line (see [`super`]'s
+//! quoting rules); the lines that print job ids print the values as quoted words too. Log paths
+//! are sbatch filename patterns: a `%` in them is written `%%`, and a backslash (which turns
+//! sbatch's `%A_%a` off, so every task would write one log) is refused.
 
-use super::{shell_command, shell_quote, Plan, Task, TaskKind};
+use super::{check_no_control, comment, shell_command, shell_quote, Plan, Task, TaskKind};
+use crate::{Error, Result};
 
 /// The most tasks one job array holds (Slurm's default `MaxArraySize` is 1001: indices 0–1000).
 pub const MAX_ARRAY: usize = 1000;
+
+/// The most extra attempts of a failed task (`--retries`).
+pub const MAX_RETRIES: u32 = 100;
 
 /// Slurm resources and behaviour.
 #[derive(Clone, Debug, Default)]
@@ -46,47 +55,96 @@ fn resources(o: &SlurmOptions) -> String {
     s
 }
 
-/// The retry helper every job script starts with.
-fn retry_fn(retries: u32) -> String {
+/// The retry helper every job script starts with (`attempts` = 1 + retries).
+fn retry_fn(attempts: u32) -> String {
     format!(
-        "retry() {{\n  for attempt in $(seq 1 {n}); do\n    \"$@\" && return 0\n    \
-         echo \"brume task: attempt $attempt of {n} failed on $(hostname)\" >&2\n    \
-         [ \"$attempt\" -lt {n} ] && sleep 5\n  done\n  return 1\n}}\n",
-        n = retries + 1
+        "retry() {{\n  for attempt in $(seq 1 {attempts}); do\n    \"$@\" && return 0\n    \
+         echo \"brume task: attempt $attempt of {attempts} failed on $(hostname)\" >&2\n    \
+         [ \"$attempt\" -lt {attempts} ] && sleep 5\n  done\n  return 1\n}}\n"
     )
 }
 
+/// `path` as an sbatch `--output` filename pattern, as one shell word: `%` is written `%%`
+/// (the pattern's `%A`, `%a`, `%j` come from `pattern`, appended after).
+fn log_pattern(path: &str, pattern: &str) -> String {
+    shell_quote(&format!("{}{pattern}", path.replace('%', "%%")))
+}
+
 /// One job array's submission: tasks `chunk`, array number `k`.
-fn array(k: usize, chunk: &[&Task], o: &SlurmOptions, logs: &str) -> String {
+fn array(k: usize, chunk: &[&Task], o: &SlurmOptions, logs: &str, attempts: u32) -> String {
     let throttle = o.throttle.map(|t| format!("%{t}")).unwrap_or_default();
     let mut s = format!(
         "render_job_{k}=$(sbatch --parsable --job-name={} --array=0-{}{throttle} --output={}{} <<'BRUME_RENDER'\n",
         shell_quote(&format!("{}-render", o.job_name)),
         chunk.len() - 1,
-        shell_quote(&format!("{logs}/render-%A_%a.log")),
+        log_pattern(&format!("{logs}/render-"), "%A_%a.log"),
         resources(o)
     );
     s += "#!/usr/bin/env bash\nset -uo pipefail\n";
-    s += &retry_fn(o.retries);
+    s += &retry_fn(attempts);
     s += "case \"$SLURM_ARRAY_TASK_ID\" in\n";
     for (i, t) in chunk.iter().enumerate() {
         s += &format!(
-            "  {i}) # {}\n    retry {} ;;\n",
-            t.id,
+            "  {i}) {}    retry {} ;;\n",
+            comment(&t.id),
             shell_command(&t.command)
         );
     }
     s += "  *) echo \"no task $SLURM_ARRAY_TASK_ID in this plan\" >&2; exit 2 ;;\nesac\n";
     s += &format!("BRUME_RENDER\n)\nrender_job_{k}=${{render_job_{k}%%;*}}\n");
+    // The values as quoted words beside the job id's expansions.
     s += &format!(
-        "echo \"render array {k}: $render_job_{k} ({} tasks, logs {logs}/render-${{render_job_{k}}}_N.log)\"\n",
-        chunk.len()
+        "printf '%s\\n' \"render array {k}: ${{render_job_{k}}} ({} tasks, logs \"{}\"${{render_job_{k}}}_N.log)\"\n",
+        chunk.len(),
+        shell_quote(&format!("{logs}/render-"))
     );
     s
 }
 
+/// Refuse what would break the script or sbatch (see the module header).
+fn check(plan: &Plan, o: &SlurmOptions) -> Result<u32> {
+    if o.retries > MAX_RETRIES {
+        return Err(Error::Invalid(format!(
+            "--retries {}: at most {MAX_RETRIES} extra attempts of a failed task",
+            o.retries
+        )));
+    }
+    if o.throttle == Some(0) {
+        return Err(Error::Invalid(
+            "--throttle 0: at least 1 render task must run at once (leave --throttle out for \
+             no limit)"
+                .into(),
+        ));
+    }
+    for (what, v) in [
+        ("--partition", &o.partition),
+        ("--time", &o.time),
+        ("--mem", &o.mem),
+    ] {
+        if let Some(v) = v {
+            check_no_control(what, v)?;
+        }
+    }
+    check_no_control("the job name", &o.job_name)?;
+    if plan.out_dir.contains('\\') {
+        return Err(Error::Invalid(format!(
+            "--out-dir {:?} contains a backslash, which turns off sbatch's log file patterns \
+             (every task would write the same log): choose another folder",
+            plan.out_dir
+        )));
+    }
+    if let Some(t) = plan.tasks.iter().find(|t| t.id.contains('\\')) {
+        return Err(Error::Invalid(format!(
+            "task {:?} contains a backslash, which turns off sbatch's log file patterns",
+            t.id
+        )));
+    }
+    Ok(o.retries + 1)
+}
+
 /// The submission script.
-pub fn write(plan: &Plan, o: &SlurmOptions) -> String {
+pub fn write(plan: &Plan, o: &SlurmOptions) -> Result<String> {
+    let attempts = check(plan, o)?;
     let renders: Vec<&Task> = plan
         .tasks
         .iter()
@@ -94,14 +152,14 @@ pub fn write(plan: &Plan, o: &SlurmOptions) -> String {
         .collect();
     let logs = format!("{}/logs", plan.out_dir);
     let mut s = String::from("#!/usr/bin/env bash\n");
-    s += &format!(
-        "# brume farm plan (Slurm): {} render tasks and {} merges for {}.\n",
+    s += &comment(&format!(
+        "brume farm plan (Slurm): {} render tasks and {} merges for {}.",
         renders.len(),
         plan.tasks.len() - renders.len(),
         plan.scene
-    );
+    ));
     for a in &plan.assumptions {
-        s += &format!("# Assumes: {a}.\n");
+        s += &comment(&format!("Assumes: {a}."));
     }
     s += "# Run this script to submit (it calls sbatch and prints the job ids); cancel with\n";
     s += "# scancel on the printed ids. A frame's merge runs once all its parts succeeded.\n";
@@ -113,7 +171,7 @@ pub fn write(plan: &Plan, o: &SlurmOptions) -> String {
         shell_quote(&format!("{}/frames", plan.out_dir))
     );
     for (k, chunk) in renders.chunks(MAX_ARRAY).enumerate() {
-        s += &array(k, chunk, o, &logs);
+        s += &array(k, chunk, o, &logs, attempts);
     }
     for t in plan.tasks.iter().filter(|t| t.kind == TaskKind::Merge) {
         let deps: Vec<String> = t
@@ -126,15 +184,18 @@ pub fn write(plan: &Plan, o: &SlurmOptions) -> String {
             "merge_job=$(sbatch --parsable --job-name={} --dependency=afterok:{} --kill-on-invalid-dep=yes --output={}{} <<'BRUME_MERGE'\n",
             shell_quote(&format!("{}-merge", o.job_name)),
             deps.join(":"),
-            shell_quote(&format!("{logs}/{}-%j.log", t.id)),
+            log_pattern(&format!("{logs}/{}-", t.id), "%j.log"),
             resources(o)
         );
         s += "#!/usr/bin/env bash\nset -uo pipefail\n";
-        s += &retry_fn(o.retries);
+        s += &retry_fn(attempts);
         s += &format!("retry {}\nBRUME_MERGE\n)\n", shell_command(&t.command));
-        s += &format!("echo \"{}: ${{merge_job%%;*}}\"\n", t.id);
+        s += &format!(
+            "printf '%s\\n' {}\"${{merge_job%%;*}}\"\n",
+            shell_quote(&format!("{}: ", t.id))
+        );
     }
-    s
+    Ok(s)
 }
 
 #[cfg(test)]
@@ -163,7 +224,8 @@ mod tests {
                 job_name: "b".into(),
                 ..Default::default()
             },
-        );
+        )
+        .unwrap();
         // 1002 tasks: arrays of 1000 and 2.
         assert!(text.contains("--array=0-999%3"), "{text}");
         assert!(text.contains("--array=0-1%3"));
