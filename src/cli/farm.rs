@@ -28,7 +28,8 @@ pub struct PlanArgs {
     /// The scene file (brume TOML or pbrt-v4).
     pub scene: PathBuf,
     /// Frames: `7`, `1-240`, `1-240:2` (every 2nd), comma-separated lists (as `brume render
-    /// --frames`). Each render task gets `--frames F`. Without it: the scene's single image.
+    /// --frames`). Each render task gets `--frames F` (`--frames=F` when F is negative).
+    /// Without it: the scene's single image.
     #[arg(long, value_name = "SPEC")]
     pub frames: Option<String>,
     /// Parts per frame (each renders a share of the samples).
@@ -79,10 +80,10 @@ pub struct PlanArgs {
     /// Slurm memory per task (e.g. 8G).
     #[arg(long, value_name = "SIZE")]
     pub mem: Option<String>,
-    /// Slurm: the most render tasks running at once.
+    /// Slurm: the most render tasks running at once (≥ 1).
     #[arg(long, value_name = "N")]
     pub throttle: Option<u32>,
-    /// Extra attempts of a failed task.
+    /// Extra attempts of a failed task (at most 100).
     #[arg(long, default_value_t = 2)]
     pub retries: u32,
 }
