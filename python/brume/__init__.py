@@ -18,19 +18,29 @@ as a file (errors: :class:`SceneError` with the key path). Wherever a grid sourc
 
 from __future__ import annotations
 
+import operator
 import os
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _brume
-from ._brume import AOV_NAMES, BrumeError, FormatError, Scene, SceneError, __version__
+from ._brume import (
+    AOV_NAMES,
+    BrumeError,
+    FormatError,
+    MemoryBudgetError,
+    Scene,
+    SceneError,
+    __version__,
+)
 from . import nrrd, raw, vdb
 
 __all__ = [
     "AOV_NAMES",
     "BrumeError",
     "FormatError",
+    "MemoryBudgetError",
     "RenderResult",
     "Scene",
     "SceneError",
@@ -59,24 +69,55 @@ def load_file(
     ``pbrt_lenient`` turns unsupported pbrt constructs into warnings (``scene.warnings``);
     ``max_memory`` (bytes) bounds the grids and film; ``sanitize`` replaces NaN, ±Inf and
     negative densities by 0. Raises :class:`SceneError` (with ``key`` and ``line``),
-    :class:`FormatError` for malformed data files, ``FileNotFoundError``/``OSError``.
+    :class:`FormatError` for malformed data files, :class:`MemoryBudgetError` (a
+    ``MemoryError``) when a grid or the film would not fit the budget,
+    ``FileNotFoundError``/``OSError``.
     """
     return _brume.load_file(
         os.fspath(path), pbrt_lenient=pbrt_lenient, max_memory=max_memory, sanitize=sanitize
     )
 
 
-def _grid_array(key: str, data: Any) -> Tuple[Tuple[int, int, int], bytes]:
-    """A 3-D array as (shape, float32 bytes with x fastest) for the native loader."""
+def _real_array(data: Any, refuse: Callable[[type, str], BaseException]) -> np.ndarray:
+    """``data`` as a 3-D array of a real dtype, not copied when it already is one (its shape
+    is checked against the budget before any float32 copy is made). ``refuse(type, message)``
+    makes the exception."""
     try:
-        a = np.asarray(data, dtype=np.float32)
+        a = np.asarray(data)
     except (TypeError, ValueError) as e:
-        raise _scene_error(key, f"cannot be read as a float32 array: {e}") from None
+        raise refuse(ValueError, f"cannot be read as an array: {e}") from None
+    if a.dtype.kind == "O":
+        # Python objects (e.g. a ragged list, or Decimal values): numbers or nothing.
+        try:
+            a = a.astype(np.float64)
+        except (TypeError, ValueError) as e:
+            raise refuse(TypeError, f"holds values that are not real numbers: {e}") from None
+    if a.dtype.kind == "c":
+        raise refuse(
+            TypeError,
+            f"is a complex array ({a.dtype}); brume grids hold real values: pass .real or abs()",
+        )
+    if a.dtype.kind not in "biuf":
+        raise refuse(TypeError, f"must hold real numbers, got dtype {a.dtype}")
     if a.ndim != 3 or 0 in a.shape:
-        raise _scene_error(key, f"must be a non-empty 3-D array [i, j, k], got shape {a.shape}")
-    # data[i, j, k] is sample (i, j, k); the library takes x fastest.
-    fortran = np.ascontiguousarray(a.transpose(2, 1, 0))
-    return (int(a.shape[0]), int(a.shape[1]), int(a.shape[2])), fortran.tobytes()
+        raise refuse(ValueError, f"must be a non-empty 3-D array [i, j, k], got shape {a.shape}")
+    return a
+
+
+def _copy_bytes(a: np.ndarray) -> int:
+    """Bytes held while ``a`` becomes a grid: the library's float32 copy, and ours when ``a``
+    is not float32 with x fastest already."""
+    n = int(np.prod(a.shape, dtype=np.uint64)) * 4
+    own = a.dtype == np.float32 and a.dtype.isnative and a.flags.f_contiguous
+    return n if own else 2 * n
+
+
+def _samples(a: np.ndarray) -> Tuple[Tuple[int, int, int], np.ndarray]:
+    """(shape, C-contiguous float32 samples with x fastest) for the native loader: data[i, j,
+    k] is sample (i, j, k), and the library takes x fastest, so a Fortran-order array, seen
+    transposed."""
+    fortran = np.asfortranarray(a, dtype=np.float32)
+    return (int(a.shape[0]), int(a.shape[1]), int(a.shape[2])), fortran.T
 
 
 def from_numpy(
@@ -85,28 +126,31 @@ def from_numpy(
     origin: Sequence[float] = (0.0, 0.0, 0.0),
     spacing: Sequence[float] = (1.0, 1.0, 1.0),
     storage: str = "f32",
+    max_memory: Optional[int] = None,
 ) -> "nrrd.Volume":
     """The brume grid that ``{"type": "array", "data": data, ...}`` in :func:`load_dict`
     builds, as a :class:`brume.nrrd.Volume` (``to_numpy``, ``probe``, ``sample``, ``leaves``).
 
-    ``data[i, j, k]`` is the sample at ``origin + spacing * (i, j, k)`` (converted to
-    float32); ``storage`` is ``"f32"`` or ``"f16"`` (half floats, as the renderer would hold
-    them). Reading it back shows what the renderer sees: ``to_numpy()`` covers whole 8³
-    bricks, so the array sits inside it at ``-index_bbox[0]``, zeros around it.
+    ``data[i, j, k]`` is the sample at ``origin + spacing * (i, j, k)``: a 3-D array of a real
+    dtype (bool, integers, floats; converted to float32; complex arrays raise ``TypeError``);
+    ``storage`` is ``"f32"`` or ``"f16"`` (half floats, as the renderer would hold them).
+    Reading it back shows what the renderer sees: ``to_numpy()`` covers whole 8³ bricks, so the
+    array sits inside it at ``-index_bbox[0]``, zeros around it.
+
+    ``max_memory`` (bytes; default: the machine's memory, or the process's limit when lower)
+    bounds the copies and the grid, checked from the shape before anything is copied or
+    allocated: :class:`MemoryBudgetError` (a ``MemoryError``) when they do not fit.
     """
-    try:
-        a = np.asarray(data, dtype=np.float32)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"data cannot be read as a float32 array: {e}") from None
-    if a.ndim != 3 or 0 in a.shape:
-        raise ValueError(f"data must be a non-empty 3-D array [i, j, k], got shape {a.shape}")
-    fortran = np.ascontiguousarray(a.transpose(2, 1, 0))
+    a = _real_array(data, lambda t, m: t(f"data {m}"))
+    _brume.check_memory([("data", _copy_bytes(a))], max_memory)
+    shape, samples = _samples(a)
     native = _brume.array_volume(
-        [int(n) for n in a.shape],
-        fortran.tobytes(),
+        list(shape),
+        samples,
         origin=[float(x) for x in origin],
         spacing=[float(x) for x in spacing],
         storage=storage,
+        max_memory=max_memory,
     )
     return nrrd.Volume(native)
 
@@ -129,14 +173,20 @@ def load_dict(
     Tables are dicts, arrays of tables (``[[medium]]``) lists of dicts, values str, int, float,
     bool, lists or numpy arrays; a ``None`` value means "not given". A grid source
     ``{"type": "array", "data": ndarray, "origin": [x, y, z], "spacing": [dx, dy, dz]}`` takes
-    a 3-D numpy array (any real dtype, converted to float32). Relative paths resolve against
-    ``base_dir`` (default: the current folder). Errors: :class:`SceneError` whose ``key`` is the
-    key path (``medium[0].sigma_a``).
+    a 3-D numpy array (any real dtype, converted to float32; complex arrays are refused).
+    Relative paths resolve against ``base_dir`` (default: the current folder).
+
+    Errors: :class:`SceneError` whose ``key`` is the key path (``medium[0].sigma_a``; NaN or
+    negative values in an array name ``grids.NAME``), also for a dict or list that contains
+    itself or is nested more than 64 deep; :class:`MemoryBudgetError` (a ``MemoryError``) when
+    the arrays, a grid or the film would not fit the budget (``max_memory`` in bytes, else the
+    dict's ``render.max_memory``, else the machine's or the process's memory) — the arrays'
+    copies are checked from their shapes before anything is copied.
     """
     if not isinstance(scene, Mapping):
         raise TypeError(f"load_dict takes a dict, got {type(scene).__name__}")
     scene = dict(scene)
-    arrays: Dict[str, Tuple[Tuple[int, int, int], bytes]] = {}
+    found: Dict[str, np.ndarray] = {}
     grids = scene.get("grids")
     if isinstance(grids, Mapping):
         grids = dict(grids)
@@ -145,10 +195,17 @@ def load_dict(
                 key = f"grids.{name}.data"
                 src = dict(src)
                 if not isinstance(src["data"], str):
-                    arrays[key] = _grid_array(key, src["data"])
+                    found[key] = _real_array(src["data"], lambda t, m: _scene_error(key, m))
                     src["data"] = key
                 grids[name] = src
         scene["grids"] = grids
+    render_table = scene.get("render")
+    _brume.check_memory(
+        [(k, _copy_bytes(a)) for k, a in found.items()],
+        max_memory,
+        render_table.get("max_memory") if isinstance(render_table, Mapping) else None,
+    )
+    arrays = {k: _samples(a) for k, a in found.items()}
     return _brume.load_dict(
         scene,
         arrays,
@@ -233,22 +290,38 @@ def render(
     time_limit: Optional[float] = None,
     target_error: Optional[float] = None,
     adaptive: bool = False,
-    aovs: Sequence[str] = (),
+    aovs: Union[str, Sequence[str]] = (),
     progress: Optional[Callable[[int, int], Any]] = None,
+    resolution: Optional[Tuple[int, int]] = None,
 ) -> RenderResult:
     """Render a scene (a :class:`Scene`, a dict, or a path) and return a :class:`RenderResult`.
 
     ``spp`` and ``seed`` default to the scene's ``[render]`` values; ``threads`` to all cores
     (the image does not depend on it); ``time_limit`` (seconds) and ``target_error`` (relative
     RMSE) stop at a pass boundary; ``adaptive`` spends samples where the error is highest;
-    ``aovs`` is a subset of ``AOV_NAMES`` (path integrator). ``progress(spp_done, spp_total)``
-    is called from this thread as passes finish.
+    ``aovs`` is a subset of ``AOV_NAMES`` (path integrator): a list, one name or a
+    comma-separated string (``"depth"``, ``"depth,albedo"``). ``resolution=(width, height)``
+    renders at another image size, as ``film.resolution`` would (each side 1…65536; the scene
+    object is unchanged). ``progress(spp_done, spp_total)`` is called from this thread as
+    passes finish.
 
     The GIL is released while rendering. Ctrl-C stops the render at the next pass boundary and
     raises ``KeyboardInterrupt`` with the partial result as ``exc.result`` (a
     :class:`RenderResult`); an exception raised by ``progress`` stops it the same way.
     """
     s = _as_scene(scene)
+    if isinstance(aovs, str):
+        aovs = [a.strip() for a in aovs.split(",") if a.strip()]
+    size = None
+    if resolution is not None:
+        if isinstance(resolution, (str, bytes)) or len(resolution) != 2:
+            raise TypeError(f"resolution must be (width, height), got {resolution!r}")
+        try:
+            size = tuple(operator.index(x) for x in resolution)
+        except TypeError:
+            raise TypeError(f"resolution must be two integers, got {resolution!r}") from None
+        if not all(1 <= x <= 65536 for x in size):
+            raise ValueError(f"resolution: each side must be in 1..=65536, got {size}")
     try:
         native = _brume.render(
             s,
@@ -260,6 +333,7 @@ def render(
             adaptive=adaptive,
             aovs=list(aovs),
             progress=progress,
+            resolution=size,
         )
     except BaseException as e:
         partial = getattr(e, "result", None)

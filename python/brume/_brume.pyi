@@ -29,6 +29,18 @@ class SceneError(BrumeError):
 class FormatError(BrumeError):
     """A data file (VDB, NRRD, raw, EXR) is malformed or unsupported."""
 
+class MemoryBudgetError(BrumeError, MemoryError):
+    """An array, grid or film would not fit the memory budget (``max_memory``,
+    ``render.max_memory``, else the machine's or the process's memory); refused before it is
+    allocated, whatever the source (scene file, dict, array, VDB)."""
+
+    key: str
+    """The scene key (``grids.NAME``, ``grids.NAME.data``, ``film.resolution``) or ``""``."""
+    line: Optional[int]
+    file: Optional[str]
+    """The scene or data file; None for dicts and arrays."""
+    message: str
+
 class Scene:
     """A built, immutable scene."""
 
@@ -48,9 +60,14 @@ class Scene:
 def load_file(
     path: str, *, pbrt_lenient: bool = False, max_memory: Optional[int] = None, sanitize: bool = False
 ) -> Scene: ...
+def check_memory(
+    items: Sequence[Tuple[str, int]], max_memory: Optional[int] = None, scene_limit: Any = None
+) -> None:
+    """Raises MemoryBudgetError when the ``(key, bytes)`` items do not fit the budget."""
+
 def load_dict(
     scene: Dict[str, Any],
-    arrays: Dict[str, Tuple[Tuple[int, int, int], bytes]],
+    arrays: Dict[str, Tuple[Tuple[int, int, int], Any]],
     base_dir: Optional[str] = None,
     *,
     max_memory: Optional[int] = None,
@@ -97,6 +114,7 @@ def render(
     adaptive: bool = False,
     aovs: Sequence[str] = ...,
     progress: Optional[Callable[[int, int], Any]] = None,
+    resolution: Optional[Tuple[int, int]] = None,
 ) -> RenderOutput: ...
 
 class VdbFile:
@@ -136,7 +154,8 @@ class VdbGrid:
     def dense(self) -> _Array: ...
     def leaves(self) -> Tuple[_Array, _Array, _Array]: ...
     def probe(self, ijk: bytes) -> Tuple[_Array, _Array]: ...
-    def sample(self, points: bytes) -> _Array: ...
+    def sample(self, points: bytes) -> _Array:
+        """Trilinear values at N×3 float64 points; NaN where a coordinate is NaN or infinite."""
 
 class Volume:
     @property
@@ -150,7 +169,8 @@ class Volume:
     def dense(self) -> _Array: ...
     def leaves(self) -> Tuple[_Array, _Array]: ...
     def probe(self, ijk: bytes) -> _Array: ...
-    def sample(self, points: bytes) -> _Array: ...
+    def sample(self, points: bytes) -> _Array:
+        """Trilinear values at N×3 float64 points; NaN where a coordinate is NaN or infinite."""
 
 def vdb_open(path: str) -> VdbFile: ...
 def nrrd_open(path: str) -> Volume: ...
@@ -166,9 +186,10 @@ def raw_open(
 ) -> Volume: ...
 def array_volume(
     shape: Sequence[int],
-    data: bytes,
+    data: Any,
     *,
     origin: Sequence[float] = ...,
     spacing: Sequence[float] = ...,
     storage: str = "f32",
+    max_memory: Optional[int] = None,
 ) -> Volume: ...

@@ -29,10 +29,42 @@ class Leaves(NamedTuple):
     active: Optional[np.ndarray]
 
 
+_I32 = np.iinfo(np.int32)
+
+
 def _ijk(ijk: Any) -> Tuple[np.ndarray, bool]:
+    """Index points as an N×3 int32 array (and whether one point was given). Integers, and
+    floats with integer values, within the int32 range of voxel indices; anything else raises
+    (``ValueError`` for a value out of range, not an integer, NaN or infinite, ``TypeError`` for
+    a non-numeric dtype), never wraps or truncates."""
     a = np.asarray(ijk)
+    if a.dtype.kind == "O":
+        # Python integers beyond int64, or mixed objects.
+        items = a.ravel().tolist()
+        for x in items:
+            if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+                raise TypeError(f"ijk must be integers, got {x!r}")
+            if isinstance(x, (int, np.integer)) and not _I32.min <= x <= _I32.max:
+                raise ValueError(f"ijk value {x} is outside the int32 range of voxel indices")
+        a = np.array(items, dtype=np.float64).reshape(a.shape)
+    kind = a.dtype.kind
+    if kind in "iu":
+        if a.size and (a.min() < _I32.min or a.max() > _I32.max):
+            bad = a.min() if a.min() < _I32.min else a.max()
+            raise ValueError(f"ijk value {bad} is outside the int32 range of voxel indices")
+    elif kind == "f":
+        if not np.isfinite(a).all():
+            raise ValueError(f"ijk must be finite integers, got {a[~np.isfinite(a)][0]}")
+        frac = a != np.floor(a)
+        if frac.any():
+            raise ValueError(f"ijk must be integers, got {a[frac][0]}")
+        if a.size and (a.min() < _I32.min or a.max() > _I32.max):
+            bad = a.min() if a.min() < _I32.min else a.max()
+            raise ValueError(f"ijk value {bad:.0f} is outside the int32 range of voxel indices")
+    else:
+        raise TypeError(f"ijk must be integers, got dtype {a.dtype}")
     single = a.ndim == 1
-    a = np.ascontiguousarray(np.atleast_2d(a), dtype=np.int32)
+    a = np.ascontiguousarray(np.atleast_2d(a).astype(np.int32))
     if a.ndim != 2 or a.shape[1] != 3:
         raise ValueError(f"ijk must be (3,) or N×3 integers, got shape {np.shape(ijk)}")
     return a, single
@@ -83,7 +115,9 @@ class GridBase:
         return dense(self._native)
 
     def sample(self, points: Any) -> np.ndarray:
-        """Trilinear values at world points (N×3, or one point), as brume renders them."""
+        """Trilinear values at world points (N×3, or one point), as brume renders them; NaN at
+        a point with a NaN or infinite coordinate (not a point: the background value there
+        would look like empty space)."""
         p, single = _points(points)
         out = _array(self._native.sample(p.tobytes()))
         return out[0] if single else out

@@ -26,7 +26,9 @@ class Volume(GridBase):
         return Leaves(_array(o), _array(v), None)
 
     def probe(self, ijk: Any) -> Any:
-        """Values at voxel indices ((3,) or N×3 ints)."""
+        """Values at voxel indices ((3,) or N×3 ints). Indices outside the int32 range,
+        non-integers (10.9), NaN and infinities raise ``ValueError``; a non-numeric dtype
+        ``TypeError``."""
         p, single = _ijk(ijk)
         out = _array(self._native.probe(p.tobytes()))
         return out[0] if single else out

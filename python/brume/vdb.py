@@ -52,7 +52,9 @@ class Grid(GridBase):
 
     def probe(self, ijk: Any) -> Any:
         """Values at voxel indices ((3,) or N×3 ints) as OpenVDB reports them: active or
-        inactive voxels, tiles, and the background outside the tree."""
+        inactive voxels, tiles, and the background outside the tree. Indices outside the int32
+        range, non-integers (10.9), NaN and infinities raise ``ValueError``; a non-numeric
+        dtype (bool, complex, str) ``TypeError``."""
         p, single = _ijk(ijk)
         v, _active = self._native.probe(p.tobytes())
         out = _array(v)

@@ -34,6 +34,73 @@ create_exception!(
     "A data file (VDB, NRRD, raw, EXR) is malformed or unsupported."
 );
 
+/// `brume.MemoryBudgetError(BrumeError, MemoryError)`: what would not fit in the memory budget
+/// (`max_memory`, `render.max_memory`, else the machine's or the process's memory), refused
+/// before it is allocated — whatever the source (scene file, dict, array, VDB). Built at import
+/// as a subclass of both (pyo3's `create_exception!` takes one base).
+static MEMORY_BUDGET_ERROR: pyo3::sync::GILOnceCell<Py<pyo3::types::PyType>> =
+    pyo3::sync::GILOnceCell::new();
+
+fn memory_budget_type(py: Python<'_>) -> PyResult<&Bound<'_, pyo3::types::PyType>> {
+    MEMORY_BUDGET_ERROR
+        .get_or_try_init(py, || {
+            let dict = pyo3::types::PyDict::new(py);
+            dict.set_item("__module__", "brume")?;
+            dict.set_item(
+                "__doc__",
+                "An input or film would not fit in the memory budget (max_memory, \
+                 render.max_memory, else the machine's or the process's memory); refused before \
+                 anything is allocated. A BrumeError and a MemoryError. Attributes as SceneError's \
+                 (`key`, `line`, `file`, `message`; None when not about a scene).",
+            )?;
+            let bases = (
+                py.get_type::<BrumeError>(),
+                py.get_type::<pyo3::exceptions::PyMemoryError>(),
+            );
+            let t =
+                py.get_type::<pyo3::types::PyType>()
+                    .call1(("MemoryBudgetError", bases, dict))?;
+            Ok(t.downcast_into::<pyo3::types::PyType>()?.unbind())
+        })
+        .map(|t| t.bind(py))
+}
+
+/// Whether a library message is a memory-budget refusal: the phrases of
+/// `brume::grid::budget::MemoryBudget::check` and of the VDB reader's own budget.
+pub(crate) fn is_over_budget(message: &str) -> bool {
+    [
+        "more than the memory budget of",
+        "more than the machine's memory of",
+        "more than the process's memory limit",
+        "more than the address space of",
+    ]
+    .iter()
+    .any(|p| message.contains(p))
+}
+
+/// A `MemoryBudgetError` with `text` and SceneError's attributes.
+pub(crate) fn memory_error(
+    py: Python<'_>,
+    text: String,
+    key: &str,
+    line: Option<usize>,
+    file: Option<String>,
+    message: String,
+) -> PyErr {
+    // The hint names the CLI's flag; here it is the keyword argument.
+    let fix = |s: String| s.replace("raise --max-memory", "raise max_memory");
+    let err = match memory_budget_type(py) {
+        Ok(t) => PyErr::from_type(t.clone(), fix(text)),
+        Err(e) => return e,
+    };
+    let v = err.value(py);
+    let _ = v.setattr("key", key);
+    let _ = v.setattr("line", line);
+    let _ = v.setattr("file", file);
+    let _ = v.setattr("message", fix(message));
+    err
+}
+
 /// The Python exception for a library error. Scene errors carry `key`, `line`, `file` and
 /// `message`; `from_dict` drops the line (it would count lines of generated text).
 pub(crate) fn to_py(py: Python<'_>, e: brume::Error, from_dict: bool) -> PyErr {
@@ -45,6 +112,7 @@ pub(crate) fn to_py(py: Python<'_>, e: brume::Error, from_dict: bool) -> PyErr {
             message,
         } => {
             let line = if from_dict { None } else { line };
+            let file_name = (!from_dict).then(|| file.display().to_string());
             let text = match (from_dict, key.is_empty()) {
                 (true, true) => message.clone(),
                 (true, false) => format!("key `{key}`: {message}"),
@@ -56,18 +124,14 @@ pub(crate) fn to_py(py: Python<'_>, e: brume::Error, from_dict: bool) -> PyErr {
                 }
                 .to_string(),
             };
+            if is_over_budget(&message) {
+                return memory_error(py, text, &key, line, file_name, message);
+            }
             let err = SceneError::new_err(text);
             let v = err.value(py);
             let _ = v.setattr("key", key);
             let _ = v.setattr("line", line);
-            let _ = v.setattr(
-                "file",
-                if from_dict {
-                    None
-                } else {
-                    Some(file.display().to_string())
-                },
-            );
+            let _ = v.setattr("file", file_name);
             let _ = v.setattr("message", message);
             err
         }
@@ -86,6 +150,20 @@ pub(crate) fn to_py(py: Python<'_>, e: brume::Error, from_dict: bool) -> PyErr {
                 }
                 _ => pyo3::exceptions::PyOSError::new_err(text),
             }
+        }
+        brume::Error::Format { path, message } if is_over_budget(&message) => {
+            let file = path.display().to_string();
+            memory_error(
+                py,
+                format!("{file}: {message}"),
+                "",
+                None,
+                Some(file),
+                message,
+            )
+        }
+        brume::Error::Invalid(message) if is_over_budget(&message) => {
+            memory_error(py, message.clone(), "", None, None, message)
         }
         e @ (brume::Error::Format { .. } | brume::Error::Image { .. }) => {
             FormatError::new_err(e.to_string())
@@ -118,6 +196,7 @@ fn _brume(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BrumeError", py.get_type::<BrumeError>())?;
     m.add("SceneError", py.get_type::<SceneError>())?;
     m.add("FormatError", py.get_type::<FormatError>())?;
+    m.add("MemoryBudgetError", memory_budget_type(py)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add(
         "AOV_NAMES",
@@ -135,5 +214,6 @@ fn _brume(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(volume::nrrd_open, m)?)?;
     m.add_function(wrap_pyfunction!(volume::raw_open, m)?)?;
     m.add_function(wrap_pyfunction!(array::array_volume, m)?)?;
+    m.add_function(wrap_pyfunction!(array::check_memory, m)?)?;
     Ok(())
 }

@@ -134,12 +134,48 @@ impl RenderOutput {
     }
 }
 
+/// The scene at another image size, as `film.resolution = [w, h]` would have built it (the
+/// camera takes the size per ray); the film must fit the memory budget of the machine or the
+/// process.
+fn resized(
+    py: Python<'_>,
+    s: &Arc<brume::scene::Scene>,
+    (w, h): (u32, u32),
+    aovs: bool,
+) -> PyResult<Arc<brume::scene::Scene>> {
+    if !(1..=65536).contains(&w) || !(1..=65536).contains(&h) {
+        return Err(PyValueError::new_err(format!(
+            "resolution: each side must be in 1..=65536, got ({w}, {h})"
+        )));
+    }
+    if (w, h) == (s.width, s.height) {
+        return Ok(s.clone());
+    }
+    if matches!(
+        s.camera,
+        brume::camera::Camera::RadianceMeter { .. } | brume::camera::Camera::IrradianceMeter { .. }
+    ) {
+        return Err(PyValueError::new_err(
+            "resolution: a radiance or irradiance meter renders one pixel",
+        ));
+    }
+    let film = brume::grid::budget::film_bytes(w, h, aovs);
+    brume::grid::budget::MemoryBudget::system_default()
+        .check(&format!("the {w}×{h} film"), film)
+        .map_err(|e| to_py(py, e, true))?;
+    let mut c = brume::scene::Scene::clone(s);
+    c.width = w;
+    c.height = h;
+    Ok(Arc::new(c))
+}
+
 /// Render `scene`. Arguments left as None take the scene's `[render]` values (spp, seed) or
-/// the library's defaults. `progress(spp_done, spp_total)` is called from the calling thread
-/// after passes (at most every 50 ms).
+/// the library's defaults; `resolution = (w, h)` renders at another image size (the scene is
+/// unchanged). `progress(spp_done, spp_total)` is called from the calling thread after passes
+/// (at most every 50 ms).
 #[pyfunction]
 #[pyo3(signature = (scene, *, spp = None, seed = None, threads = None, time_limit = None,
-    target_error = None, adaptive = false, aovs = Vec::new(), progress = None))]
+    target_error = None, adaptive = false, aovs = Vec::new(), progress = None, resolution = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn render(
     py: Python<'_>,
@@ -152,9 +188,13 @@ pub fn render(
     adaptive: bool,
     aovs: Vec<String>,
     progress: Option<Bound<'_, PyAny>>,
+    resolution: Option<(u32, u32)>,
 ) -> PyResult<RenderOutput> {
     guard(|| {
-        let s = scene.inner.clone();
+        let s = match resolution {
+            Some(r) => resized(py, &scene.inner, r, !aovs.is_empty())?,
+            None => scene.inner.clone(),
+        };
         for a in &aovs {
             if !AOV_NAMES.contains(&a.as_str()) {
                 return Err(PyValueError::new_err(format!(

@@ -6,7 +6,7 @@ use crate::{guard, to_py, SceneError};
 use brume::grid::array::{ArrayData, Arrays};
 use brume::scene::LoadOptions;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -96,8 +96,9 @@ pub fn load_file(
 }
 
 /// A scene from a dict of the TOML structure. `arrays` maps the keys that `type = "array"` grid
-/// sources name to `(shape, bytes)`: float32 samples, x fastest (the Python half prepares them).
-/// Relative paths in the dict resolve against `base_dir` (default: the current folder).
+/// sources name to `(shape, buffer)`: C-contiguous float32 samples, x fastest (the Python half
+/// prepares them, after [`crate::array::check_memory`]). Relative paths in the dict resolve
+/// against `base_dir` (default: the current folder).
 #[pyfunction]
 #[pyo3(signature = (scene, arrays, base_dir = None, *, max_memory = None, sanitize = false))]
 pub fn load_dict(
@@ -109,23 +110,20 @@ pub fn load_dict(
     sanitize: bool,
 ) -> PyResult<Scene> {
     guard(|| {
-        let value = to_toml(scene.as_any(), "")?;
+        let value = to_toml(scene.as_any(), "", &mut Vec::new())?;
         let text = toml::to_string(&value)
             .map_err(|e| SceneError::new_err(format!("the dict cannot be written as TOML: {e}")))?;
         let mut table = Arrays::new();
         for (k, v) in arrays.iter() {
             let key: String = k.extract()?;
-            let (shape, bytes): ([usize; 3], Bound<'_, PyBytes>) = v.extract()?;
-            let raw = bytes.as_bytes();
-            let values: Vec<f32> = raw
-                .chunks_exact(4)
-                .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
-                .collect();
-            let data = ArrayData::new(shape, values).map_err(|e| {
-                let err = SceneError::new_err(format!("key `{key}`: {e}"));
-                let _ = err.value(py).setattr("key", key.clone());
-                err
-            })?;
+            let (shape, data): ([usize; 3], Bound<'_, PyAny>) = v.extract()?;
+            let named = |message: String| scene_error(&key, message);
+            let n = shape[0]
+                .checked_mul(shape[1])
+                .and_then(|v| v.checked_mul(shape[2]))
+                .ok_or_else(|| named(format!("shape {shape:?} is too large")))?;
+            let values = crate::array::samples(py, &data, n).map_err(|e| named(e.to_string()))?;
+            let data = ArrayData::new(shape, values).map_err(|e| named(e.to_string()))?;
             table.insert(key, data);
         }
         let file = base_dir
@@ -167,8 +165,44 @@ fn join(path: &str, key: &str) -> String {
     }
 }
 
-/// A Python value as a TOML value; `path` is its key path for messages.
-fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+/// Deepest nesting of dicts and lists a dict scene may have (a scene file needs a handful of
+/// levels; the limit keeps the conversion's recursion far from the end of the stack).
+pub(crate) const MAX_DEPTH: usize = 64;
+
+/// A Python value as a TOML value; `path` is its key path for messages, `open` the dicts and
+/// lists being converted around it (a value among them is a cycle).
+fn to_toml(v: &Bound<'_, PyAny>, path: &str, open: &mut Vec<usize>) -> PyResult<toml::Value> {
+    let container = v.is_instance_of::<PyDict>()
+        || v.is_instance_of::<PyList>()
+        || v.is_instance_of::<PyTuple>();
+    if container {
+        let id = v.as_ptr() as usize;
+        if open.contains(&id) {
+            return Err(scene_error(
+                path,
+                "contains itself (a dict or list that holds itself cannot be written in a scene)"
+                    .into(),
+            ));
+        }
+        if open.len() >= MAX_DEPTH {
+            return Err(scene_error(
+                path,
+                format!("nested more than {MAX_DEPTH} dicts and lists deep"),
+            ));
+        }
+        open.push(id);
+        let out = container_to_toml(v, path, open);
+        open.pop();
+        return out;
+    }
+    scalar_to_toml(v, path, open)
+}
+
+fn container_to_toml(
+    v: &Bound<'_, PyAny>,
+    path: &str,
+    open: &mut Vec<usize>,
+) -> PyResult<toml::Value> {
     if let Ok(d) = v.downcast::<PyDict>() {
         let mut t = toml::map::Map::new();
         for (k, item) in d.iter() {
@@ -183,11 +217,23 @@ fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
                 // None means "not given" (TOML has no null).
                 continue;
             }
-            let value = to_toml(&item, &join(path, &key))?;
+            let value = to_toml(&item, &join(path, &key), open)?;
             t.insert(key, value);
         }
         return Ok(toml::Value::Table(t));
     }
+    let mut out = Vec::new();
+    for (i, item) in v.try_iter()?.enumerate() {
+        out.push(to_toml(&item?, &format!("{path}[{i}]"), open)?);
+    }
+    Ok(toml::Value::Array(out))
+}
+
+fn scalar_to_toml(
+    v: &Bound<'_, PyAny>,
+    path: &str,
+    open: &mut Vec<usize>,
+) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
@@ -208,13 +254,6 @@ fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     if let Ok(s) = v.downcast::<PyString>() {
         return Ok(toml::Value::String(s.to_str()?.to_string()));
     }
-    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
-        let mut out = Vec::new();
-        for (i, item) in v.try_iter()?.enumerate() {
-            out.push(to_toml(&item?, &format!("{path}[{i}]"))?);
-        }
-        return Ok(toml::Value::Array(out));
-    }
     // os.PathLike (pathlib.Path) → its string.
     if v.hasattr("__fspath__")? {
         let p: PathBuf = v.extract()?;
@@ -228,7 +267,12 @@ fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     }
     if v.hasattr("tolist")? {
         // A numpy array outside a grid source (a position, a colour).
-        return to_toml(&v.call_method0("tolist")?, path);
+        // Its list counts as one more level (an object array holding itself gives a new
+        // list each time: the depth limit ends that).
+        open.push(0);
+        let out = to_toml(&v.call_method0("tolist")?, path, open);
+        open.pop();
+        return out;
     }
     if v.hasattr("__float__")? {
         return Ok(toml::Value::Float(v.call_method0("__float__")?.extract()?));

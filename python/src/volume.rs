@@ -303,7 +303,7 @@ impl VdbGrid {
         })
     }
     /// Trilinear values at world points (N×3 float64 bytes), as brume renders them (float32;
-    /// vector grids per component).
+    /// vector grids per component); NaN where a coordinate is NaN or infinite.
     fn sample<'py>(&self, py: Python<'py>, points: &[u8]) -> PyResult<Array<'py>> {
         guard(|| {
             let g = &self.inner;
@@ -335,12 +335,19 @@ impl VdbGrid {
     }
 }
 
+/// Trilinear values at `pts`; NaN at a point with a NaN or infinite coordinate (not a point:
+/// the background there would look like empty space).
 fn sample_bytes(py: Python<'_>, grids: &[Grid], pts: &[DVec3]) -> Vec<u8> {
     py.allow_threads(|| {
         let mut out = Vec::with_capacity(pts.len() * grids.len() * 4);
         for p in pts {
             for g in grids {
-                out.extend_from_slice(&g.sample_world(*p).to_ne_bytes());
+                let v = if p.is_finite() {
+                    g.sample_world(*p)
+                } else {
+                    f32::NAN
+                };
+                out.extend_from_slice(&v.to_ne_bytes());
             }
         }
         out
@@ -528,7 +535,8 @@ impl Volume {
             Ok((PyBytes::new(py, &bytes), vec![pts.len()], "float32"))
         })
     }
-    /// Trilinear values at world points (N×3 float64 bytes).
+    /// Trilinear values at world points (N×3 float64 bytes); NaN where a coordinate is NaN or
+    /// infinite.
     fn sample<'py>(&self, py: Python<'py>, points: &[u8]) -> PyResult<Array<'py>> {
         guard(|| {
             let pts = point_list(points)?;

@@ -156,12 +156,17 @@ pub fn load_checked(
         transform,
         background: 0.0,
         storage,
-        held: 0,
+        // The array is held while its grid is built.
+        held: (array.values.len() as u64).saturating_mul(4),
     };
     let mut check = ValueCheck::new(policy, storage);
     let values = &array.values;
     let built = dense.build(|i| values[i], &mut check, budget)?;
-    finish(built, &check, scene_file, &dense, purpose, budget)
+    // Refused values are about the source's key, not about a file (the scene may be a dict).
+    finish(built, &check, scene_file, &dense, purpose, budget).map_err(|e| match e {
+        Error::Format { message, .. } => Error::Invalid(message),
+        e => e,
+    })
 }
 
 #[cfg(test)]
