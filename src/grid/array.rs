@@ -234,6 +234,54 @@ mod tests {
     }
 
     #[test]
+    fn refused_values_name_the_grid_not_a_file() {
+        // A dict scene has no file: the error is about the source (the build names its key).
+        let r = attached([2, 1, 1], vec![1.0, f32::NAN]);
+        let e = load_checked(
+            "density",
+            &r,
+            [0.0; 3],
+            [1.0; 3],
+            Storage::F32,
+            ValuePolicy::new(super::super::policy::Requirement::NonNegative, false),
+            "medium density",
+            Path::new("./dict.toml"),
+            &mut MemoryBudget::unlimited(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, Error::Invalid(_)), "{e:?}");
+        assert!(!e.to_string().contains("dict.toml"), "{e}");
+        assert!(e.to_string().contains("[1, 0, 0]"), "{e}");
+    }
+
+    #[test]
+    fn the_budget_counts_the_array_held_while_building() {
+        // 64 Ki samples: 256 KiB held, on top of the grid's own estimate.
+        let r = attached([64, 32, 32], vec![1.0; 64 * 32 * 32]);
+        let load = |limit: u64| {
+            load_checked(
+                "g",
+                &r,
+                [0.0; 3],
+                [1.0; 3],
+                Storage::F32,
+                ValuePolicy::ANY,
+                "data",
+                Path::new("t.toml"),
+                &mut MemoryBudget::new(limit),
+            )
+        };
+        let estimate = load(u64::MAX).unwrap().estimate;
+        let held = 64 * 32 * 32 * 4;
+        assert!(
+            estimate >= held + crate::grid::budget::GRID_FIXED_BYTES,
+            "{estimate}"
+        );
+        assert!(load(estimate).is_ok());
+        assert!(load(estimate - 1).is_err());
+    }
+
+    #[test]
     fn the_value_policy_applies() {
         let r = attached([2, 1, 1], vec![1.0, -1.0]);
         let policy = ValuePolicy::new(super::super::policy::Requirement::NonNegative, false);
