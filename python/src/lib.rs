@@ -78,6 +78,13 @@ pub(crate) fn is_over_budget(message: &str) -> bool {
     .any(|p| message.contains(p))
 }
 
+/// A library message with the CLI's flags in its hints named as this module's keyword
+/// arguments.
+fn pythonic(s: String) -> String {
+    s.replace("raise --max-memory", "raise max_memory")
+        .replace("pass --sanitize", "pass sanitize=True")
+}
+
 /// A `MemoryBudgetError` with `text` and SceneError's attributes.
 pub(crate) fn memory_error(
     py: Python<'_>,
@@ -87,8 +94,7 @@ pub(crate) fn memory_error(
     file: Option<String>,
     message: String,
 ) -> PyErr {
-    // The hint names the CLI's flag; here it is the keyword argument.
-    let fix = |s: String| s.replace("raise --max-memory", "raise max_memory");
+    let fix = pythonic;
     let err = match memory_budget_type(py) {
         Ok(t) => PyErr::from_type(t.clone(), fix(text)),
         Err(e) => return e,
@@ -127,12 +133,12 @@ pub(crate) fn to_py(py: Python<'_>, e: brume::Error, from_dict: bool) -> PyErr {
             if is_over_budget(&message) {
                 return memory_error(py, text, &key, line, file_name, message);
             }
-            let err = SceneError::new_err(text);
+            let err = SceneError::new_err(pythonic(text));
             let v = err.value(py);
             let _ = v.setattr("key", key);
             let _ = v.setattr("line", line);
             let _ = v.setattr("file", file_name);
-            let _ = v.setattr("message", message);
+            let _ = v.setattr("message", pythonic(message));
             err
         }
         brume::Error::Io {
@@ -166,7 +172,7 @@ pub(crate) fn to_py(py: Python<'_>, e: brume::Error, from_dict: bool) -> PyErr {
             memory_error(py, message.clone(), "", None, None, message)
         }
         e @ (brume::Error::Format { .. } | brume::Error::Image { .. }) => {
-            FormatError::new_err(e.to_string())
+            FormatError::new_err(pythonic(e.to_string()))
         }
         e @ brume::Error::Invalid(_) => BrumeError::new_err(e.to_string()),
     }

@@ -317,6 +317,7 @@ def test_nan_in_a_dict_array_is_a_scene_error_naming_the_key() -> None:
     assert e.value.key.startswith("grids.density"), e.value.key
     assert "dict.toml" not in str(e.value) and e.value.file is None, str(e.value)
     assert "[1, 2, 3]" in str(e.value)
+    assert "sanitize=True" in str(e.value) and "--sanitize" not in str(e.value)
 
 
 def test_the_readme_says_how_to_see_the_build() -> None:
