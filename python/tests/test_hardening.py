@@ -22,6 +22,8 @@ def run_child(code: str, *, address_space: int | None = None) -> subprocess.Comp
     """Runs `code` in a fresh interpreter (optionally under an address-space limit, as
     `ulimit -v` sets); its last stdout line is what it reports."""
     prelude = "import resource, sys\n"
+    if address_space is not None and not sys.platform.startswith("linux"):
+        pytest.skip("the address-space limit (ulimit -v) is a Linux test")
     if address_space is not None:
         prelude += (
             f"resource.setrlimit(resource.RLIMIT_AS, ({address_space}, resource.RLIM_INFINITY))\n"
@@ -144,13 +146,13 @@ try:
     what = "loaded"
 except brume.MemoryBudgetError as e:
     what = f"refused:{e.key}"
-grown = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before   # KiB on Linux
-print(what, grown)
+grown = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+print(what, grown * (1 if sys.platform == "darwin" else 1024))   # KiB, except on macOS
 """
     )
     what, grown = reported(r).split()
     assert what == "refused:grids.d.data", what
-    assert int(grown) * 1024 < 200e6, f"peak RSS grew by {int(grown) / 1024:.0f} MiB"
+    assert int(grown) < 200e6, f"peak RSS grew by {int(grown) / 2**20:.0f} MiB"
 
 
 def test_memory_budget_errors_have_one_type(tmp_path: Path) -> None:
