@@ -17,6 +17,8 @@ fn film_file() -> Vec<u8> {
     let header = FilmHeader {
         kind: FileKind::Checkpoint,
         brume_version: env!("CARGO_PKG_VERSION").into(),
+        build_id: brume::film::filmfile::BUILD_ID.into(),
+        build_commit: brume::film::filmfile::BUILD_COMMIT.into(),
         width: 1,
         height: 1,
         window: [0, 0, 1, 1],

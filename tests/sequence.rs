@@ -110,7 +110,7 @@ fn a_sequence_renders_each_frame_and_frames_differ_where_the_data_do() {
             ],
             &d,
         ));
-        let path = |f: i64| d.join(brume::scene::frames::expand_pattern(out, f));
+        let path = |f: i64| d.join(brume::scene::frames::expand_pattern(out, f).unwrap());
         let (a, b, c) = (pixels(&path(1)), pixels(&path(2)), pixels(&path(3)));
         assert_eq!(a, b, "{pattern}: same data, same image");
         assert_ne!(a, c, "{pattern}: different data, different image");

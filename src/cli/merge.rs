@@ -20,6 +20,10 @@ pub struct MergeArgs {
     /// No summary line.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Memory budget for the merged film, e.g. 512M, 2G or a number of bytes (binary
+    /// multiples); checked before it is allocated. Default: the machine's RAM.
+    #[arg(long, value_name = "SIZE", value_parser = brume::grid::budget::parse_size)]
+    pub max_memory: Option<u64>,
 }
 
 pub fn run(args: MergeArgs) -> Result<()> {
@@ -31,7 +35,11 @@ pub fn run(args: MergeArgs) -> Result<()> {
         );
     }
     let start = std::time::Instant::now();
-    let m = merge::merge_parts(&args.parts).context("merging parts")?;
+    let budget = args.max_memory.map_or_else(
+        brume::grid::budget::MemoryBudget::system_default,
+        brume::grid::budget::MemoryBudget::new,
+    );
+    let m = merge::merge_parts_within(&args.parts, &budget).context("merging parts")?;
     let scene_file = m.header.scene_file.clone();
     let mut img = super::render::exr_image(
         &m.film,
@@ -43,9 +51,26 @@ pub fn run(args: MergeArgs) -> Result<()> {
     );
     // As `brume render --frames F` writes it.
     if let Some(f) = m.header.frame {
+        let f = i32::try_from(f).map_err(|_| {
+            anyhow::anyhow!(
+                "{}: frame {f} is outside the 32-bit frame numbers the EXR records (corrupt or \
+                 edited)",
+                args.parts[0].display()
+            )
+        })?;
         img.attributes
-            .push(("brume/frame".into(), brume::film::ExrMeta::Int(f as i32)));
+            .push(("brume/frame".into(), brume::film::ExrMeta::Int(f)));
     }
+    // Complete when every pixel of the frame holds every sample (what `--skip-existing` skips).
+    let complete = m.uncovered.is_empty() && m.regions.iter().all(|r| r.gaps.is_empty());
+    img.attributes.push((
+        "brume/complete".into(),
+        brume::film::ExrMeta::Int(i32::from(complete)),
+    ));
+    img.attributes.push((
+        "brume/build".into(),
+        brume::film::ExrMeta::Text(m.header.build()),
+    ));
     // Tiles that leave part of the frame uncovered: the data window of what they cover.
     let full = m.window == [0, 0, m.frame_size[0], m.frame_size[1]];
     let window = (!full).then_some(brume::film::ExrWindow {

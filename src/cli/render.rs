@@ -237,7 +237,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         (None, Some(_)) => None,
         (None, None) => scene_preview,
     };
-    let per_frame = |p: &std::path::Path, frame: i64| -> PathBuf {
+    let per_frame = |p: &std::path::Path, frame: i64| -> Result<PathBuf> {
         let s = p.to_string_lossy();
         // One frame (`--frames F`, a farm task) is written to the path as given.
         let s = if frames.len() > 1 {
@@ -245,7 +245,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         } else {
             s.into_owned()
         };
-        PathBuf::from(frames::expand_pattern(&s, frame))
+        Ok(PathBuf::from(frames::expand_pattern(&s, frame)?))
     };
     let opts = brume::scene::LoadOptions {
         max_memory: args.max_memory,
@@ -255,14 +255,30 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let mut missing: Vec<(i64, Vec<PathBuf>)> = Vec::new();
     let mut existing: Vec<i64> = Vec::new();
     let mut rendered = 0usize;
+    // Frames the time limit cut (each frame has its own --time-limit).
+    let mut cut: Vec<i64> = Vec::new();
     for &frame in &frames {
-        let output = per_frame(&out_pattern, frame);
+        let output = per_frame(&out_pattern, frame)?;
         if args.skip_existing && output.exists() {
-            existing.push(frame);
-            if !args.quiet {
-                outln!("frame {frame}: {} exists, skipped", output.display());
+            // Only a finished frame is skipped: one cut by Ctrl-C or --time-limit (or not
+            // written by brume) is rendered again.
+            match finished(&output) {
+                Ok(()) => {
+                    existing.push(frame);
+                    if !args.quiet {
+                        outln!("frame {frame}: {} exists, skipped", output.display());
+                    }
+                    continue;
+                }
+                Err(why) => {
+                    if !args.quiet {
+                        outln!(
+                            "frame {frame}: {} exists but {why}: rendering it again",
+                            output.display()
+                        );
+                    }
+                }
             }
-            continue;
         }
         let absent = template.missing_inputs(frame);
         if args.skip_missing && !absent.is_empty() {
@@ -290,7 +306,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
             let shot = Shot {
                 frame: (sequence || args.frames.is_some()).then_some(frame),
                 output,
-                preview: preview_pattern.as_deref().map(|p| per_frame(p, frame)),
+                preview: preview_pattern
+                    .as_deref()
+                    .map(|p| per_frame(p, frame))
+                    .transpose()?,
                 document: fnv(text.as_bytes()),
             };
             run_scene(&args, scene, budget, inputs, shot, stop.clone())
@@ -301,12 +320,26 @@ pub fn run(args: RenderArgs) -> Result<()> {
             r?
         };
         rendered += 1;
-        if interrupted && sequence {
+        // A stop (Ctrl-C) ends the sequence; the time limit ends only the frame.
+        if interrupted && sequence && stop.load(Ordering::SeqCst) {
             eprintln!(
-                "stopped at frame {frame}; rerun with --skip-existing to continue the sequence"
+                "stopped at frame {frame}; rerun with --skip-existing to continue the sequence \
+                 (it renders frame {frame} again)"
             );
             break;
         }
+        if interrupted {
+            cut.push(frame);
+        }
+    }
+    if sequence && !cut.is_empty() {
+        let list: Vec<String> = cut.iter().map(|f| f.to_string()).collect();
+        eprintln!(
+            "note: --time-limit stopped {} of the frames early (each frame has its own limit; \
+             written with the samples reached, brume/complete = 0): {}",
+            cut.len(),
+            list.join(", ")
+        );
     }
     if sequence && !args.quiet {
         outln!(
@@ -332,6 +365,25 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Whether the EXR at `path` is a finished render (its `brume/complete` is 1), for
+/// `--skip-existing`; otherwise why not.
+fn finished(path: &std::path::Path) -> std::result::Result<(), String> {
+    match brume::film::read_exr_attributes(path) {
+        Err(e) => Err(format!("cannot be read as an EXR ({e})")),
+        Ok(attrs) => match attrs.iter().find(|(k, _)| k == "brume/complete") {
+            Some((_, ExrMeta::Int(1))) => Ok(()),
+            Some(_) => Err(format!(
+                "is unfinished (stopped early at {} spp)",
+                match attrs.iter().find(|(k, _)| k == "brume/spp") {
+                    Some((_, ExrMeta::Int(n))) => n.to_string(),
+                    _ => "?".into(),
+                }
+            )),
+            None => Err("has no brume/complete attribute (not written by this brume)".into()),
+        },
+    }
 }
 
 /// FNV-1a of `bytes` (the frame's scene document, part of the scene hash).
@@ -600,6 +652,25 @@ fn run_scene(
         let (film, meta, lookups) = brume::film::read_checkpoint(&ckpt_path)
             .with_context(|| format!("--resume: reading {}", ckpt_path.display()))?;
         meta.check_version(&ckpt_path)?;
+        meta.check_build(&ckpt_path)?;
+        // The pixels it holds: the same crop window of a frame of the same size.
+        let window = brume::render::crop_window(crop, scene.width, scene.height)?;
+        let frame_size = [scene.width, scene.height];
+        if meta.window != window || meta.frame() != frame_size {
+            let show = |w: [u32; 4], f: [u32; 2]| {
+                format!(
+                    "{},{}..{},{} of a {}×{} frame",
+                    w[0], w[1], w[2], w[3], f[0], f[1]
+                )
+            };
+            anyhow::bail!(
+                "{}: the checkpoint holds pixels {}, but this render is of pixels {}: resume it \
+                 with the same --crop and resolution",
+                ckpt_path.display(),
+                show(meta.window, meta.frame()),
+                show(window, frame_size)
+            );
+        }
         if let Some(why) = brume::inputs::changed(&meta.inputs, &inputs) {
             anyhow::bail!(
                 "{}: the checkpoint does not belong to this scene: {why}",
@@ -700,9 +771,24 @@ fn run_scene(
     );
     // The frame number, when a frame was asked for (a merge of its parts writes the same).
     if let Some(f) = frame {
-        img.attributes
-            .push(("brume/frame".into(), ExrMeta::Int(f as i32)));
+        let f = i32::try_from(f).with_context(|| {
+            format!("frame {f}: outside the 32-bit frame numbers the EXR records")
+        })?;
+        img.attributes.push(("brume/frame".into(), ExrMeta::Int(f)));
     }
+    // Whether the render took every sample it was asked for (or reached --target-error):
+    // `--skip-existing` skips only complete frames.
+    img.attributes.push((
+        "brume/complete".into(),
+        ExrMeta::Int(i32::from(!out.interrupted)),
+    ));
+    img.attributes.push((
+        "brume/build".into(),
+        ExrMeta::Text(brume::film::filmfile::describe_build(
+            brume::film::filmfile::BUILD_ID,
+            brume::film::filmfile::BUILD_COMMIT,
+        )),
+    ));
     // A crop is written with the EXR data window that places it in the full frame.
     let window = crop.map(|c| brume::film::ExrWindow {
         origin: (c[0] as i32, c[1] as i32),
@@ -748,6 +834,8 @@ fn write_part(
     let header = brume::film::FilmHeader {
         kind: brume::film::FileKind::Part,
         brume_version: env!("CARGO_PKG_VERSION").into(),
+        build_id: brume::film::filmfile::BUILD_ID.into(),
+        build_commit: brume::film::filmfile::BUILD_COMMIT.into(),
         width: scene.width,
         height: scene.height,
         // A crop's part is a tile of the frame: `brume merge` places it by its window.
@@ -825,7 +913,14 @@ fn finish_render(
     if let Some(p) = &preview {
         write_png(&out.film, &scene.tone, p).with_context(|| format!("writing {}", p.display()))?;
     }
-    if out.interrupted && out.spp == 0 {
+    if let Some(paths) = out.guide_cut {
+        eprintln!(
+            "warning: stopped while training the path guide ({paths} of {} training paths): no \
+             pass was rendered, the image has {} spp",
+            brume::guide::TRAINING_PATHS,
+            out.spp
+        );
+    } else if out.interrupted && out.spp == 0 {
         eprintln!(
             "warning: stopped during the first pass, which was discarded: the image has no samples"
         );

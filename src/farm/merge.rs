@@ -1,19 +1,23 @@
 //! `brume merge`: parts of one frame ([`crate::film::FilmHeader`] of kind `part`) added into one
 //! film, exactly. The parts must belong to one render — same scene identity (input contents
-//! and options), seed, strata layout (`--spp`), frame size, frame, AOVs and brume version.
+//! and options), seed, strata layout (`--spp`), frame size, frame, AOVs, brume version and
+//! build ([`crate::film::filmfile::BUILD_ID`]).
 //! Each part holds a sample range of a window of the frame (the whole frame, or a tile rendered
 //! with `--crop`): parts whose windows share pixels must hold disjoint sample ranges, and what
 //! the parts leave out is reported — samples a region lacks (a gap: the region is then a valid
 //! image with fewer samples) and pixels no part covers (the image is then the parts' bounding
 //! box, placed in the frame by its data window).
 //!
-//! Memory: the parts' headers are checked first (nothing else is read from a part that does not
-//! belong); then each part is streamed ([`crate::film::filmfile::stream_film_file`]) and its
-//! sums added pixel by pixel into the output, so a merge holds the output film and a read
-//! buffer, whatever the number and size of the parts.
+//! Memory: every part's seal is checked, and that its payload can hold the film its header
+//! claims ([`crate::film::filmfile::check_film_file`]), then the parts' headers (nothing is
+//! decoded from a part that does not belong), then the merged film against the memory budget;
+//! then each part is streamed ([`crate::film::filmfile::stream_film_file`]) and its sums added
+//! pixel by pixel into the output, so a merge holds the output film and a read buffer, whatever
+//! the number and size of the parts.
 
-use crate::film::filmfile::{read_film_header, stream_film_file, FilmSink};
+use crate::film::filmfile::{check_film_file, read_film_header, stream_film_file, FilmSink};
 use crate::film::{exact, AovSum, ExactPixel, FileKind, Film, FilmHeader};
+use crate::grid::budget::MemoryBudget;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -75,6 +79,14 @@ pub fn show(w: &Window) -> String {
 
 /// What differs between two parts' identities, if anything.
 fn mismatch(a: &FilmHeader, b: &FilmHeader) -> Option<String> {
+    // Images are bit-identical only within one build.
+    if a.build_id != b.build_id {
+        return Some(format!(
+            "another build of brume: build {}, not build {}",
+            b.build(),
+            a.build()
+        ));
+    }
     if a.scene_hash != b.scene_hash {
         return Some(match crate::inputs::changed(&a.inputs, &b.inputs) {
             Some(why) => format!("a different scene: {why}"),
@@ -246,14 +258,21 @@ fn cuts(mut edges: Vec<u32>) -> Vec<u32> {
     edges
 }
 
-/// Merge the part files `paths` (any order).
+/// Merge the part files `paths` (any order), within the machine's memory.
 pub fn merge_parts(paths: &[PathBuf]) -> Result<Merged> {
+    merge_parts_within(paths, &MemoryBudget::system_default())
+}
+
+/// [`merge_parts`] with the merged film checked against `budget` before it is allocated.
+pub fn merge_parts_within(paths: &[PathBuf], budget: &MemoryBudget) -> Result<Merged> {
     let Some(first_path) = paths.first() else {
         return Err(Error::Invalid("no part files to merge".into()));
     };
-    // 1. Every header, before any payload is read.
+    // 1. Every header, before any payload is decoded; each file's seal, and a payload that can
+    // hold the film its header claims (nothing is allocated from a header before that).
     let mut headers: Vec<FilmHeader> = Vec::with_capacity(paths.len());
     for path in paths {
+        check_film_file(path)?;
         let h = part_header(path)?;
         if let Some(f) = headers.first() {
             if let Some(why) = mismatch(f, &h) {
@@ -357,8 +376,12 @@ pub fn merge_parts(paths: &[PathBuf]) -> Result<Merged> {
             w[3].max(h.window[3]),
         ]
     });
-    // 4. Stream every part into the output's sums.
+    // 4. Stream every part into the output's sums (the film checked against the budget first).
     let (ow, oh) = (window[2] - window[0], window[3] - window[1]);
+    budget.check(
+        &format!("the merged {ow}×{oh} film"),
+        crate::grid::budget::film_bytes(ow, oh, first.aovs),
+    )?;
     let n = ow as usize * oh as usize;
     let mut pixels = vec![ExactPixel::default(); n];
     let mut aovs = if first.aovs {

@@ -105,6 +105,38 @@ pub fn write_exr_window(
     write_atomically(path, |tmp| image.write().to_file(tmp).map_err(err))
 }
 
+/// The custom header attributes of the first layer of an EXR file (`brume/spp`, …), sorted by
+/// name, without decoding its pixels.
+pub fn read_exr_attributes(path: &Path) -> crate::Result<Vec<(String, ExrMeta)>> {
+    let err = |e: exr::error::Error| crate::Error::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    crate::input::regular_len(path)?;
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(err)?;
+    let header = meta.headers.first().ok_or_else(|| crate::Error::Image {
+        path: path.to_path_buf(),
+        message: "the file has no layers".into(),
+    })?;
+    let mut out: Vec<(String, ExrMeta)> = header
+        .own_attributes
+        .other
+        .iter()
+        .filter_map(|(k, v)| {
+            let value = match v {
+                AttributeValue::I32(i) => ExrMeta::Int(*i),
+                AttributeValue::F64(f) => ExrMeta::Float(*f),
+                AttributeValue::F32(f) => ExrMeta::Float(*f as f64),
+                AttributeValue::Text(t) => ExrMeta::Text(t.to_string()),
+                _ => return None,
+            };
+            Some((k.to_string(), value))
+        })
+        .collect();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(out)
+}
+
 /// Bytes per channel sample while an EXR file is read: the decoder's sample (at most 4 bytes) and
 /// its f32 copy in [`ExrImage`].
 const DECODED_BYTES_PER_SAMPLE: u64 = 8;

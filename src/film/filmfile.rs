@@ -23,8 +23,27 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"BRUMEFLM";
-/// The format version this brume writes and reads.
-pub const FORMAT: u32 = 1;
+/// The format version this brume writes and reads (2: the header records the build,
+/// [`FilmHeader::build_id`]; version 1 files did not, and are refused naming their version).
+pub const FORMAT: u32 = 2;
+
+/// This build's identity (16 hex digits, computed by `build.rs`): a hash of brume's sources,
+/// `Cargo.lock` and the compiler, target, profile and flags it was built with. Images are
+/// bit-identical only within one build: parts of two builds are not merged, a checkpoint of
+/// another build is not resumed.
+pub const BUILD_ID: &str = env!("BRUME_BUILD_ID");
+/// The git commit this build was made from (`-dirty` when the sources differed from it), or
+/// empty: a label for messages, not part of [`BUILD_ID`].
+pub const BUILD_COMMIT: &str = env!("BRUME_BUILD_COMMIT");
+
+/// `id` with its commit label, for messages: `0123456789abcdef (git 7de7299a1b2c)`.
+pub fn describe_build(id: &str, commit: &str) -> String {
+    if commit.is_empty() {
+        id.to_string()
+    } else {
+        format!("{id} (git {commit})")
+    }
+}
 
 const PIXEL_BYTES: usize = 4 + 16 * (1 + 3 + 3 * BATCHES);
 const AOV_BYTES: usize = 4 + 16 * 7;
@@ -44,6 +63,12 @@ pub struct FilmHeader {
     pub kind: FileKind,
     /// The brume version that wrote it (`CARGO_PKG_VERSION`); merges and resumes need the same.
     pub brume_version: String,
+    /// The build that wrote it ([`BUILD_ID`]; filled in when written): parts merge only with
+    /// parts of the same build, a checkpoint resumes only in the build that wrote it.
+    pub build_id: String,
+    /// That build's git commit ([`BUILD_COMMIT`], for messages; empty when unknown).
+    #[serde(default)]
+    pub build_commit: String,
     /// The film's resolution (the frame's, or its crop window's size with `--crop`).
     pub width: u32,
     pub height: u32,
@@ -110,6 +135,28 @@ impl FilmHeader {
             ))
         }
     }
+
+    /// [`FilmHeader::build_id`] with its commit, for messages.
+    pub fn build(&self) -> String {
+        describe_build(&self.build_id, &self.build_commit)
+    }
+
+    /// An error unless this file was written by this build ([`BUILD_ID`]), naming both builds.
+    pub fn check_build(&self, path: &Path) -> Result<()> {
+        if self.build_id == BUILD_ID {
+            return Ok(());
+        }
+        Err(Error::format(
+            path,
+            format!(
+                "written by another build of brume: build {}, this is build {}: images are \
+                 bit-identical only within one build (the same sources, dependencies, compiler \
+                 and flags)",
+                self.build(),
+                describe_build(BUILD_ID, BUILD_COMMIT)
+            ),
+        ))
+    }
 }
 
 fn put_i128(out: &mut Vec<u8>, v: i128) {
@@ -125,6 +172,7 @@ pub fn write_film_file(
     lookups: Option<&[u64]>,
 ) -> Result<()> {
     let mut h = header.clone();
+    (h.build_id, h.build_commit) = (BUILD_ID.into(), BUILD_COMMIT.into());
     (h.width, h.height) = (film.width, film.height);
     h.total_samples = film.exact.iter().map(|p| p.n as u64).sum();
     h.aovs = film.has_aovs();
@@ -232,6 +280,78 @@ pub fn read_film_header(path: &Path) -> Result<FilmHeader> {
     }
 }
 
+/// The most bytes one byte of a zlib stream inflates to (deflate's best ratio is 1032:1), with
+/// slack: what bounds the film a payload of a given size can hold.
+const MAX_INFLATE: u64 = 1040;
+
+/// Check a film file without decoding its sums (cheap: one read of its compressed bytes, no
+/// allocation from the header): the magic, the seal over every byte, the format version, the
+/// header, the payload length against the file size, and that the payload is big enough to
+/// inflate to the film the header claims. `brume merge` runs this on every part before it
+/// allocates the merged film; the full read ([`stream_film_file`]) checks the rest.
+pub fn check_film_file(path: &Path) -> Result<FilmHeader> {
+    let io = |e: std::io::Error| Error::io(path, e);
+    let bad = |m: String| Error::format(path, m);
+    let file = std::fs::File::open(path).map_err(io)?;
+    let size = file.metadata().map_err(io)?.len();
+    let mut r = Hashing {
+        inner: std::io::BufReader::with_capacity(1 << 20, file).take(size.saturating_sub(16)),
+        hash: crate::hash::Hasher::default(),
+    };
+    let mut head = [0u8; 16];
+    if size < 40 || r.read_exact(&mut head).is_err() || &head[..8] != MAGIC {
+        return Err(bad(
+            "not a brume checkpoint or part file (bad magic or too short)".into(),
+        ));
+    }
+    let format = u32::from_le_bytes([head[8], head[9], head[10], head[11]]);
+    let hlen = u32::from_le_bytes([head[12], head[13], head[14], head[15]]) as u64;
+    // The header (bounded by the file's size) and the payload's length, then the rest.
+    let mut json = Vec::new();
+    let fits = 16 + hlen + 8 <= size - 16;
+    if fits {
+        (&mut r).take(hlen).read_to_end(&mut json).map_err(io)?;
+    }
+    let mut plen = [0u8; 8];
+    if fits {
+        r.read_exact(&mut plen).map_err(io)?;
+    }
+    std::io::copy(&mut r, &mut std::io::sink()).map_err(io)?;
+    let mut seal = [0u8; 16];
+    r.inner.get_mut().read_exact(&mut seal).map_err(io)?;
+    if r.hash.finish() != u128::from_le_bytes(seal) {
+        return Err(bad(
+            "corrupt: its checksum does not match its contents (a damaged or truncated file)"
+                .into(),
+        ));
+    }
+    let h: FilmHeader = match serde_json::from_slice(&json) {
+        Ok(h) if format == FORMAT && fits => h,
+        // Another format or a header that does not parse: the full read says which.
+        _ => return stream_film_file(path, &mut HeaderOnly),
+    };
+    let plen = u64::from_le_bytes(plen);
+    if (16 + hlen + 8).checked_add(plen) != Some(size - 16) {
+        return Err(bad("payload length does not match the file size".into()));
+    }
+    let per_pixel = PIXEL_BYTES as u64
+        + if h.aovs { AOV_BYTES as u64 } else { 0 }
+        + if h.adaptive { 8 } else { 0 };
+    let expected = (h.width as u64)
+        .checked_mul(h.height as u64)
+        .and_then(|n| n.checked_mul(per_pixel));
+    if expected.map_or(true, |e| {
+        e > plen.saturating_mul(MAX_INFLATE).saturating_add(1 << 16)
+    }) {
+        return Err(bad(format!(
+            "its header claims a {}×{} film, which its {plen}-byte payload cannot hold: corrupt or \
+             edited",
+            h.width, h.height
+        )));
+    }
+    Ok(h)
+}
+
 /// A sink that stops after the header (to find out why a header does not parse).
 struct HeaderOnly;
 
@@ -335,9 +455,14 @@ fn stream_body<R: Read>(
     r.read_exact(&mut head).map_err(io)?;
     let format = u32::from_le_bytes([head[0], head[1], head[2], head[3]]);
     if format != FORMAT {
-        return Err(bad(format!(
-            "format version {format}, this brume reads version {FORMAT}"
-        )));
+        return Err(bad(if format < FORMAT {
+            format!(
+                "format version {format}, written by an earlier brume that did not record its \
+                 build; this brume reads version {FORMAT}: render it again"
+            )
+        } else {
+            format!("format version {format}, this brume reads version {FORMAT}")
+        }));
     }
     let hlen = u32::from_le_bytes([head[4], head[5], head[6], head[7]]) as u64;
     let hend = 16 + hlen;

@@ -13,7 +13,8 @@ mod tonemap;
 
 pub use checkpoint::{read_checkpoint, read_checkpoint_bytes, write_checkpoint, CheckpointMeta};
 pub use exr_out::{
-    read_exr, read_exr_window, write_exr, write_exr_window, ExrImage, ExrMeta, ExrWindow,
+    read_exr, read_exr_attributes, read_exr_window, write_exr, write_exr_window, ExrImage, ExrMeta,
+    ExrWindow,
 };
 pub use filmfile::{read_film_file, write_film_file, FileKind, FilmHeader};
 pub use png_out::write_png;

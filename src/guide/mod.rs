@@ -41,7 +41,7 @@
 
 mod train;
 
-pub use train::{train, Record, Recorder, TrainingRecorder, TRAINING_PATHS};
+pub use train::{train, train_until, Record, Recorder, Training, TrainingRecorder, TRAINING_PATHS};
 
 use crate::math::Vec3;
 use crate::sampler::distribution::Distribution1D;

@@ -22,6 +22,7 @@ use crate::render::{film_ray, SampleScene};
 use crate::sampler::{mix64, Sampler};
 use crate::scene::Scene;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
 /// Camera paths traced to train the guide (a fixed number, so the guide does not depend on
@@ -110,44 +111,88 @@ impl Recorder for TrainingRecorder {
 /// with `guiding` on, some medium, and a camera that sees through a frame (not a meter).
 /// Runs on the current rayon pool.
 pub fn train(scene: &Scene, seed: u64) -> Option<Scene> {
+    match train_until(scene, seed, &|| false) {
+        Training::Guided(s) => Some(s),
+        Training::Unguided | Training::Cut { .. } => None,
+    }
+}
+
+/// What [`train_until`] gave.
+#[derive(Clone, Debug)]
+pub enum Training {
+    /// Guiding does not apply, or the training found no light: render unguided.
+    Unguided,
+    /// The scene with its trained guide.
+    Guided(Scene),
+    /// `cut` asked to stop before every training path was traced (`paths` of
+    /// [`TRAINING_PATHS`] were): no guide, and the render is to take no passes — a guide from
+    /// some of the paths would make the image depend on when the stop came.
+    Cut { paths: u32 },
+}
+
+/// [`train`], asking `cut` (the render's stop flag and time limit) before every training path:
+/// the guide is all [`TRAINING_PATHS`] or nothing, so an image never depends on the clock.
+pub fn train_until(scene: &Scene, seed: u64, cut: &(dyn Fn() -> bool + Sync)) -> Training {
     let Integrator::Path(tracer) = &scene.integrator else {
-        return None;
+        return Training::Unguided;
     };
     if !tracer.guiding
         || tracer.guide.is_some()
         || scene.media.is_empty()
         || scene.camera.is_meter()
     {
-        return None;
+        return Training::Unguided;
     }
     let key = mix64(seed ^ 0x6a09_e667_f3bc_c908);
-    let chunks: Vec<Vec<Record>> = (0..TRAINING_PATHS.div_ceil(CHUNK))
+    let traced = AtomicU32::new(0);
+    let chunks: Vec<Option<Vec<Record>>> = (0..TRAINING_PATHS.div_ceil(CHUNK))
         .into_par_iter()
         .with_max_len(1)
-        .map(|c| train_chunk(scene, tracer, key, c))
+        .map(|c| train_chunk(scene, tracer, key, c, cut, &traced))
         .collect();
-    let mut records: Vec<Record> = chunks.into_iter().flatten().collect();
-    let guide = Guide::build(&mut records)?;
+    if chunks.iter().any(Option::is_none) {
+        return Training::Cut {
+            paths: traced.into_inner(),
+        };
+    }
+    let mut records: Vec<Record> = chunks.into_iter().flatten().flatten().collect();
+    let Some(guide) = Guide::build(&mut records) else {
+        return Training::Unguided;
+    };
     let mut guided = scene.clone();
     if let Integrator::Path(t) = &mut guided.integrator {
         t.guide = Some(Arc::new(guide));
     }
-    Some(guided)
+    Training::Guided(guided)
 }
 
-fn train_chunk(scene: &Scene, tracer: &PathTracer, key: u64, chunk: u32) -> Vec<Record> {
+/// The records of one chunk's paths; `None` when `cut` stopped it.
+fn train_chunk(
+    scene: &Scene,
+    tracer: &PathTracer,
+    key: u64,
+    chunk: u32,
+    cut: &(dyn Fn() -> bool + Sync),
+    traced: &AtomicU32,
+) -> Option<Vec<Record>> {
     let mut rec = TrainingRecorder::default();
     let mut scratch = SampleScene::default();
     let end = ((chunk + 1) * CHUNK).min(TRAINING_PATHS);
+    let mut done = true;
     for i in chunk * CHUNK..end {
+        if cut() {
+            done = false;
+            break;
+        }
         let mut sampler = Sampler::for_pixel(key, i, u32::MAX, 0);
         let (u, v) = sampler.next_2d();
         let (fx, fy) = (u * scene.width as f64, v * scene.height as f64);
         let (ray, at) = film_ray(scene, &mut scratch, fx, fy, || sampler.next_f64());
         tracer.trace_recorded(at, &ray, &mut sampler, &mut rec);
+        traced.fetch_add(1, Ordering::Relaxed);
     }
     // Into the totals, which the render resets after training: its work counters count its
     // own samples only.
     crate::stats::flush();
-    rec.records
+    done.then_some(rec.records)
 }

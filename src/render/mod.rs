@@ -111,6 +111,10 @@ pub struct RenderOutput {
     pub stats: crate::stats::Totals,
     /// Whether `target_error` was reached.
     pub reached_target: bool,
+    /// When a stop or the time limit came while the path guide was training: the training
+    /// paths traced by then (of [`crate::guide::TRAINING_PATHS`]). No pass ran (`interrupted`
+    /// is set; the film is the starting one).
+    pub guide_cut: Option<u32>,
 }
 
 /// The sub-pixel position of sample `s` of `total` in pixel `(x, y)`: a jittered stratum of an

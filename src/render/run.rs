@@ -202,6 +202,8 @@ impl Checkpoints<'_> {
         let meta = crate::film::CheckpointMeta {
             kind: crate::film::FileKind::Checkpoint,
             brume_version: env!("CARGO_PKG_VERSION").into(),
+            build_id: crate::film::filmfile::BUILD_ID.into(),
+            build_commit: crate::film::filmfile::BUILD_COMMIT.into(),
             width: film.width,
             height: film.height,
             window: plan.window,
@@ -488,8 +490,15 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
     let bar = progress_bar(plan.passes(), opts.progress);
     let start = Instant::now();
     // The guide (if the scene asks for one) is trained first; its time counts as the render's,
-    // its work counters do not.
-    let guided = pool.install(|| crate::guide::train(scene, opts.seed));
+    // its work counters do not. A stop or the time limit during training leaves no guide and
+    // no passes (a guide from part of the training would make the image depend on the clock).
+    let limits = Limits { opts, start };
+    let training = pool.install(|| crate::guide::train_until(scene, opts.seed, &|| limits.cut()));
+    let (guided, guide_cut) = match training {
+        crate::guide::Training::Guided(s) => (Some(s), None),
+        crate::guide::Training::Cut { paths } => (None, Some(paths)),
+        crate::guide::Training::Unguided => (None, None),
+    };
     let scene = guided.as_ref().unwrap_or(scene);
     crate::stats::reset();
     let (film, first) = starting_film(opts, &plan)?;
@@ -511,7 +520,7 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
         scene,
         opts,
         plan: &plan,
-        limits: Limits { opts, start },
+        limits,
         checkpoints: Checkpoints {
             scene,
             opts,
@@ -526,10 +535,13 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
         cost0,
         done: first,
         nonfinite: 0,
-        interrupted: false,
+        interrupted: guide_cut.is_some(),
         reached_target: false,
     };
     let passes = pool.install(|| -> crate::Result<()> {
+        if guide_cut.is_some() {
+            return Ok(());
+        }
         run.uniform_passes()?;
         run.adaptive_passes()
     });
@@ -547,6 +559,7 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
         interrupted: run.interrupted,
         stats: crate::stats::totals(),
         reached_target: run.reached_target,
+        guide_cut,
     })
 }
 

@@ -122,7 +122,9 @@ pub enum Interpolation {
 pub struct RenderDesc {
     #[serde(default = "default_spp")]
     pub spp: u32,
-    #[serde(default)]
+    /// 0 … 2⁶⁴−1: an integer (TOML integers stop at 2⁶³−1), or a string of decimal digits
+    /// for any value (`"18446744073709551615"`).
+    #[serde(default, deserialize_with = "seed")]
     pub seed: u64,
     /// Relative to the current folder (like `-o`); default `NAME.exr` in the current folder.
     pub output: Option<PathBuf>,
@@ -158,6 +160,35 @@ impl SizeDesc {
 
 fn default_spp() -> u32 {
     16
+}
+
+/// `render.seed`: a whole number 0 … 2⁶⁴−1, as a TOML integer (≥ 0) or a string of decimal
+/// digits (the values beyond TOML's integers).
+fn seed<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    struct Seed;
+    const WANT: &str =
+        "a whole number 0 … 18446744073709551615: an integer, or a string of digits for values \
+         beyond 9223372036854775807";
+    impl serde::de::Visitor<'_> for Seed {
+        type Value = u64;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str(WANT)
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<u64, E> {
+            Ok(v)
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<u64, E> {
+            u64::try_from(v).map_err(|_| E::custom(format!("must be ≥ 0, got {v} ({WANT})")))
+        }
+        fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<u64, E> {
+            if v.is_empty() || !v.bytes().all(|b| b.is_ascii_digit()) {
+                return Err(E::custom(format!("`{v}` is not {WANT}")));
+            }
+            v.parse()
+                .map_err(|_| E::custom(format!("{v} is beyond 18446744073709551615 ({WANT})")))
+        }
+    }
+    d.deserialize_any(Seed)
 }
 
 impl Default for RenderDesc {

@@ -22,7 +22,7 @@
 use super::animate::{integer_key, numeric_shape, Animation};
 use super::build::{attach_arrays, build_cached_at, with_line, GridCache, LoadOptions, LoadReport};
 use super::desc::SceneDesc;
-use super::frames::{expand_pattern, has_pattern, FrameSpec};
+use super::frames::{check_pattern, expand_pattern, has_pattern, FrameSpec};
 use super::overrides::{self, concerns, Override};
 use super::{line_of_key, parse_toml, Scene};
 use crate::grid::array::Arrays;
@@ -86,6 +86,14 @@ impl SceneTemplate {
             }
             animations.push(anim);
         }
+        if let Some((key, message)) = bad_pattern(&doc) {
+            return Err(Error::Scene {
+                file: path.to_path_buf(),
+                line: line_of_key(text, &key),
+                key,
+                message,
+            });
+        }
         Ok(SceneTemplate {
             path: path.to_path_buf(),
             text: text.to_string(),
@@ -134,6 +142,15 @@ impl SceneTemplate {
             key: o.key.clone(),
             message: format!("{m} (from --set {})", o.text),
         })?;
+        // The file's own paths were checked when it was read: a bad one now came from here.
+        if let Some((key, message)) = bad_pattern(&self.doc) {
+            return Err(Error::Scene {
+                file: self.path.clone(),
+                line: None,
+                key,
+                message: format!("{message} (from --set {})", o.text),
+            });
+        }
         self.overrides.push(o);
         Ok(())
     }
@@ -179,7 +196,8 @@ impl SceneTemplate {
             .into_iter()
             .filter(|(_, p)| has_pattern(p))
             .map(|(k, p)| {
-                let e = expand_pattern(&p, frame);
+                // Every path's patterns were checked when the file was read and at each --set.
+                let e = expand_pattern(&p, frame).unwrap_or_else(|_| p.clone());
                 (k, super::build::resolve(&self.path, Path::new(&e)))
             })
             .collect()
@@ -362,6 +380,15 @@ impl SceneTemplate {
     }
 }
 
+/// The first path in `doc` whose frame pattern is too wide: `(key, message)`.
+fn bad_pattern(doc: &DocumentMut) -> Option<(String, String)> {
+    let mut found = Vec::new();
+    walk(doc.as_item(), "", &mut found);
+    found
+        .into_iter()
+        .find_map(|(k, p)| check_pattern(&p).err().map(|e| (k, e.to_string())))
+}
+
 /// Every string at a path key below `item`: `(key path, value)`.
 fn walk(item: &Item, prefix: &str, out: &mut Vec<(String, String)>) {
     let join = |k: &str| {
@@ -467,7 +494,8 @@ fn expand_string(v: &mut Value, frame: i64) {
     if let Some(s) = v.as_str() {
         if has_pattern(s) {
             let decor = v.decor().clone();
-            *v = Value::from(expand_pattern(s, frame));
+            // Checked when the file was read and at each --set (see `bad_pattern`).
+            *v = Value::from(expand_pattern(s, frame).unwrap_or_else(|_| s.to_string()));
             *v.decor_mut() = decor;
         }
     }
