@@ -61,8 +61,10 @@ pub fn run(args: MergeArgs) -> Result<()> {
         img.attributes
             .push(("brume/frame".into(), brume::film::ExrMeta::Int(f)));
     }
-    // Complete when every pixel of the frame holds every sample (what `--skip-existing` skips).
-    let complete = m.uncovered.is_empty() && m.regions.iter().all(|r| r.gaps.is_empty());
+    // Complete when every pixel of its data window holds every sample, as a render (or a
+    // crop's) that was not stopped early (what `--skip-existing` skips).
+    let complete = !m.uncovered.iter().any(|c| inside(&m.window, c))
+        && m.regions.iter().all(|r| r.gaps.is_empty());
     img.attributes.push((
         "brume/complete".into(),
         brume::film::ExrMeta::Int(i32::from(complete)),

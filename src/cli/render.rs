@@ -35,7 +35,8 @@ pub struct RenderArgs {
     pub threads: Option<usize>,
     /// Stop before this many seconds have passed: at a pass boundary when the next pass would
     /// not fit, else within one tile (that unfinished pass is discarded). The EXR header records
-    /// the spp reached.
+    /// the spp reached (and `brume/complete` = 0). In a sequence, each frame has its own limit.
+    /// Path-guiding training counts: stopped during it, the image has no samples.
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
     /// Also write a tone-mapped PNG preview here (overrides `render.preview`).
@@ -95,7 +96,9 @@ pub struct RenderArgs {
     /// Skip frames whose inputs are missing (listed at the end) instead of stopping.
     #[arg(long)]
     pub skip_missing: bool,
-    /// Skip frames whose output already exists (continue a stopped sequence).
+    /// Skip frames whose output already exists (continue a stopped sequence), except a frame
+    /// that was stopped early (its EXR's `brume/complete` is 0: Ctrl-C or --time-limit), which
+    /// is rendered again.
     #[arg(long)]
     pub skip_existing: bool,
     /// Override a scene value: `--set camera.fov=30`, `--set light[0].direction=[0,-1,0]`,
@@ -260,8 +263,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     for &frame in &frames {
         let output = per_frame(&out_pattern, frame)?;
         if args.skip_existing && output.exists() {
-            // Only a finished frame is skipped: one cut by Ctrl-C or --time-limit (or not
-            // written by brume) is rendered again.
+            // A frame cut by Ctrl-C or --time-limit (`brume/complete` = 0) is rendered again.
             match finished(&output) {
                 Ok(()) => {
                     existing.push(frame);
@@ -367,22 +369,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
     Ok(())
 }
 
-/// Whether the EXR at `path` is a finished render (its `brume/complete` is 1), for
-/// `--skip-existing`; otherwise why not.
+/// For `--skip-existing`: `Err(why)` when the output at `path` is a brume EXR that was stopped
+/// early (its `brume/complete` is 0: Ctrl-C or `--time-limit`), to be rendered again; `Ok` for
+/// any other existing file (a finished frame, or a file brume cannot tell about), skipped.
 fn finished(path: &std::path::Path) -> std::result::Result<(), String> {
-    match brume::film::read_exr_attributes(path) {
-        Err(e) => Err(format!("cannot be read as an EXR ({e})")),
-        Ok(attrs) => match attrs.iter().find(|(k, _)| k == "brume/complete") {
-            Some((_, ExrMeta::Int(1))) => Ok(()),
-            Some(_) => Err(format!(
-                "is unfinished (stopped early at {} spp)",
-                match attrs.iter().find(|(k, _)| k == "brume/spp") {
-                    Some((_, ExrMeta::Int(n))) => n.to_string(),
-                    _ => "?".into(),
-                }
-            )),
-            None => Err("has no brume/complete attribute (not written by this brume)".into()),
-        },
+    let Ok(attrs) = brume::film::read_exr_attributes(path) else {
+        return Ok(());
+    };
+    match attrs.iter().find(|(k, _)| k == "brume/complete") {
+        Some((_, ExrMeta::Int(0))) => Err(format!(
+            "is unfinished (stopped early at {} spp)",
+            match attrs.iter().find(|(k, _)| k == "brume/spp") {
+                Some((_, ExrMeta::Int(n))) => n.to_string(),
+                _ => "?".into(),
+            }
+        )),
+        _ => Ok(()),
     }
 }
 

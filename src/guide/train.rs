@@ -14,6 +14,9 @@
 //! The training paths have their own seed (derived from the render's), camera positions spread
 //! uniformly over the whole frame (a crop or a farm part trains the same guide as the full
 //! frame), and are traced in chunks on rayon whose records are concatenated in chunk order.
+//! [`train_until`] asks the render's stop flag and time limit before every path: a training
+//! that is cut gives no guide at all (and the render takes no passes), so a guide — and the
+//! image — never depends on when a stop came.
 
 use super::{bin_of, Guide};
 use crate::integrator::{Integrator, PathTracer};
