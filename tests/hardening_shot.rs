@@ -504,6 +504,59 @@ fn skip_existing_rerenders_a_frame_that_was_cut() {
     );
 }
 
+#[test]
+fn ctrl_c_in_a_sequence_stops_it_and_skip_existing_renders_the_cut_frame_again() {
+    let d = tmpdir("ctrlc");
+    std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
+    let child = brume()
+        .args(["render", "slow.toml", "--frames", "1-3", "-o", "f.####.exr"])
+        .current_dir(&d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Loading takes milliseconds, the first frame's pass many seconds.
+    std::thread::sleep(Duration::from_secs(2));
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = bounded(child, 120, "sequence after Ctrl-C");
+    assert_ok(&o);
+    assert!(stderr(&o).contains("stopped at frame 1"), "{}", stderr(&o));
+    assert_eq!(
+        int_attr(&read_exr(&d.join("f.0001.exr")).unwrap(), "brume/complete"),
+        Some(0)
+    );
+    assert!(!d.join("f.0002.exr").exists(), "Ctrl-C ends the sequence");
+    let o = run_in(
+        &d,
+        &[
+            "render",
+            "slow.toml",
+            "--frames",
+            "1-3",
+            "--skip-existing",
+            "--set",
+            "integrator.step=0.5",
+            "-o",
+            "f.####.exr",
+        ],
+        QUICK,
+    );
+    assert_ok(&o);
+    assert!(
+        stdout(&o).contains("3 of 3 frames rendered"),
+        "{}",
+        stdout(&o)
+    );
+    for f in 1..=3 {
+        let img = read_exr(&d.join(format!("f.{f:04}.exr"))).unwrap();
+        assert_eq!(int_attr(&img, "brume/complete"), Some(1), "frame {f}");
+    }
+}
+
 // ---- 6. --time-limit in a sequence ----
 
 #[test]

@@ -115,7 +115,7 @@ impl Recorder for TrainingRecorder {
 /// Runs on the current rayon pool.
 pub fn train(scene: &Scene, seed: u64) -> Option<Scene> {
     match train_until(scene, seed, &|| false) {
-        Training::Guided(s) => Some(s),
+        Training::Guided(s) => Some(*s),
         Training::Unguided | Training::Cut { .. } => None,
     }
 }
@@ -126,7 +126,7 @@ pub enum Training {
     /// Guiding does not apply, or the training found no light: render unguided.
     Unguided,
     /// The scene with its trained guide.
-    Guided(Scene),
+    Guided(Box<Scene>),
     /// `cut` asked to stop before every training path was traced (`paths` of
     /// [`TRAINING_PATHS`] were): no guide, and the render is to take no passes — a guide from
     /// some of the paths would make the image depend on when the stop came.
@@ -166,7 +166,7 @@ pub fn train_until(scene: &Scene, seed: u64, cut: &(dyn Fn() -> bool + Sync)) ->
     if let Integrator::Path(t) = &mut guided.integrator {
         t.guide = Some(Arc::new(guide));
     }
-    Training::Guided(guided)
+    Training::Guided(Box::new(guided))
 }
 
 /// The records of one chunk's paths; `None` when `cut` stopped it.

@@ -495,7 +495,7 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
     let limits = Limits { opts, start };
     let training = pool.install(|| crate::guide::train_until(scene, opts.seed, &|| limits.cut()));
     let (guided, guide_cut) = match training {
-        crate::guide::Training::Guided(s) => (Some(s), None),
+        crate::guide::Training::Guided(s) => (Some(*s), None),
         crate::guide::Training::Cut { paths } => (None, Some(paths)),
         crate::guide::Training::Unguided => (None, None),
     };
