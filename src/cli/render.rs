@@ -35,7 +35,8 @@ pub struct RenderArgs {
     pub threads: Option<usize>,
     /// Stop before this many seconds have passed: at a pass boundary when the next pass would
     /// not fit, else within one tile (that unfinished pass is discarded). The EXR header records
-    /// the spp reached.
+    /// the spp reached (and `brume/complete` = 0). In a sequence, each frame has its own limit.
+    /// Path-guiding training counts: stopped during it, the image has no samples.
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
     /// Also write a tone-mapped PNG preview here (overrides `render.preview`).
@@ -95,7 +96,9 @@ pub struct RenderArgs {
     /// Skip frames whose inputs are missing (listed at the end) instead of stopping.
     #[arg(long)]
     pub skip_missing: bool,
-    /// Skip frames whose output already exists (continue a stopped sequence).
+    /// Skip frames whose output already exists (continue a stopped sequence), except a frame
+    /// that was stopped early (its EXR's `brume/complete` is 0: Ctrl-C or --time-limit), which
+    /// is rendered again.
     #[arg(long)]
     pub skip_existing: bool,
     /// Override a scene value: `--set camera.fov=30`, `--set light[0].direction=[0,-1,0]`,
@@ -237,7 +240,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         (None, Some(_)) => None,
         (None, None) => scene_preview,
     };
-    let per_frame = |p: &std::path::Path, frame: i64| -> PathBuf {
+    let per_frame = |p: &std::path::Path, frame: i64| -> Result<PathBuf> {
         let s = p.to_string_lossy();
         // One frame (`--frames F`, a farm task) is written to the path as given.
         let s = if frames.len() > 1 {
@@ -245,7 +248,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         } else {
             s.into_owned()
         };
-        PathBuf::from(frames::expand_pattern(&s, frame))
+        Ok(PathBuf::from(frames::expand_pattern(&s, frame)?))
     };
     let opts = brume::scene::LoadOptions {
         max_memory: args.max_memory,
@@ -255,14 +258,29 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let mut missing: Vec<(i64, Vec<PathBuf>)> = Vec::new();
     let mut existing: Vec<i64> = Vec::new();
     let mut rendered = 0usize;
+    // Frames the time limit cut (each frame has its own --time-limit).
+    let mut cut: Vec<i64> = Vec::new();
     for &frame in &frames {
-        let output = per_frame(&out_pattern, frame);
+        let output = per_frame(&out_pattern, frame)?;
         if args.skip_existing && output.exists() {
-            existing.push(frame);
-            if !args.quiet {
-                outln!("frame {frame}: {} exists, skipped", output.display());
+            // A frame cut by Ctrl-C or --time-limit (`brume/complete` = 0) is rendered again.
+            match finished(&output) {
+                Ok(()) => {
+                    existing.push(frame);
+                    if !args.quiet {
+                        outln!("frame {frame}: {} exists, skipped", output.display());
+                    }
+                    continue;
+                }
+                Err(why) => {
+                    if !args.quiet {
+                        outln!(
+                            "frame {frame}: {} exists but {why}: rendering it again",
+                            output.display()
+                        );
+                    }
+                }
             }
-            continue;
         }
         let absent = template.missing_inputs(frame);
         if args.skip_missing && !absent.is_empty() {
@@ -290,7 +308,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
             let shot = Shot {
                 frame: (sequence || args.frames.is_some()).then_some(frame),
                 output,
-                preview: preview_pattern.as_deref().map(|p| per_frame(p, frame)),
+                preview: preview_pattern
+                    .as_deref()
+                    .map(|p| per_frame(p, frame))
+                    .transpose()?,
                 document: fnv(text.as_bytes()),
             };
             run_scene(&args, scene, budget, inputs, shot, stop.clone())
@@ -301,12 +322,26 @@ pub fn run(args: RenderArgs) -> Result<()> {
             r?
         };
         rendered += 1;
-        if interrupted && sequence {
+        // A stop (Ctrl-C) ends the sequence; the time limit ends only the frame.
+        if interrupted && sequence && stop.load(Ordering::SeqCst) {
             eprintln!(
-                "stopped at frame {frame}; rerun with --skip-existing to continue the sequence"
+                "stopped at frame {frame}; rerun with --skip-existing to continue the sequence \
+                 (it renders frame {frame} again)"
             );
             break;
         }
+        if interrupted {
+            cut.push(frame);
+        }
+    }
+    if sequence && !cut.is_empty() {
+        let list: Vec<String> = cut.iter().map(|f| f.to_string()).collect();
+        eprintln!(
+            "note: --time-limit stopped {} of the frames early (each frame has its own limit; \
+             written with the samples reached, brume/complete = 0): {}",
+            cut.len(),
+            list.join(", ")
+        );
     }
     if sequence && !args.quiet {
         outln!(
@@ -332,6 +367,25 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// For `--skip-existing`: `Err(why)` when the output at `path` is a brume EXR that was stopped
+/// early (its `brume/complete` is 0: Ctrl-C or `--time-limit`), to be rendered again; `Ok` for
+/// any other existing file (a finished frame, or a file brume cannot tell about), skipped.
+fn finished(path: &std::path::Path) -> std::result::Result<(), String> {
+    let Ok(attrs) = brume::film::read_exr_attributes(path) else {
+        return Ok(());
+    };
+    match attrs.iter().find(|(k, _)| k == "brume/complete") {
+        Some((_, ExrMeta::Int(0))) => Err(format!(
+            "is unfinished (stopped early at {} spp)",
+            match attrs.iter().find(|(k, _)| k == "brume/spp") {
+                Some((_, ExrMeta::Int(n))) => n.to_string(),
+                _ => "?".into(),
+            }
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// FNV-1a of `bytes` (the frame's scene document, part of the scene hash).
@@ -605,6 +659,25 @@ fn run_scene(
         let (film, meta, lookups) = brume::film::read_checkpoint(&ckpt_path)
             .with_context(|| format!("--resume: reading {}", ckpt_path.display()))?;
         meta.check_version(&ckpt_path)?;
+        meta.check_build(&ckpt_path)?;
+        // The pixels it holds: the same crop window of a frame of the same size.
+        let window = brume::render::crop_window(crop, scene.width, scene.height)?;
+        let frame_size = [scene.width, scene.height];
+        if meta.window != window || meta.frame() != frame_size {
+            let show = |w: [u32; 4], f: [u32; 2]| {
+                format!(
+                    "{},{}..{},{} of a {}×{} frame",
+                    w[0], w[1], w[2], w[3], f[0], f[1]
+                )
+            };
+            anyhow::bail!(
+                "{}: the checkpoint holds pixels {}, but this render is of pixels {}: resume it \
+                 with the same --crop and resolution",
+                ckpt_path.display(),
+                show(meta.window, meta.frame()),
+                show(window, frame_size)
+            );
+        }
         if let Some(why) = brume::inputs::changed(&meta.inputs, &inputs) {
             anyhow::bail!(
                 "{}: the checkpoint does not belong to this scene: {why}",
@@ -705,9 +778,24 @@ fn run_scene(
     );
     // The frame number, when a frame was asked for (a merge of its parts writes the same).
     if let Some(f) = frame {
-        img.attributes
-            .push(("brume/frame".into(), ExrMeta::Int(f as i32)));
+        let f = i32::try_from(f).with_context(|| {
+            format!("frame {f}: outside the 32-bit frame numbers the EXR records")
+        })?;
+        img.attributes.push(("brume/frame".into(), ExrMeta::Int(f)));
     }
+    // Whether the render took every sample it was asked for (or reached --target-error):
+    // `--skip-existing` skips only complete frames.
+    img.attributes.push((
+        "brume/complete".into(),
+        ExrMeta::Int(i32::from(!out.interrupted)),
+    ));
+    img.attributes.push((
+        "brume/build".into(),
+        ExrMeta::Text(brume::film::filmfile::describe_build(
+            brume::film::filmfile::BUILD_ID,
+            brume::film::filmfile::BUILD_COMMIT,
+        )),
+    ));
     // A crop is written with the EXR data window that places it in the full frame.
     let window = crop.map(|c| brume::film::ExrWindow {
         origin: (c[0] as i32, c[1] as i32),
@@ -753,6 +841,8 @@ fn write_part(
     let header = brume::film::FilmHeader {
         kind: brume::film::FileKind::Part,
         brume_version: env!("CARGO_PKG_VERSION").into(),
+        build_id: brume::film::filmfile::BUILD_ID.into(),
+        build_commit: brume::film::filmfile::BUILD_COMMIT.into(),
         width: scene.width,
         height: scene.height,
         // A crop's part is a tile of the frame: `brume merge` places it by its window.
@@ -830,7 +920,14 @@ fn finish_render(
     if let Some(p) = &preview {
         write_png(&out.film, &scene.tone, p).with_context(|| format!("writing {}", p.display()))?;
     }
-    if out.interrupted && out.spp == 0 {
+    if let Some(paths) = out.guide_cut {
+        eprintln!(
+            "warning: stopped while training the path guide ({paths} of {} training paths): no \
+             pass was rendered, the image has {} spp",
+            brume::guide::TRAINING_PATHS,
+            out.spp
+        );
+    } else if out.interrupted && out.spp == 0 {
         eprintln!(
             "warning: stopped during the first pass, which was discarded: the image has no samples"
         );
