@@ -1039,44 +1039,26 @@ fn pbrt_grid_media_live_inside_their_interface_shape() {
     ] {
         assert_eq!(sigma(outside.0, outside.1, outside.2), 0.0, "{outside:?}");
     }
-    // A uniformgrid cannot be clipped (the grid bounds the medium): refused, not rendered wrong;
-    // with --pbrt-lenient a warning.
+    // A uniformgrid beyond its box: clipped to the box too (tests/pbrt_clip.rs has the rest).
     let uni =
         "MakeNamedMedium \"g\" \"string type\" \"uniformgrid\" \"integer nx\" 2 \"integer ny\" 2 \
                \"integer nz\" 2 \"point3 p0\" [-0.25 -0.25 -0.25] \"point3 p1\" [1.25 2.25 3.25] \
                \"float density\" [1 1 1 1 1 1 1 1]";
-    let e = load(pbrt_grid_scene(uni, &box_patches()), false)
-        .map(|_| ())
-        .map_err(|e| e.to_string())
-        .err()
-        .unwrap_or_else(|| panic!("a uniformgrid beyond its shape was accepted"));
-    assert!(
-        e.contains("s.pbrt:") && e.contains("reaches beyond the shape that bounds it"),
-        "{e}"
-    );
-    let loaded = load(pbrt_grid_scene(uni, &box_patches()), true).unwrap();
-    assert!(
-        loaded
-            .warnings
-            .iter()
-            .any(|w| w.contains("reaches beyond the shape")),
-        "{:?}",
-        loaded.warnings
-    );
+    let loaded = load(pbrt_grid_scene(uni, &box_patches()), false).unwrap();
+    let m = &loaded.scene.media[0];
+    let sigma = |x: f64, y: f64, z: f64| m.properties(glam::DVec3::new(x, y, z)).sigma_s.x;
+    assert!(sigma(0.5, 1.0, 1.5) > 0.0);
+    assert_eq!(sigma(-0.1, 1.0, 1.5), 0.0);
     // Inside its shape (a sphere around the box) it is accepted as before.
     let sphere = "Translate 0.5 1 1.5\nShape \"sphere\" \"float radius\" 2";
     let inside = uni
         .replace("-0.25 -0.25 -0.25", "0 0 0")
         .replace("1.25 2.25 3.25", "1 2 3");
     load(pbrt_grid_scene(&inside, sphere), false).unwrap();
-    // Beyond a sphere: refused too.
-    let e = load(
+    // Beyond a sphere: clipped to it.
+    load(
         pbrt_grid_scene(&inside, &sphere.replace("radius\" 2", "radius\" 1.5")),
         false,
     )
-    .map(|_| ())
-    .map_err(|e| e.to_string())
-    .err()
-    .unwrap_or_else(|| panic!("a grid beyond its sphere was accepted"));
-    assert!(e.contains("reaches beyond the shape that bounds it"), "{e}");
+    .unwrap();
 }

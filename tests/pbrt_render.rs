@@ -304,7 +304,7 @@ fn regions_and_surfaces() {
         .media
         .iter()
         .map(|m| match m {
-            Medium::Homogeneous(h) => h.shape,
+            Medium::Homogeneous(h) => h.shape.clone(),
             _ => panic!("unexpected medium"),
         })
         .collect();
@@ -339,10 +339,10 @@ fn unsupported_constructs_name_file_and_line() {
         "{head}\nMakeNamedMedium \"c\" \"string type\" \"fancy\"\n"
     ));
     assert!(e.contains("scene.pbrt:7") && e.contains("fancy"), "{e}");
-    // A tetrahedron bounding a medium is not a box.
+    // An open tetrahedron (a face missing) bounding a medium is no region.
     let e = fails(&format!(
         "{head}MakeNamedMedium \"m\" \"string type\" \"homogeneous\"\nMediumInterface \"m\" \"\"\n\n\
-         Shape \"trianglemesh\" \"point3 P\" [0 0 0  1 0 0  0 1 0  0 0 1] \"integer indices\" [0 2 1  0 1 3  0 3 2  1 2 3]\n"
+         Shape \"trianglemesh\" \"point3 P\" [0 0 0  1 0 0  0 1 0  0 0 1] \"integer indices\" [0 2 1  0 1 3  0 3 2]\n"
     ));
     assert!(
         e.contains("scene.pbrt:9") && e.contains("\"m\"") && e.contains("box"),

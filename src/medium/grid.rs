@@ -8,6 +8,15 @@
 //! count is kept in `ranges_widened`.
 //! Negative densities are treated as 0 (the majorant uses max(min, 0), max(max, 0)).
 //!
+//! Clip region (optional, [`GridMedium::with_clip`]; the pbrt front end's interface shapes): the
+//! medium is the grid restricted to a [`Shape`]. Each ray's interval is clipped to the shape
+//! before the majorants are walked, so tracking never samples outside it and the clip costs one
+//! interval per ray, nothing per lookup. A lookup also reads 0 outside the shape, except on the
+//! path that promises the point lies in this medium's own majorant segments
+//! ([`GridMedium::properties_within`], the single-medium case): needed where media overlap, as
+//! another medium's segments may bring a lookup outside this one's shape. Without a clip the
+//! walk, the lookups and the image are what they were.
+//!
 //! Parameters (`[[medium]] type = "grid"`):
 //! - `density` (string, required): the name of a grid in `[grids]`.
 //! - `sigma_a` (RGB ≥ 0, default 0), `sigma_s` (RGB ≥ 0, default 1): per unit length at density 1.
@@ -42,6 +51,7 @@ use crate::grid::Grid;
 use crate::majorant::{Depth, RangeGrid, RangeParams};
 use crate::math::{Aabb, Ray, Rgb, Vec3};
 use crate::phase::Phase;
+use crate::shape::Shape;
 use std::sync::Arc;
 
 /// Tabulated blackbody colour, linear in temperature between entries.
@@ -136,6 +146,19 @@ pub struct GridMedium {
     bounds: Aabb,
     /// Motion blur (velocity, keyframed placement) within the shutter; `None` for a still medium.
     pub motion: Option<Arc<crate::grid::velocity::Motion>>,
+    /// The region the medium is clipped to (see the module docs); `None`: the grid's support.
+    clip: Option<Shape>,
+}
+
+/// The box where `a` and `b` meet (a point of `a` when they do not, which no ray's interval
+/// inside the clip shape reaches).
+fn meet(a: Aabb, b: Aabb) -> Aabb {
+    let (lo, hi) = (a.min.max(b.min), a.max.min(b.max));
+    if lo.cmple(hi).all() {
+        Aabb { min: lo, max: hi }
+    } else {
+        Aabb { min: lo, max: lo }
+    }
 }
 
 /// Expected extra null collisions per crossing of one 2³-voxel cell above which a brick's
@@ -175,7 +198,20 @@ impl GridMedium {
             phase,
             bounds,
             motion: None,
+            clip: None,
         }
+    }
+
+    /// Clip the medium to `shape` (see the module docs): nothing of it outside the shape.
+    pub fn with_clip(mut self, shape: Shape) -> Self {
+        self.bounds = meet(self.bounds, shape.bounds());
+        self.clip = Some(shape);
+        self
+    }
+
+    /// The region the medium is clipped to, if any.
+    pub fn clip(&self) -> Option<&Shape> {
+        self.clip.as_ref()
     }
 
     /// Make the medium move within the shutter: lookups read the data at
@@ -202,6 +238,9 @@ impl GridMedium {
         self.loose = ranges.loose_bricks(LOOSE_COLLISIONS);
         self.ranges = Arc::new(ranges);
         self.bounds = self.bounds.union(&dilated.world_bbox());
+        if let Some(c) = &self.clip {
+            self.bounds = meet(self.bounds, c.bounds());
+        }
         self.motion = Some(Arc::new(motion));
         self
     }
@@ -246,8 +285,26 @@ impl GridMedium {
         }
     }
 
+    /// Properties at `p`: zero outside the clip region.
     #[inline]
     pub fn properties(&self, p: Vec3) -> PointProperties {
+        if let Some(c) = &self.clip {
+            if !c.contains(p) {
+                return PointProperties {
+                    sigma_a: Rgb::ZERO,
+                    sigma_s: Rgb::ZERO,
+                    source: Rgb::ZERO,
+                    phase: self.phase,
+                };
+            }
+        }
+        self.properties_within(p)
+    }
+
+    /// Properties at a point `p` of one of this medium's own majorant segments (so inside the
+    /// clip region, which is not tested again).
+    #[inline]
+    pub fn properties_within(&self, p: Vec3) -> PointProperties {
         let p = self.source(p);
         let d = (self.density.sample_world(p) as f64).max(0.0);
         let sigma_a = self.sigma_a * d;
@@ -268,6 +325,9 @@ impl GridMedium {
     /// gradient at the advected source point, pulled back through the keyframed placement
     /// ([`Motion::gradient_at`](crate::grid::velocity::Motion::gradient_at)); for gradient shading.
     pub fn density_gradient(&self, p: Vec3) -> Vec3 {
+        if self.clip.as_ref().is_some_and(|c| !c.contains(p)) {
+            return Vec3::ZERO;
+        }
         match &self.motion {
             None => self.density.gradient_world(p),
             Some(m) => {
@@ -282,9 +342,19 @@ impl GridMedium {
         crate::math::average(self.sigma_a + self.sigma_s)
     }
 
-    /// σt at `p` (no emission lookup).
+    /// σt at `p` (no emission lookup): zero outside the clip region.
     #[inline]
     pub fn sigma_t(&self, p: Vec3) -> Rgb {
+        if self.clip.as_ref().is_some_and(|c| !c.contains(p)) {
+            return Rgb::ZERO;
+        }
+        self.sigma_t_within(p)
+    }
+
+    /// σt at a point of one of this medium's own majorant segments (see
+    /// [`GridMedium::properties_within`]).
+    #[inline]
+    pub fn sigma_t_within(&self, p: Vec3) -> Rgb {
         let p = self.source(p);
         let d = (self.density.sample_world(p) as f64).max(0.0);
         (self.sigma_a + self.sigma_s) * d
@@ -328,6 +398,13 @@ impl GridMedium {
     ) -> bool {
         let Some((t0, t1)) = self.bounds.intersect(ray, tmin, tmax) else {
             return true;
+        };
+        let (t0, t1) = match &self.clip {
+            None => (t0, t1),
+            Some(c) => match c.interval(ray, t0, t1) {
+                Some(i) => i,
+                None => return true,
+            },
         };
         let (iray, _) = self.density.transform().world_ray_to_index(ray);
         let st = self.sigma_a + self.sigma_s;

@@ -102,6 +102,18 @@ impl Medium {
         }
     }
 
+    /// Properties at a point `p` that lies in one of this medium's own majorant segments: as
+    /// [`Medium::properties`], but a clip region (the pbrt front end's interface shapes, which
+    /// the segments are already clipped to) is not tested again.
+    #[inline]
+    pub fn properties_within(&self, p: Vec3) -> PointProperties {
+        match self {
+            Medium::Grid(m) => m.properties_within(p),
+            Medium::RgbGrid(m) => m.properties_within(p),
+            other => other.properties(p),
+        }
+    }
+
     /// Append this medium's majorant segments over `[tmin, tmax]` of `ray`, in ray order.
     #[inline]
     pub fn majorants(&self, ray: &Ray, tmin: f64, tmax: f64, out: &mut Vec<Segment>) {
@@ -146,6 +158,20 @@ impl Medium {
                 let q = other.properties(p);
                 q.sigma_a + q.sigma_s
             }
+        }
+    }
+
+    /// σt at a point of one of this medium's own majorant segments (see
+    /// [`Medium::properties_within`]).
+    #[inline]
+    pub fn sigma_t_within(&self, p: Vec3) -> Rgb {
+        match self {
+            Medium::Grid(m) => m.sigma_t_within(p),
+            Medium::RgbGrid(m) => {
+                let q = m.properties_within(p);
+                q.sigma_a + q.sigma_s
+            }
+            other => other.sigma_t(p),
         }
     }
 
@@ -228,8 +254,10 @@ impl crate::tracking::Media for [Medium] {
     #[inline]
     fn properties(&self, p: Vec3, u: f64, hero: usize) -> PointProperties {
         crate::stats::count_lookup();
+        // One medium: `p` lies in its own majorant segments (the estimators look up nowhere
+        // else), so a clip region needs no test; several: another's segments may bring `p`.
         if let [one] = self {
-            return one.properties(p);
+            return one.properties_within(p);
         }
         let mut sum = PointProperties {
             sigma_a: Rgb::ZERO,
@@ -271,7 +299,7 @@ impl crate::tracking::Media for [Medium] {
     fn sigma_t(&self, p: Vec3) -> Rgb {
         crate::stats::count_lookup();
         if let [one] = self {
-            return one.sigma_t(p);
+            return one.sigma_t_within(p);
         }
         self.iter()
             .map(|m| m.sigma_t(p))

@@ -7,7 +7,10 @@
 //!
 //! Region: either the channel grids' support (the TOML medium) or a clip box in the index space
 //! of a [`Transform`] (the pbrt translation: `[−½, n − ½]³`, i.e. exactly pbrt's `[p0, p1]`);
-//! outside it every coefficient is 0. Constant channels need a clip box.
+//! outside it every coefficient is 0. Constant channels need a clip box. A region [`Shape`]
+//! ([`RgbGridMedium::with_region`], the pbrt front end's interface shape) clips it further, as
+//! [`super::GridMedium::with_clip`] does: each ray's interval is clipped to the shape, and
+//! lookups off the single-medium path read 0 outside it.
 //!
 //! Majorants: every channel grid has its own [`RangeGrid`] (exact trilinear ranges); along a ray
 //! each grid's segments contribute `scale · max` to its colour channel of σmaj (and
@@ -36,6 +39,7 @@ use crate::grid::{Grid, Transform};
 use crate::majorant::{RangeGrid, RangeParams};
 use crate::math::{Aabb, Ray, Rgb, Vec3};
 use crate::phase::Phase;
+use crate::shape::Shape;
 use std::sync::Arc;
 
 /// One colour channel of a coefficient.
@@ -106,6 +110,8 @@ pub struct RgbGridMedium {
     pub emission: Option<RgbEmission>,
     pub phase: Phase,
     clip: Option<ClipBox>,
+    /// A region the medium is further clipped to (see the module docs).
+    region: Option<Shape>,
     /// World box outside which nothing is non-zero.
     bounds: Aabb,
 }
@@ -178,8 +184,22 @@ impl RgbGridMedium {
             emission,
             phase,
             clip,
+            region: None,
             bounds,
         })
+    }
+
+    /// Clip the medium to `shape` too (see the module docs).
+    pub fn with_region(mut self, shape: Shape) -> Self {
+        let b = shape.bounds();
+        let (lo, hi) = (self.bounds.min.max(b.min), self.bounds.max.min(b.max));
+        self.bounds = if lo.cmple(hi).all() {
+            Aabb { min: lo, max: hi }
+        } else {
+            Aabb { min: lo, max: lo }
+        };
+        self.region = Some(shape);
+        self
     }
 
     /// The world box outside which nothing is non-zero.
@@ -210,6 +230,16 @@ impl RgbGridMedium {
     /// σa and σs at `p` (zero outside the region).
     #[inline]
     pub fn coefficients(&self, p: Vec3) -> (Rgb, Rgb) {
+        if self.region.as_ref().is_some_and(|r| !r.contains(p)) {
+            return (Rgb::ZERO, Rgb::ZERO);
+        }
+        self.coefficients_within(p)
+    }
+
+    /// [`RgbGridMedium::coefficients`] at a point of this medium's own majorant segments (the
+    /// region shape is not tested again).
+    #[inline]
+    fn coefficients_within(&self, p: Vec3) -> (Rgb, Rgb) {
         if !self.inside(p) {
             return (Rgb::ZERO, Rgb::ZERO);
         }
@@ -240,7 +270,22 @@ impl RgbGridMedium {
 
     #[inline]
     pub fn properties(&self, p: Vec3) -> PointProperties {
-        let (sigma_a, sigma_s) = self.coefficients(p);
+        if self.region.as_ref().is_some_and(|r| !r.contains(p)) {
+            return PointProperties {
+                sigma_a: Rgb::ZERO,
+                sigma_s: Rgb::ZERO,
+                source: Rgb::ZERO,
+                phase: self.phase,
+            };
+        }
+        self.properties_within(p)
+    }
+
+    /// Properties at a point of this medium's own majorant segments (see
+    /// [`super::Medium::properties_within`]).
+    #[inline]
+    pub fn properties_within(&self, p: Vec3) -> PointProperties {
+        let (sigma_a, sigma_s) = self.coefficients_within(p);
         let source = if sigma_a != Rgb::ZERO && self.emission.is_some() {
             sigma_a * self.le(p)
         } else {
@@ -261,6 +306,13 @@ impl RgbGridMedium {
         };
         let (t0, t1) = match &self.clip {
             Some(c) => match c.interval(ray, t0, t1) {
+                Some(i) => i,
+                None => return,
+            },
+            None => (t0, t1),
+        };
+        let (t0, t1) = match &self.region {
+            Some(r) => match r.interval(ray, t0, t1) {
                 Some(i) => i,
                 None => return,
             },

@@ -1,26 +1,31 @@
 //! Regions of space: where a medium lives (and, later, simple surfaces).
 //!
 //! A shape answers one question for volumes: over which parameter interval is a ray inside it.
+//! Every shape is convex, so that is one interval.
 //!
 //! Scene snippets:
 //! `shape = { type = "box", min = [-1, 0, -1], max = [1, 2, 1] }`,
 //! `shape = { type = "sphere", center = [0, 1, 0], radius = 1 }`, `shape = { type = "everywhere" }`.
 
 mod cuboid;
+mod mesh;
 mod sphere;
 
 pub use cuboid::Cuboid;
+pub use mesh::ConvexMesh;
 pub use sphere::Sphere;
 
 use crate::math::{Aabb, Ray};
 
 /// A closed set of shapes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     /// An axis-aligned box.
     Cuboid(Cuboid),
     /// A sphere.
     Sphere(Sphere),
+    /// A closed convex triangle mesh (the pbrt front end's interface meshes).
+    Convex(std::sync::Arc<ConvexMesh>),
     /// All of space.
     Everywhere,
 }
@@ -32,6 +37,7 @@ impl Shape {
         match self {
             Shape::Cuboid(c) => c.interval(ray, tmin, tmax),
             Shape::Sphere(s) => s.interval(ray, tmin, tmax),
+            Shape::Convex(m) => m.interval(ray, tmin, tmax),
             Shape::Everywhere => (tmin <= tmax).then_some((tmin, tmax)),
         }
     }
@@ -42,6 +48,7 @@ impl Shape {
         match self {
             Shape::Cuboid(c) => c.aabb.contains(p),
             Shape::Sphere(s) => (p - s.center).length_squared() <= s.radius * s.radius,
+            Shape::Convex(m) => m.contains(p),
             Shape::Everywhere => true,
         }
     }
@@ -51,6 +58,7 @@ impl Shape {
         match self {
             Shape::Cuboid(c) => c.aabb,
             Shape::Sphere(s) => s.bounds(),
+            Shape::Convex(m) => m.bounds(),
             Shape::Everywhere => Aabb {
                 min: crate::math::Vec3::splat(f64::NEG_INFINITY),
                 max: crate::math::Vec3::splat(f64::INFINITY),

@@ -3,8 +3,10 @@
 //! Regions. A medium named as the *inside* of shapes lives inside them: a sphere (normal
 //! outward) becomes a brume sphere region; a triangle or bilinear mesh (one shape, or all the
 //! mesh shapes naming that inside together) becomes a brume box when it is a closed,
-//! axis-aligned box in world space with outward normals; anything else is an error naming the
-//! shape and its line. A medium enclosed by no shape — the camera's medium, or one named only as
+//! axis-aligned box in world space with outward normals, else a brume convex mesh region
+//! ([`ConvexMesh`]) when it is closed, convex and outward; anything else (a non-convex mesh
+//! among them: its inside is several intervals along a ray) is an error naming the shape, its
+//! line and why. A medium enclosed by no shape — the camera's medium, or one named only as
 //! an outside or by a light — fills all space (`Shape::Everywhere`); brume media are not clipped
 //! by the shapes inside them (their coefficients add), which is reported as a warning.
 //!
@@ -16,9 +18,13 @@
 //!   pbrt-v4's `SampledGrid::Lookup` interpolates trilinearly between those sample positions and
 //!   reads 0 outside `[0, n)`, so inside `[p0, p1]` brume's vertex-centred lookup is the same
 //!   function. Residual difference: pbrt clips the medium to `[p0, p1]`, brume's grid also has
-//!   the fading half-cell shell outside it (zero when the boundary samples are zero). The grid
-//!   bounds the medium, so a box `[p0, p1]` reaching beyond the shape that bounds it (which
-//!   pbrt-v4 clips it to) is refused (a warning with `--pbrt-lenient`). Emission: pbrt-v4 stores a constant
+//!   the fading half-cell shell outside it (zero when the boundary samples are zero). A box
+//!   `[p0, p1]` reaching beyond the shape that bounds it (a grid padded by a voxel inside a
+//!   `trianglemesh` cube) is clipped to that shape, as pbrt-v4 clips it: the brume medium gets
+//!   the shape as its clip region ([`GridMedium::with_clip`]: each ray's interval is clipped to
+//!   the shape), one brume medium per bounding shape the box meets; a box inside its shape is
+//!   not clipped, and one that meets none of its shapes is ignored with a warning. Emission:
+//!   pbrt-v4 stores a constant
 //!   `Lescale` as a 1×1×1 grid — a tent, 1 at the box centre and ½ per axis on its faces — and
 //!   brume reproduces it exactly with a 1×1×1 emission grid; per-voxel `Lescale` maps to an
 //!   emission grid likewise. A temperature grid maps to brume's normalised blackbody with
@@ -28,8 +34,9 @@
 //!   placed like `uniformgrid` (sample `(i, j, k)` at `p0 + (p1 − p0)·((i, j, k) + ½)/n`, zero
 //!   outside the samples, trilinear in between: pbrt's `SampledGrid::Lookup`), and clipped
 //!   exactly to `[p0, p1]` (index box `[−½, n − ½]³`), so unlike `uniformgrid` there is no shell
-//!   outside the box; a box reaching beyond the one axis-aligned box that bounds it is clipped to
-//!   that box too (pbrt-v4's region), other shapes it reaches beyond are refused. σ = `scale`·rgb (pbrt's `RGBUnboundedSpectrum` reproduces its RGB); an
+//!   outside the box; a box reaching beyond the shape that bounds it is clipped to that shape
+//!   too, as `uniformgrid` is ([`RgbGridMedium::with_region`]). σ = `scale`·rgb (pbrt's
+//!   `RGBUnboundedSpectrum` reproduces its RGB); an
 //!   absent `sigma_a` or `sigma_s` is the constant 1·`scale` inside the box, as in pbrt-v4.
 //!   `Le` is an `RGBIlluminantSpectrum` that pbrt-v4 does *not* divide by its photometric
 //!   value (unlike `homogeneous`/`uniformgrid`), so its `cie1931` sensor records
@@ -50,7 +57,7 @@ use crate::medium::{
 };
 use crate::pbrt::{GridDims, LeScale, PbrtGeometry, PbrtMedium, PbrtMediumKind, PbrtScene};
 use crate::phase::{Hg, Isotropic, Phase};
-use crate::shape::{Cuboid, Shape, Sphere};
+use crate::shape::{ConvexMesh, Cuboid, Shape, Sphere};
 use crate::Result;
 use glam::{DAffine3, DMat3, DMat4, DVec4};
 use std::sync::Arc;
@@ -194,8 +201,8 @@ fn regions(ir: &PbrtScene, name: &str) -> Result<Vec<Shape>> {
             }
             g => {
                 let f = faces(g);
-                match closed_box(&f) {
-                    Ok(b) => out.push(Shape::Cuboid(Cuboid { aabb: b })),
+                match mesh_region(&f) {
+                    Ok(r) => out.push(r),
                     Err(_) => {
                         pool_loc.get_or_insert(&s.location);
                         pool.extend(f);
@@ -205,17 +212,39 @@ fn regions(ir: &PbrtScene, name: &str) -> Result<Vec<Shape>> {
         }
     }
     if let Some(loc) = pool_loc {
-        match closed_box(&pool) {
-            Ok(b) => out.push(Shape::Cuboid(Cuboid { aabb: b })),
+        match mesh_region(&pool) {
+            Ok(r) => out.push(r),
             Err(why) => {
                 return Err(located(
                     loc,
-                    format!("the mesh bounding medium \"{name}\" can't be a brume region: {why}"),
+                    format!(
+                        "the mesh bounding medium \"{name}\" can't be a brume region (a box or a \
+                         closed convex mesh, with outward normals): {why}"
+                    ),
                 ))
             }
         }
     }
     Ok(out)
+}
+
+/// The region `faces` close: a box when they are an axis-aligned one, else a convex mesh;
+/// otherwise why neither.
+fn mesh_region(faces: &[Face]) -> std::result::Result<Shape, String> {
+    let box_why = match closed_box(faces) {
+        Ok(b) => return Ok(Shape::Cuboid(Cuboid { aabb: b })),
+        Err(why) => why,
+    };
+    let triangles: Vec<[Vec3; 3]> = faces
+        .iter()
+        .flat_map(|f| (2..f.verts.len()).map(|k| [f.verts[0], f.verts[k - 1], f.verts[k]]))
+        .collect();
+    match ConvexMesh::from_triangles(&triangles) {
+        Ok(m) => Ok(Shape::Convex(Arc::new(m))),
+        // An inward box: say so in the box's terms.
+        Err(_) if box_why.contains("points into the box") => Err(box_why),
+        Err(why) => Err(why),
+    }
 }
 
 fn affine(m: &DMat4, loc: &str) -> Result<DAffine3> {
@@ -241,19 +270,14 @@ pub fn grid_transform(
     Transform::from_affine(m).map_err(|e| located(loc, e.to_string()))
 }
 
-/// Where a grid medium's box `[p0, p1]` (medium space) stands against the shapes that bound it.
-enum Reach {
-    /// Inside one of them (or bounded by none): pbrt-v4's medium is the whole box.
-    Inside,
-    /// Beyond them, with a world box that bounds it (pbrt-v4 clips the box to the shape).
-    Beyond(Option<Aabb>),
-}
-
-/// Whether the box `[p0, p1]` under `medium_to_world` lies inside one of `regions` (all eight
-/// corners inside a convex region put the whole box inside it).
-fn reach(dims: &GridDims, medium_to_world: &DMat4, regions: &[Shape]) -> Reach {
+/// The shapes a grid medium's box `[p0, p1]` (medium space, under `medium_to_world`) must be
+/// clipped to, as pbrt-v4 clips the medium to its interface shape: none when the box lies inside
+/// one of `regions` (all eight corners inside a convex region put the whole box inside it) or
+/// none bounds it; otherwise every region whose bounds meet the box's world bounds (empty: the
+/// box meets none of them, nothing of the medium is visible).
+fn clip_shapes(dims: &GridDims, medium_to_world: &DMat4, regions: &[Shape]) -> Option<Vec<Shape>> {
     if regions.is_empty() {
-        return Reach::Inside;
+        return None;
     }
     let m = DAffine3::from_mat4(*medium_to_world);
     let corners: Vec<Vec3> = (0..8)
@@ -274,35 +298,35 @@ fn reach(dims: &GridDims, medium_to_world: &DMat4, regions: &[Shape]) -> Reach {
             p.cmpge(c.aabb.min - tol).all() && p.cmple(c.aabb.max + tol).all()
         }
         Shape::Sphere(s) => (p - s.center).length() <= s.radius * (1.0 + 1e-9),
+        Shape::Convex(c) => c.contains(p),
     };
     if regions
         .iter()
         .any(|r| corners.iter().all(|&p| inside(r, p)))
     {
-        return Reach::Inside;
+        return None;
     }
-    match regions {
-        [Shape::Cuboid(c)] => Reach::Beyond(Some(c.aabb)),
-        _ => Reach::Beyond(None),
-    }
+    let (lo, hi) = corners.iter().fold(
+        (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    Some(
+        regions
+            .iter()
+            .filter(|r| {
+                let b = r.bounds();
+                lo.max(b.min).cmple(hi.min(b.max)).all()
+            })
+            .cloned()
+            .collect(),
+    )
 }
 
-/// A medium-to-world map without rotation or shear (so a world box is a box in index space).
-fn axis_aligned(m: &DMat4) -> bool {
-    let a = DAffine3::from_mat4(*m).matrix3;
-    a.x_axis.y == 0.0
-        && a.x_axis.z == 0.0
-        && a.y_axis.x == 0.0
-        && a.y_axis.z == 0.0
-        && a.z_axis.x == 0.0
-        && a.z_axis.y == 0.0
-}
-
-fn beyond_message(name: &str) -> String {
+/// The warning for a grid medium whose box meets none of the shapes that bound it.
+fn unseen_message(loc: &str, name: &str) -> String {
     format!(
-        "medium \"{name}\": its grid box p0/p1 reaches beyond the shape that bounds it \
-         (MediumInterface); pbrt-v4 clips the medium to that shape, which brume can do only for \
-         an rgbgrid in one axis-aligned box: make p0/p1 fit inside the shape"
+        "{loc}: medium \"{name}\": its grid box p0/p1 does not meet the shape that bounds it \
+         (MediumInterface), so nothing of it is visible (as in pbrt-v4); ignored"
     )
 }
 
@@ -377,8 +401,10 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
             temperature_offset,
             temperature_scale,
         } => {
-            if let Reach::Beyond(_) = reach(dims, &m.medium_to_world, &regions(ir, name)?) {
-                issues.unsupported(loc, beyond_message(name))?;
+            let clips = clip_shapes(dims, &m.medium_to_world, &regions(ir, name)?);
+            if clips.as_ref().is_some_and(|c| c.is_empty()) {
+                issues.warn(unseen_message(loc, name));
+                return Ok(Vec::new());
             }
             let n = [dims.nx, dims.ny, dims.nz];
             let t = grid_transform(dims, n, &m.medium_to_world, loc)?;
@@ -412,14 +438,23 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
             } else {
                 GridEmission::None
             };
-            Ok(vec![Medium::Grid(GridMedium::new(
+            let medium = GridMedium::new(
                 grid,
                 RangeParams::default(),
                 *sigma_a * *scale,
                 *sigma_s * *scale,
                 emission,
                 phase(*g, loc)?,
-            ))])
+            );
+            // Clipped to each shape it reaches beyond (one brume medium per shape, sharing the
+            // grid and its majorants).
+            Ok(match clips {
+                None => vec![Medium::Grid(medium)],
+                Some(shapes) => shapes
+                    .into_iter()
+                    .map(|c| Medium::Grid(medium.clone().with_clip(c)))
+                    .collect(),
+            })
         }
         PbrtMediumKind::RgbGrid {
             dims,
@@ -430,7 +465,11 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
             scale,
             g,
         } => {
-            let reach = reach(dims, &m.medium_to_world, &regions(ir, name)?);
+            let clips = clip_shapes(dims, &m.medium_to_world, &regions(ir, name)?);
+            if clips.as_ref().is_some_and(|c| c.is_empty()) {
+                issues.warn(unseen_message(loc, name));
+                return Ok(Vec::new());
+            }
             let n = [dims.nx, dims.ny, dims.nz];
             let t = grid_transform(dims, n, &m.medium_to_world, loc)?;
             let channel_grids = |v: &[[f32; 3]], what: &str| -> Result<[Arc<Grid>; 3]> {
@@ -458,29 +497,11 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
                 }),
                 _ => None,
             };
-            let mut clip = ClipBox {
+            let clip = ClipBox {
                 transform: t,
                 lo: Vec3::splat(-0.5),
                 hi: Vec3::new(n[0] as f64, n[1] as f64, n[2] as f64) - 0.5,
             };
-            match reach {
-                Reach::Inside => {}
-                // One axis-aligned box, no rotation: the box is a box in index space too, so
-                // the clip is [p0, p1] ∩ the shape, exactly as pbrt-v4 has it.
-                Reach::Beyond(Some(b)) if axis_aligned(&m.medium_to_world) => {
-                    let a = t.world_to_index_point(b.min);
-                    let c = t.world_to_index_point(b.max);
-                    clip.lo = clip.lo.max(a.min(c));
-                    clip.hi = clip.hi.min(a.max(c));
-                    if !clip.lo.cmplt(clip.hi).all() {
-                        issues.unsupported(
-                            loc,
-                            format!("medium \"{name}\": its grid box p0/p1 does not meet the shape that bounds it"),
-                        )?;
-                    }
-                }
-                Reach::Beyond(_) => issues.unsupported(loc, beyond_message(name))?,
-            }
             let medium = RgbGridMedium::new(
                 channels(sigma_a, "sigma_a")?,
                 channels(sigma_s, "sigma_s")?,
@@ -490,7 +511,13 @@ fn translate_one(ir: &PbrtScene, m: &PbrtMedium, issues: &mut Issues) -> Result<
                 Some(clip),
             )
             .map_err(|e| located(loc, format!("medium \"{name}\": {e}")))?;
-            Ok(vec![Medium::RgbGrid(medium)])
+            Ok(match clips {
+                None => vec![Medium::RgbGrid(medium)],
+                Some(shapes) => shapes
+                    .into_iter()
+                    .map(|c| Medium::RgbGrid(medium.clone().with_region(c)))
+                    .collect(),
+            })
         }
         PbrtMediumKind::Cloud {
             p0,
