@@ -43,7 +43,7 @@ impl ConvexMesh {
             bounds = bounds.union(&Aabb { min: *v, max: *v });
         }
         let ext = bounds.max - bounds.min;
-        if triangles.is_empty() || !(ext.min_element() > 0.0) {
+        if triangles.is_empty() || ext.min_element() <= 0.0 {
             return Err("its vertices do not span a non-zero volume".into());
         }
         // Closed: every directed edge once, and its reverse once.
@@ -72,7 +72,7 @@ impl ConvexMesh {
             .iter()
             .map(|t| t[0].dot(t[1].cross(t[2])) / 6.0)
             .sum();
-        if !(volume > 0.0) {
+        if volume.is_nan() || volume <= 0.0 {
             return Err(
                 "its normals point into it (the medium would be outside it; brume's regions hold \
                  the medium inside)"
@@ -85,7 +85,7 @@ impl ConvexMesh {
             let c = (t[1] - t[0]).cross(t[2] - t[0]);
             let len = c.length();
             // Degenerate (zero-area) triangles bound nothing.
-            if !(len > 1e-12 * ext.max_element() * ext.max_element()) {
+            if len.is_nan() || len <= 1e-12 * ext.max_element() * ext.max_element() {
                 continue;
             }
             let n = c / len;
