@@ -14,10 +14,10 @@
 //! mean, with the per-pixel variance of brume's own render: how far from pbrt it is. pbrt is
 //! found like `brume bench` finds it.
 
-use brume::bench::peer::pbrt::{find_pbrt, run_pbrt};
-use brume::bench::peer::{agreement, render_brume, Image};
 use brume::medium::Medium;
 use brume::scene::Scene;
+use brume_bench::peer::pbrt::{find_pbrt, run_pbrt};
+use brume_bench::peer::{agreement, render_brume, Image};
 use std::path::Path;
 
 #[derive(Clone, Copy, PartialEq, Debug)]
