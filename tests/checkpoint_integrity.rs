@@ -3,20 +3,11 @@
 //! brume version or a changed input file (a grid, a pbrt `Include`) is refused on `--resume`
 //! with an error naming the file, and neither the checkpoint nor the output is touched.
 
+mod common;
+use common::child::{brume, stderr, tmpdir};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn brume() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_brume"))
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("brume-ckint-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::process::Output;
 
 /// A 4³ u8 raw grid scene reading `grid.raw` (next to it).
 const SCENE: &str = r#"
@@ -45,10 +36,6 @@ type = "directional"
 direction = [-1, -1, -1]
 irradiance = 2.0
 "#;
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Start `scene` and stop it at once with a checkpoint; returns (output, checkpoint).
 fn stopped_render(scene: &Path) -> (PathBuf, PathBuf) {

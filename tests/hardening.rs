@@ -2,79 +2,14 @@
 //! a child process killed after a bound, so a hang fails the test instead of stalling the suite.
 //! The bounds are generous (a shared machine); they are hang detectors, not timing assertions.
 
+mod common;
 use brume::film::{read_exr, ExrMeta};
+use common::child::{
+    assert_error, assert_no_panic, bounded, brume, run_in, run_interrupted, stderr, tmpdir, QUICK,
+};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
-
-/// Kill bound for a run that should end at once (an error, a tiny render).
-const QUICK: u64 = 60;
-
-fn brume() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_brume"))
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("brume-hard-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Wait for `child` at most `secs` seconds; kill it and fail the test if it is still running.
-fn bounded(mut child: Child, secs: u64, what: &str) -> Output {
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > Duration::from_secs(secs) {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "{what}: still running after {secs} s (killed); stderr: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-/// Run `brume ARGS` in `dir`, killed after `secs`.
-fn run_in(dir: &Path, args: &[&str], secs: u64) -> Output {
-    let child = brume()
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    bounded(child, secs, &format!("brume {}", args.join(" ")))
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn assert_no_panic(o: &Output) {
-    let e = stderr(o);
-    assert!(
-        !e.contains("panicked") && !e.contains("RUST_BACKTRACE"),
-        "{e}"
-    );
-}
-
-/// A failure with a clear message containing `needle`, and no panic.
-fn assert_error(o: &Output, needle: &str) {
-    assert_no_panic(o);
-    assert!(
-        !o.status.success(),
-        "expected an error containing {needle:?}"
-    );
-    let e = stderr(o);
-    assert!(e.contains("error: ") && e.contains(needle), "{e}");
-}
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
 
 const CAMERA: &str =
     "[camera]\ntype = \"perspective\"\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 40\n";
@@ -196,21 +131,14 @@ fn time_limit_cuts_a_slow_pass_and_writes_a_valid_image() {
 fn first_ctrl_c_cuts_a_slow_pass() {
     let d = tmpdir("int");
     std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
-    let child = brume()
-        .args(["render", "slow.toml", "-o", "o.exr"])
-        .current_dir(&d)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
     // Loading the scene takes milliseconds; give the handler ample time to be installed.
-    std::thread::sleep(Duration::from_secs(3));
-    let k = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(k.success());
-    let o = bounded(child, 120, "render after Ctrl-C");
+    let o = run_interrupted(
+        &d,
+        &["render", "slow.toml", "-o", "o.exr"],
+        Duration::from_secs(3),
+        120,
+        "render after Ctrl-C",
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
     assert!(read_exr(&d.join("o.exr")).is_ok());

@@ -9,9 +9,10 @@
 //! Every run of the binary or of a script is a child process killed after a bound (a hang fails
 //! the test instead of stalling the suite); the bounds are hang detectors, not timing assertions.
 
+mod common;
+use common::child::{brume, run_bounded, stderr, stdout, tmpdir};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output};
 
 /// Kill bound for a plan, a script of a few tiny renders, or an error.
 const BOUND: u64 = 120;
@@ -19,64 +20,21 @@ const BOUND: u64 = 120;
 /// The command the hostile values try to run (in the script's current folder).
 const PWN: &str = "touch PWNED";
 
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("brume-hardfarm-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Wait for `child` at most `secs` seconds; kill it and fail the test if it is still running.
-fn bounded(mut child: Child, secs: u64, what: &str) -> Output {
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > Duration::from_secs(secs) {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "{what}: still running after {secs} s (killed); stderr: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-fn run_bounded(cmd: &mut Command, what: &str) -> Output {
-    let child = cmd
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    bounded(child, BOUND, what)
-}
-
 /// `brume farm plan SCENE ARGS…` (run in `cwd`).
 fn plan(cwd: &Path, scene: &Path, args: &[&std::ffi::OsStr]) -> Output {
     run_bounded(
-        Command::new(env!("CARGO_BIN_EXE_brume"))
+        brume()
             .args(["farm", "plan"])
             .arg(scene)
             .args(args)
             .current_dir(cwd),
+        BOUND,
         "brume farm plan",
     )
 }
 
 fn os(s: &str) -> &std::ffi::OsStr {
     s.as_ref()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn ok(o: &Output, what: &str) {
@@ -205,7 +163,7 @@ fn bash(script: &Path, cwd: &Path, env: &[(&str, &std::ffi::OsStr)]) -> Output {
     for (k, v) in env {
         cmd.env(k, v);
     }
-    run_bounded(&mut cmd, &format!("bash {}", script.display()))
+    run_bounded(&mut cmd, BOUND, &format!("bash {}", script.display()))
 }
 
 /// The job scripts the stub kept, in submission order, with their sbatch arguments.
@@ -274,34 +232,50 @@ fn submit_and_run(root: &Path, script: &Path, work: &Path) -> Submitted {
     }
 }
 
+/// Under `root`: the scene named `name` in a hostile folder, a `brume` in another and an empty
+/// `work` folder; returns (scene, brume, work).
+fn hostile_layout(root: &Path, name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let scene = scene(&root.join(hostile("scene")), name);
+    let brume = brume_at(&root.join(hostile("bin")));
+    let work = root.join("work");
+    std::fs::create_dir_all(&work).unwrap();
+    (scene, brume, work)
+}
+
+/// `brume farm plan SCENE --frames 1 --split 2 --format FORMAT --out-dir OUT_DIR --brume BRUME
+/// EXTRA… --out SCRIPT` (run in `work`).
+fn split_plan(
+    work: &Path,
+    scene: &Path,
+    format: &str,
+    [out_dir, brume, script]: [&Path; 3],
+    extra: &[&std::ffi::OsStr],
+) -> Output {
+    let mut args = vec![
+        os("--frames"),
+        os("1"),
+        os("--split"),
+        os("2"),
+        os("--format"),
+        os(format),
+        os("--out-dir"),
+        out_dir.as_os_str(),
+        os("--brume"),
+        brume.as_os_str(),
+    ];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&[os("--out"), script.as_os_str()]);
+    plan(work, scene, &args)
+}
+
 #[test]
 fn a_shell_plan_with_hostile_names_runs_them_verbatim() {
     let root = tmpdir("shell");
     let name = format!("shot$({PWN}) `{PWN}` '\"; {PWN}; \" %d");
-    let scene = scene(&root.join(hostile("scene")), &name);
+    let (scene, brume, work) = hostile_layout(&root, &name);
     let out_dir = root.join(hostile("out"));
-    let brume = brume_at(&root.join(hostile("bin")));
-    let work = root.join("work");
-    std::fs::create_dir_all(&work).unwrap();
     let script = root.join("plan.sh");
-    let o = plan(
-        &work,
-        &scene,
-        &[
-            os("--frames"),
-            os("1"),
-            os("--split"),
-            os("2"),
-            os("--format"),
-            os("shell"),
-            os("--out-dir"),
-            out_dir.as_os_str(),
-            os("--brume"),
-            brume.as_os_str(),
-            os("--out"),
-            script.as_os_str(),
-        ],
-    );
+    let o = split_plan(&work, &scene, "shell", [&out_dir, &brume, &script], &[]);
     ok(&o, "farm plan --format shell");
     let ran = bash(&script, &work, &[]);
     assert_not_pwned(&root, "the shell plan");
@@ -331,31 +305,16 @@ fn a_slurm_plan_with_hostile_names_submits_and_echoes_them_verbatim() {
 
 fn slurm_case(tag: &str, name: &str, out: &str) {
     let root = tmpdir(&format!("slurm-{tag}"));
-    let scene = scene(&root.join(hostile("scene")), name);
+    let (scene, brume, work) = hostile_layout(&root, name);
     let out_dir = root.join(out);
-    let brume = brume_at(&root.join(hostile("bin")));
-    let work = root.join("work");
-    std::fs::create_dir_all(&work).unwrap();
     let script = root.join("submit.sh");
-    let o = plan(
+    let partition = format!("p$({PWN})");
+    let o = split_plan(
         &work,
         &scene,
-        &[
-            os("--frames"),
-            os("1"),
-            os("--split"),
-            os("2"),
-            os("--format"),
-            os("slurm"),
-            os("--out-dir"),
-            out_dir.as_os_str(),
-            os("--brume"),
-            brume.as_os_str(),
-            os("--partition"),
-            os(&format!("p$({PWN})")),
-            os("--out"),
-            script.as_os_str(),
-        ],
+        "slurm",
+        [&out_dir, &brume, &script],
+        &[os("--partition"), os(&partition)],
     );
     ok(&o, "farm plan --format slurm");
     let Submitted {

@@ -8,78 +8,16 @@
 
 #![cfg(unix)]
 
+mod common;
 use brume::film::{read_exr, write_exr, ExrImage};
+use common::child::{assert_error, run_in, stderr, tmpdir, QUICK};
 use std::os::unix::fs::{FileTypeExt, MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
-
-/// Kill bound for a run that should end at once (an error, a tiny render).
-const QUICK: u64 = 60;
+use std::process::{Command, Output};
+use std::time::Duration;
 
 /// The first bytes of every OpenEXR file.
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
-
-fn brume() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_brume"))
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("brume-hout-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Wait for `child` at most `secs` seconds; kill it and fail the test if it is still running.
-fn bounded(mut child: Child, secs: u64, what: &str) -> Output {
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > Duration::from_secs(secs) {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "{what}: still running after {secs} s (killed); stderr: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// Run `brume ARGS` in `dir`, killed after `secs`.
-fn run_in(dir: &Path, args: &[&str], secs: u64) -> Output {
-    let child = brume()
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    bounded(child, secs, &format!("brume {}", args.join(" ")))
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// A failure with a clear message containing `needle`, and no panic.
-fn assert_error(o: &Output, needle: &str) {
-    let e = stderr(o);
-    assert!(
-        !e.contains("panicked") && !e.contains("RUST_BACKTRACE"),
-        "{e}"
-    );
-    assert!(
-        !o.status.success(),
-        "expected an error containing {needle:?}; stderr: {e}"
-    );
-    assert!(e.contains("error: ") && e.contains(needle), "{e}");
-}
 
 fn assert_ok(o: &Output) {
     assert!(o.status.success(), "{}", stderr(o));
@@ -140,56 +78,59 @@ fn leftovers(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-#[test]
-fn a_part_that_is_an_input_is_refused() {
-    let d = tmpdir("part");
+/// A fresh folder `name` holding `s.toml`, the environment-lit scene of `sky.exr` (value 0.5).
+fn sky_dir(name: &str) -> PathBuf {
+    let d = tmpdir(name);
     write_map(&d.join("sky.exr"), 0.5);
     std::fs::write(d.join("s.toml"), env_scene("sky.exr")).unwrap();
+    d
+}
+
+/// `brume render s.toml --samples 0..2 --part PART` in `d`.
+fn render_part(d: &Path, part: &str) -> Output {
+    run_in(
+        d,
+        &["render", "s.toml", "--samples", "0..2", "--part", part],
+        QUICK,
+    )
+}
+
+/// `brume render seq.toml --frames FRAMES -o OUT` in `d`.
+fn render_frames(d: &Path, frames: &str, out: &str) -> Output {
+    run_in(
+        d,
+        &["render", "seq.toml", "--frames", frames, "-o", out],
+        QUICK,
+    )
+}
+
+/// `brume slice s.toml --grid g -o OUT` in `d`.
+fn slice(d: &Path, out: &str) -> Output {
+    run_in(d, &["slice", "s.toml", "--grid", "g", "-o", out], QUICK)
+}
+
+#[test]
+fn a_part_that_is_an_input_is_refused() {
+    let d = sky_dir("part");
     let (scene, sky) = (bytes(&d.join("s.toml")), bytes(&d.join("sky.exr")));
     // The scene file itself.
-    let o = run_in(
-        &d,
-        &["render", "s.toml", "--samples", "0..2", "--part", "s.toml"],
-        QUICK,
-    );
+    let o = render_part(&d, "s.toml");
     assert!(!o.status.success(), "--part s.toml: {}", stderr(&o));
     // A symbolic link to the scene, a symbolic link and a hard link to the map the scene reads.
     std::os::unix::fs::symlink("s.toml", d.join("scene.brpart")).unwrap();
     std::os::unix::fs::symlink("sky.exr", d.join("sky.brpart")).unwrap();
     std::fs::hard_link(d.join("sky.exr"), d.join("hard.brpart")).unwrap();
     for part in ["scene.brpart", "sky.brpart", "hard.brpart"] {
-        let o = run_in(
-            &d,
-            &["render", "s.toml", "--samples", "0..2", "--part", part],
-            QUICK,
-        );
-        assert_error(&o, "is an input of the scene");
+        assert_error(&render_part(&d, part), "is an input of the scene");
     }
     assert!(is_symlink(&d.join("scene.brpart")) && is_symlink(&d.join("sky.brpart")));
     assert_eq!(bytes(&d.join("s.toml")), scene);
     assert_eq!(bytes(&d.join("sky.exr")), sky);
     assert_eq!(bytes(&d.join("hard.brpart")), sky);
     // A part named like an image is refused as -o names are.
-    let o = run_in(
-        &d,
-        &["render", "s.toml", "--samples", "0..2", "--part", "p.exr"],
-        QUICK,
-    );
-    assert_error(&o, "must end in .brpart");
+    assert_error(&render_part(&d, "p.exr"), "must end in .brpart");
     // A good part is still written.
-    let o = run_in(
-        &d,
-        &[
-            "render",
-            "s.toml",
-            "--samples",
-            "0..2",
-            "--part",
-            "p.brpart",
-        ],
-        QUICK,
-    );
-    assert_ok(&o);
+    assert_ok(&render_part(&d, "p.brpart"));
     assert!(d.join("p.brpart").is_file());
     assert!(leftovers(&d).is_empty(), "{:?}", leftovers(&d));
     std::fs::remove_dir_all(&d).ok();
@@ -197,22 +138,8 @@ fn a_part_that_is_an_input_is_refused() {
 
 #[test]
 fn merge_checks_its_outputs_against_every_input_and_each_other() {
-    let d = tmpdir("merge");
-    write_map(&d.join("sky.exr"), 0.5);
-    std::fs::write(d.join("s.toml"), env_scene("sky.exr")).unwrap();
-    let o = run_in(
-        &d,
-        &[
-            "render",
-            "s.toml",
-            "--samples",
-            "0..2",
-            "--part",
-            "p.brpart",
-        ],
-        QUICK,
-    );
-    assert_ok(&o);
+    let d = sky_dir("merge");
+    assert_ok(&render_part(&d, "p.brpart"));
     let (scene, sky) = (bytes(&d.join("s.toml")), bytes(&d.join("sky.exr")));
     let merge = |args: &[&str]| {
         let mut all = vec!["merge", "p.brpart"];
@@ -269,10 +196,8 @@ fn merge_checks_its_outputs_against_every_input_and_each_other() {
 
 #[test]
 fn an_output_is_checked_against_the_files_each_frame_reads() {
-    let d = tmpdir("reads");
-    write_map(&d.join("sky.exr"), 0.5);
+    let d = sky_dir("reads");
     write_map(&d.join("other.exr"), 0.25);
-    std::fs::write(d.join("s.toml"), env_scene("sky.exr")).unwrap();
     let other = bytes(&d.join("other.exr"));
     // A map named by --set, not by the scene file.
     let o = run_in(
@@ -298,25 +223,10 @@ fn an_output_is_checked_against_the_files_each_frame_reads() {
         bytes(&d.join("sky.0001.exr")),
         bytes(&d.join("sky.0002.exr")),
     );
-    let o = run_in(
-        &d,
-        &["render", "seq.toml", "--frames", "1", "-o", "sky.####.exr"],
-        QUICK,
-    );
-    assert_error(&o, "is an input of the scene");
-    let o = run_in(
-        &d,
-        &[
-            "render",
-            "seq.toml",
-            "--frames",
-            "1-2",
-            "-o",
-            "sky.####.exr",
-        ],
-        QUICK,
-    );
-    assert_error(&o, "is an input of the scene");
+    for frames in ["1", "1-2"] {
+        let o = render_frames(&d, frames, "sky.####.exr");
+        assert_error(&o, "is an input of the scene");
+    }
     let o = run_in(
         &d,
         &[
@@ -335,19 +245,7 @@ fn an_output_is_checked_against_the_files_each_frame_reads() {
     assert_eq!(bytes(&d.join("sky.0001.exr")), one);
     assert_eq!(bytes(&d.join("sky.0002.exr")), two);
     // Different names render.
-    let o = run_in(
-        &d,
-        &[
-            "render",
-            "seq.toml",
-            "--frames",
-            "1-2",
-            "-o",
-            "out.####.exr",
-        ],
-        QUICK,
-    );
-    assert_ok(&o);
+    assert_ok(&render_frames(&d, "1-2", "out.####.exr"));
     assert!(d.join("out.0001.exr").is_file() && d.join("out.0002.exr").is_file());
     std::fs::remove_dir_all(&d).ok();
 }
@@ -450,19 +348,7 @@ fn outputs_that_are_not_regular_files_are_written_through() {
             .is_char_device());
         // A part and a merge through a link to the device.
         std::os::unix::fs::symlink("/dev/null", d.join("null.brpart")).unwrap();
-        let o = run_in(
-            &d,
-            &[
-                "render",
-                "s.toml",
-                "--samples",
-                "0..2",
-                "--part",
-                "null.brpart",
-            ],
-            QUICK,
-        );
-        assert_ok(&o);
+        assert_ok(&render_part(&d, "null.brpart"));
         assert!(is_symlink(&d.join("null.brpart")));
     }
     // A symbolic link to a regular file: the target is replaced atomically, the link stays.
@@ -514,28 +400,13 @@ fn slice_checks_its_output_and_writes_it_atomically() {
     .unwrap();
     let scene = bytes(&d.join("s.toml"));
     std::os::unix::fs::symlink("s.toml", d.join("scene.png")).unwrap();
-    let o = run_in(
-        &d,
-        &["slice", "s.toml", "--grid", "g", "-o", "scene.png"],
-        QUICK,
-    );
-    assert_error(&o, "is an input of the scene");
-    let o = run_in(
-        &d,
-        &["slice", "s.toml", "--grid", "g", "-o", "s.jpg"],
-        QUICK,
-    );
-    assert_error(&o, "must end in .png");
+    assert_error(&slice(&d, "scene.png"), "is an input of the scene");
+    assert_error(&slice(&d, "s.jpg"), "must end in .png");
     assert_eq!(bytes(&d.join("s.toml")), scene);
     // Through a link to a file elsewhere: the link stays, its target gets the image.
     std::fs::create_dir_all(d.join("real")).unwrap();
     std::os::unix::fs::symlink("real/s.png", d.join("out.png")).unwrap();
-    let o = run_in(
-        &d,
-        &["slice", "s.toml", "--grid", "g", "-o", "out.png"],
-        QUICK,
-    );
-    assert_ok(&o);
+    assert_ok(&slice(&d, "out.png"));
     assert!(is_symlink(&d.join("out.png")));
     assert_eq!(bytes(&d.join("real/s.png"))[..4], [0x89, b'P', b'N', b'G']);
     assert!(leftovers(&d.join("real")).is_empty());

@@ -3,74 +3,18 @@
 //! so a hang fails the test instead of stalling the suite; the bounds are hang detectors, not
 //! timing assertions.
 
+mod common;
 use brume::film::{read_exr, ExrMeta};
+use common::child::{assert_no_panic, run_in, run_interrupted, stderr, stdout, tmpdir, QUICK};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
-
-/// Kill bound for a run that should end at once (an error, a tiny render).
-const QUICK: u64 = 60;
-
-fn brume() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_brume"))
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("brume-shot-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Wait for `child` at most `secs` seconds; kill it and fail the test if it is still running.
-fn bounded(mut child: Child, secs: u64, what: &str) -> Output {
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > Duration::from_secs(secs) {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "{what}: still running after {secs} s (killed); stderr: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// Run `brume ARGS` in `dir`, killed after `secs`.
-fn run_in(dir: &Path, args: &[&str], secs: u64) -> Output {
-    let child = brume()
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    bounded(child, secs, &format!("brume {}", args.join(" ")))
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use std::process::Output;
+use std::time::Duration;
 
 fn assert_no_crash(o: &Output) {
+    assert_no_panic(o);
     let e = stderr(o);
-    assert!(
-        !e.contains("panicked")
-            && !e.contains("RUST_BACKTRACE")
-            && !e.contains("memory allocation"),
-        "{e}"
-    );
+    assert!(!e.contains("memory allocation"), "{e}");
     // Killed by a signal (an abort) has no exit code.
     assert!(o.status.code().is_some(), "killed by a signal: {e}");
 }
@@ -126,10 +70,44 @@ fn slow_scene() -> String {
     )
 }
 
+/// A fresh folder `name` holding `s.toml`, the tiny scene at `size`² pixels.
+fn tiny_dir(name: &str, size: u32) -> PathBuf {
+    let d = tmpdir(name);
+    std::fs::write(d.join("s.toml"), tiny_scene(size, "")).unwrap();
+    d
+}
+
+/// A fresh folder `name` holding `slow.toml`, the slow scene.
+fn slow_dir(name: &str) -> PathBuf {
+    let d = tmpdir(name);
+    std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
+    d
+}
+
 fn int_attr(img: &brume::film::ExrImage, name: &str) -> Option<i32> {
     match img.attribute(name) {
         Some(ExrMeta::Int(i)) => Some(*i),
         _ => None,
+    }
+}
+
+/// `brume render slow.toml --frames FRAMES EXTRA… -o f.####.exr` in `d`, killed after `secs`.
+fn render_sequence(d: &Path, frames: &str, extra: &[&str], secs: u64) -> Output {
+    let mut args = vec!["render", "slow.toml", "--frames", frames];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["-o", "f.####.exr"]);
+    run_in(d, &args, secs)
+}
+
+/// Frames 1 to `n` of `d/f.####.exr` all record `brume/complete` = `complete`.
+fn assert_frames_complete(d: &Path, n: i32, complete: i32) {
+    for f in 1..=n {
+        let img = read_exr(&d.join(format!("f.{f:04}.exr"))).unwrap();
+        assert_eq!(
+            int_attr(&img, "brume/complete"),
+            Some(complete),
+            "frame {f}"
+        );
     }
 }
 
@@ -166,6 +144,13 @@ fn close(format: u32, header: &serde_json::Value, raw: &[u8]) -> Vec<u8> {
     out
 }
 
+/// A film file of the earlier format (version 1): `header` without its build identity.
+fn close_v1(header: &mut serde_json::Value, raw: &[u8]) -> Vec<u8> {
+    header.as_object_mut().unwrap().remove("build_id");
+    header.as_object_mut().unwrap().remove("build_commit");
+    close(1, header, raw)
+}
+
 /// Edit a film file's header in place (and re-seal it).
 fn edit_header(path: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
     let (format, mut h, raw) = open(&std::fs::read(path).unwrap());
@@ -195,8 +180,7 @@ fn render_part(d: &Path, a: u32, b: u32, part: &str, extra: &[&str]) {
 
 #[test]
 fn frame_pattern_widths_beyond_the_cap_are_refused_naming_the_pattern() {
-    let d = tmpdir("width");
-    std::fs::write(d.join("s.toml"), tiny_scene(4, "")).unwrap();
+    let d = tiny_dir("width", 4);
     for (args, needle) in [
         (vec!["-o", "a.%70000d.exr"], "a.%70000d.exr"),
         (
@@ -256,8 +240,7 @@ fn frame_pattern_widths_beyond_the_cap_are_refused_naming_the_pattern() {
 
 #[test]
 fn frames_outside_the_exr_int_range_are_refused() {
-    let d = tmpdir("frame32");
-    std::fs::write(d.join("s.toml"), tiny_scene(4, "")).unwrap();
+    let d = tiny_dir("frame32", 4);
     for f in ["4294967297", "-2147483649", "2147483647-2147483648"] {
         let arg = format!("--frames={f}");
         let o = run_in(&d, &["render", "s.toml", &arg, "-o", "o.exr"], QUICK);
@@ -295,8 +278,7 @@ fn frames_outside_the_exr_int_range_are_refused() {
 
 #[test]
 fn resume_refuses_a_checkpoint_of_another_crop_window() {
-    let d = tmpdir("crop");
-    std::fs::write(d.join("s.toml"), tiny_scene(16, "")).unwrap();
+    let d = tiny_dir("crop", 16);
     let o = run_in(
         &d,
         &[
@@ -358,8 +340,7 @@ fn resume_refuses_a_checkpoint_of_another_crop_window() {
 
 #[test]
 fn parts_and_checkpoints_of_another_build_are_refused() {
-    let d = tmpdir("build");
-    std::fs::write(d.join("s.toml"), tiny_scene(8, "")).unwrap();
+    let d = tiny_dir("build", 8);
     render_part(&d, 0, 2, "a.brpart", &[]);
     render_part(&d, 2, 4, "b.brpart", &[]);
     let (_, h, _) = open(&std::fs::read(d.join("a.brpart")).unwrap());
@@ -413,9 +394,7 @@ fn parts_and_checkpoints_of_another_build_are_refused() {
     // A file of the earlier format (version 1, no build identity): refused naming the version.
     let (format, mut h, raw) = open(&good);
     assert!(format >= 2, "the format records a build identity");
-    h.as_object_mut().unwrap().remove("build_id");
-    h.as_object_mut().unwrap().remove("build_commit");
-    std::fs::write(&ckpt, close(1, &h, &raw)).unwrap();
+    std::fs::write(&ckpt, close_v1(&mut h, &raw)).unwrap();
     let o = run_in(
         &d,
         &["render", "s.toml", "--resume", "--spp", "4", "-o", "o.exr"],
@@ -423,9 +402,7 @@ fn parts_and_checkpoints_of_another_build_are_refused() {
     );
     assert_error(&o, &["format version 1"]);
     let (_, mut h, raw) = open(&std::fs::read(d.join("a.brpart")).unwrap());
-    h.as_object_mut().unwrap().remove("build_id");
-    h.as_object_mut().unwrap().remove("build_commit");
-    std::fs::write(d.join("old.brpart"), close(1, &h, &raw)).unwrap();
+    std::fs::write(d.join("old.brpart"), close_v1(&mut h, &raw)).unwrap();
     let o = run_in(&d, &["merge", "old.brpart", "-o", "m.exr"], QUICK);
     assert_error(&o, &["format version 1", "old.brpart"]);
 }
@@ -434,41 +411,18 @@ fn parts_and_checkpoints_of_another_build_are_refused() {
 
 #[test]
 fn skip_existing_rerenders_a_frame_that_was_cut() {
-    let d = tmpdir("skip");
-    std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
+    let d = slow_dir("skip");
     // Frame 1 is cut by the time limit (its first pass takes minutes): written, but partial.
-    let o = run_in(
-        &d,
-        &[
-            "render",
-            "slow.toml",
-            "--frames",
-            "1",
-            "--time-limit",
-            "0.3",
-            "-o",
-            "f.####.exr",
-        ],
-        120,
-    );
+    let o = render_sequence(&d, "1", &["--time-limit", "0.3"], 120);
     assert_ok(&o);
     let cut = read_exr(&d.join("f.0001.exr")).unwrap();
     assert_eq!(int_attr(&cut, "brume/spp"), Some(0));
     assert_eq!(int_attr(&cut, "brume/complete"), Some(0));
     // --skip-existing renders it again (fast settings now), and frame 2 too.
-    let o = run_in(
+    let o = render_sequence(
         &d,
-        &[
-            "render",
-            "slow.toml",
-            "--frames",
-            "1-2",
-            "--skip-existing",
-            "--set",
-            "integrator.step=0.5",
-            "-o",
-            "f.####.exr",
-        ],
+        "1-2",
+        &["--skip-existing", "--set", "integrator.step=0.5"],
         120,
     );
     assert_ok(&o);
@@ -483,19 +437,7 @@ fn skip_existing_rerenders_a_frame_that_was_cut() {
         assert_eq!(int_attr(&img, "brume/complete"), Some(1), "{f}");
     }
     // Now both are complete: skipped.
-    let o = run_in(
-        &d,
-        &[
-            "render",
-            "slow.toml",
-            "--frames",
-            "1-2",
-            "--skip-existing",
-            "-o",
-            "f.####.exr",
-        ],
-        QUICK,
-    );
+    let o = render_sequence(&d, "1-2", &["--skip-existing"], QUICK);
     assert_ok(&o);
     assert!(
         stdout(&o).contains("0 of 2 frames rendered, 2 already written"),
@@ -506,23 +448,15 @@ fn skip_existing_rerenders_a_frame_that_was_cut() {
 
 #[test]
 fn ctrl_c_in_a_sequence_stops_it_and_skip_existing_renders_the_cut_frame_again() {
-    let d = tmpdir("ctrlc");
-    std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
-    let child = brume()
-        .args(["render", "slow.toml", "--frames", "1-3", "-o", "f.####.exr"])
-        .current_dir(&d)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let d = slow_dir("ctrlc");
     // Loading takes milliseconds, the first frame's pass many seconds.
-    std::thread::sleep(Duration::from_secs(2));
-    let k = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(k.success());
-    let o = bounded(child, 120, "sequence after Ctrl-C");
+    let o = run_interrupted(
+        &d,
+        &["render", "slow.toml", "--frames", "1-3", "-o", "f.####.exr"],
+        Duration::from_secs(2),
+        120,
+        "sequence after Ctrl-C",
+    );
     assert_ok(&o);
     assert!(stderr(&o).contains("stopped at frame 1"), "{}", stderr(&o));
     assert_eq!(
@@ -530,19 +464,10 @@ fn ctrl_c_in_a_sequence_stops_it_and_skip_existing_renders_the_cut_frame_again()
         Some(0)
     );
     assert!(!d.join("f.0002.exr").exists(), "Ctrl-C ends the sequence");
-    let o = run_in(
+    let o = render_sequence(
         &d,
-        &[
-            "render",
-            "slow.toml",
-            "--frames",
-            "1-3",
-            "--skip-existing",
-            "--set",
-            "integrator.step=0.5",
-            "-o",
-            "f.####.exr",
-        ],
+        "1-3",
+        &["--skip-existing", "--set", "integrator.step=0.5"],
         QUICK,
     );
     assert_ok(&o);
@@ -551,42 +476,22 @@ fn ctrl_c_in_a_sequence_stops_it_and_skip_existing_renders_the_cut_frame_again()
         "{}",
         stdout(&o)
     );
-    for f in 1..=3 {
-        let img = read_exr(&d.join(format!("f.{f:04}.exr"))).unwrap();
-        assert_eq!(int_attr(&img, "brume/complete"), Some(1), "frame {f}");
-    }
+    assert_frames_complete(&d, 3, 1);
 }
 
 // ---- 6. --time-limit in a sequence ----
 
 #[test]
 fn time_limit_applies_to_each_frame_of_a_sequence() {
-    let d = tmpdir("tlseq");
-    std::fs::write(d.join("slow.toml"), slow_scene()).unwrap();
-    let o = run_in(
-        &d,
-        &[
-            "render",
-            "slow.toml",
-            "--frames",
-            "1-3",
-            "--time-limit",
-            "0.3",
-            "-o",
-            "f.####.exr",
-        ],
-        180,
-    );
+    let d = slow_dir("tlseq");
+    let o = render_sequence(&d, "1-3", &["--time-limit", "0.3"], 180);
     assert_ok(&o);
     assert!(
         stdout(&o).contains("3 of 3 frames rendered"),
         "{}",
         stdout(&o)
     );
-    for f in 1..=3 {
-        let img = read_exr(&d.join(format!("f.{f:04}.exr"))).unwrap();
-        assert_eq!(int_attr(&img, "brume/complete"), Some(0), "frame {f}");
-    }
+    assert_frames_complete(&d, 3, 0);
     assert!(stderr(&o).contains("--time-limit"), "{}", stderr(&o));
 }
 
@@ -626,8 +531,7 @@ fn guide_training_stops_at_the_time_limit_and_says_so() {
 
 #[test]
 fn merge_checks_a_part_before_allocating_its_film() {
-    let d = tmpdir("huge");
-    std::fs::write(d.join("s.toml"), tiny_scene(8, "")).unwrap();
+    let d = tiny_dir("huge", 8);
     render_part(&d, 0, 4, "p.brpart", &[]);
     let good = std::fs::read(d.join("p.brpart")).unwrap();
     for size in [60000u32, 3000] {

@@ -2,5 +2,6 @@
 #![allow(dead_code)]
 
 pub mod chi2;
+pub mod child;
 pub mod files;
 pub mod scenes;
