@@ -13,6 +13,7 @@
 //! `environment` lights (Mitsuba's `constant` emitter), and no surfaces.
 
 use brume::light::{DirectionalDesc, EnvironmentDesc};
+use brume::medium::{GridDesc, HeightFogDesc, HomogeneousDesc, PbrtCloudDesc, RgbGridDesc};
 use brume::scene::desc::{
     CameraDesc, IntegratorDesc, LightDesc, MediumDesc, PhaseDesc, SceneDesc, ShapeDesc,
 };
@@ -110,13 +111,13 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
     }
     let mut vol = None;
     let medium = match &d.media[0] {
-        MediumDesc::Homogeneous {
+        MediumDesc::Homogeneous(HomogeneousDesc {
             shape,
             sigma_a,
             sigma_s,
             emission,
             phase,
-        } => {
+        }) => {
             let ShapeDesc::Cuboid { min, max } = shape else {
                 return Err(unsupported(file, "medium[0].shape", "needs a box"));
             };
@@ -141,7 +142,7 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
                 "g": g_of(file, "medium[0].phase", phase)?,
             })
         }
-        MediumDesc::Grid {
+        MediumDesc::Grid(GridDesc {
             density,
             sigma_a,
             sigma_s,
@@ -149,7 +150,7 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
             phase,
             emission,
             ..
-        } => {
+        }) => {
             if emission.is_some() {
                 return Err(unsupported(file, "medium[0].emission", "must be absent"));
             }
@@ -183,13 +184,13 @@ pub fn twin(file: &Path, resolution: Option<[u32; 2]>) -> Result<Twin> {
                 "g": g_of(file, "medium[0].phase", phase)?,
             })
         }
-        MediumDesc::HeightFog { .. } => {
+        MediumDesc::HeightFog(HeightFogDesc { .. }) => {
             return Err(unsupported(file, "medium[0]", "height fog"));
         }
-        MediumDesc::RgbGrid { .. } => {
+        MediumDesc::RgbGrid(RgbGridDesc { .. }) => {
             return Err(unsupported(file, "medium[0]", "RGB grids"));
         }
-        MediumDesc::PbrtCloud { .. } => {
+        MediumDesc::PbrtCloud(PbrtCloudDesc { .. }) => {
             return Err(unsupported(file, "medium[0]", "pbrt's procedural cloud"));
         }
     };

@@ -88,6 +88,44 @@ impl Environment {
     }
 }
 
+/// `[[light]] type = "environment"`: the scene file's description (parameters above).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDesc {
+    #[serde(default = "one_rgb")]
+    pub radiance: RgbDesc,
+    /// Relative to the scene file's folder.
+    pub map: Option<PathBuf>,
+    /// The map's parameterisation: `"equirect"` (default) or `"equal_area"` (square).
+    #[serde(default)]
+    pub mapping: Mapping,
+}
+
+impl EnvironmentDesc {
+    /// Ranges, with `key` the light's key path (`light[0]`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        non_negative_rgb(&format!("{key}.radiance"), &self.radiance)
+    }
+
+    /// The runtime light over its map, which the scene loads (resolved against the scene
+    /// file's folder and counted against the memory budget).
+    pub fn build(&self, map: Option<Arc<EnvMap>>) -> Environment {
+        Environment {
+            radiance: Rgb::from(self.radiance),
+            map,
+        }
+    }
+
+    /// Keyframe interpolation towards `b` (`[[animate]]`): the radiance; the map stays.
+    pub fn lerp(&self, b: &Self, f: f64) -> Self {
+        Self {
+            radiance: lerp_rgb(&self.radiance, &b.radiance, f),
+            map: self.map.clone(),
+            mapping: self.mapping,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,43 +184,5 @@ mod tests {
             (mean - exact).abs() < 5.0 * se + 1e-9,
             "{mean} ± {se} vs {exact}"
         );
-    }
-}
-
-/// `[[light]] type = "environment"`: the scene file's description (parameters above).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct EnvironmentDesc {
-    #[serde(default = "one_rgb")]
-    pub radiance: RgbDesc,
-    /// Relative to the scene file's folder.
-    pub map: Option<PathBuf>,
-    /// The map's parameterisation: `"equirect"` (default) or `"equal_area"` (square).
-    #[serde(default)]
-    pub mapping: Mapping,
-}
-
-impl EnvironmentDesc {
-    /// Ranges, with `key` the light's key path (`light[0]`).
-    pub fn check(&self, key: &str) -> Result<(), Problem> {
-        non_negative_rgb(&format!("{key}.radiance"), &self.radiance)
-    }
-
-    /// The runtime light over its map, which the scene loads (resolved against the scene
-    /// file's folder and counted against the memory budget).
-    pub fn build(&self, map: Option<Arc<EnvMap>>) -> Environment {
-        Environment {
-            radiance: Rgb::from(self.radiance),
-            map,
-        }
-    }
-
-    /// Keyframe interpolation towards `b` (`[[animate]]`): the radiance; the map stays.
-    pub fn lerp(&self, b: &Self, f: f64) -> Self {
-        Self {
-            radiance: lerp_rgb(&self.radiance, &b.radiance, f),
-            map: self.map.clone(),
-            mapping: self.mapping,
-        }
     }
 }

@@ -90,35 +90,6 @@ impl Spot {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn falloff_is_one_inside_zero_outside_and_smooth_between() {
-        let s = Spot::new(
-            Vec3::ZERO,
-            Vec3::Z,
-            Rgb::ONE,
-            30f64.to_radians(),
-            10f64.to_radians(),
-        );
-        assert_eq!(s.falloff(Vec3::Z), 1.0);
-        let at = |deg: f64| {
-            s.falloff(Vec3::new(
-                deg.to_radians().sin(),
-                0.0,
-                deg.to_radians().cos(),
-            ))
-        };
-        assert_eq!(at(31.0), 0.0);
-        assert_eq!(at(19.0), 1.0);
-        let mid = at(25.0);
-        assert!(mid > 0.0 && mid < 1.0);
-        assert!(at(22.0) > at(28.0));
-    }
-}
-
 fn default_cone() -> f64 {
     30.0
 }
@@ -189,5 +160,34 @@ impl SpotDesc {
             cone_angle: lerp(self.cone_angle, b.cone_angle, f),
             cone_delta: lerp(self.cone_delta, b.cone_delta, f),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn falloff_is_one_inside_zero_outside_and_smooth_between() {
+        let s = Spot::new(
+            Vec3::ZERO,
+            Vec3::Z,
+            Rgb::ONE,
+            30f64.to_radians(),
+            10f64.to_radians(),
+        );
+        assert_eq!(s.falloff(Vec3::Z), 1.0);
+        let at = |deg: f64| {
+            s.falloff(Vec3::new(
+                deg.to_radians().sin(),
+                0.0,
+                deg.to_radians().cos(),
+            ))
+        };
+        assert_eq!(at(31.0), 0.0);
+        assert_eq!(at(19.0), 1.0);
+        let mid = at(25.0);
+        assert!(mid > 0.0 && mid < 1.0);
+        assert!(at(22.0) > at(28.0));
     }
 }

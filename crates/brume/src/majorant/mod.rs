@@ -554,3 +554,37 @@ impl RangeGrid {
         detailed
     }
 }
+
+impl RangeParams {
+    /// Majorant build parameters: `tight` and `merge` finite and ≥ 0, `slack` and `fine_slack` > 0, `resolution`
+    /// (uniform mode only) in 1..=256.
+    pub fn check(&self, key: &str) -> Result<(), crate::param::Problem> {
+        use crate::param::problem;
+        for (name, v) in [("tight", self.tight), ("merge", self.merge)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(problem(format!("{key}.{name}"), "must be finite and ≥ 0"));
+            }
+        }
+        for (name, v) in [("slack", self.slack), ("fine_slack", self.fine_slack)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(problem(format!("{key}.{name}"), "must be finite and > 0"));
+            }
+        }
+        if let Some(r) = self.resolution {
+            use uniform::MAX_RESOLUTION;
+            if self.mode != DdaMode::Uniform {
+                return Err(problem(
+                    format!("{key}.resolution"),
+                    "applies to mode = \"uniform\" only",
+                ));
+            }
+            if !(1..=MAX_RESOLUTION).contains(&r) {
+                return Err(problem(
+                    format!("{key}.resolution"),
+                    format!("must be in 1..={MAX_RESOLUTION}, got {r}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}

@@ -39,8 +39,12 @@
 
 use super::{PointProperties, Segment};
 use crate::math::{Aabb, Ray, Rgb, Vec3};
+use crate::param::{exact_array, non_negative_rgb, one, one_rgb, ones3, problem};
+use crate::param::{Problem, RgbDesc};
 use crate::phase::Phase;
+use crate::phase::PhaseDesc;
 use glam::DAffine3;
+use serde::Deserialize;
 
 /// Ken Perlin's published permutation of 0..=255 (his reference "improved noise", 2002).
 const PERM: [u8; 256] = [
@@ -403,6 +407,73 @@ impl CloudMedium {
             sigma_maj: st * hi,
             sigma_min: st * lo,
         });
+    }
+}
+
+fn five() -> f64 {
+    5.0
+}
+
+/// pbrt-v4's procedural cloud in the box `[p0, p1]`, placed by `p ↦ stretch ⊙ p + translate`.
+/// `[[medium]] type = "pbrt_cloud"`: the scene file's description (parameters above).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PbrtCloudDesc {
+    #[serde(default, deserialize_with = "exact_array::p0::deserialize")]
+    pub p0: [f64; 3],
+    #[serde(default = "ones3", deserialize_with = "exact_array::p1::deserialize")]
+    pub p1: [f64; 3],
+    #[serde(default = "one")]
+    pub density: f64,
+    #[serde(default = "one")]
+    pub wispiness: f64,
+    #[serde(default = "five")]
+    pub frequency: f64,
+    #[serde(default = "one_rgb")]
+    pub sigma_a: RgbDesc,
+    #[serde(default = "one_rgb")]
+    pub sigma_s: RgbDesc,
+    #[serde(default)]
+    pub phase: PhaseDesc,
+    #[serde(default, deserialize_with = "exact_array::translate::deserialize")]
+    pub translate: [f64; 3],
+    #[serde(
+        default = "ones3",
+        deserialize_with = "exact_array::stretch::deserialize"
+    )]
+    pub stretch: [f64; 3],
+}
+
+impl PbrtCloudDesc {
+    /// Ranges, with `key` the medium's key path (`medium[0]`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let (p0, p1) = (&self.p0, &self.p1);
+        if !(finite(p0) && finite(p1) && (0..3).all(|a| p0[a] < p1[a])) {
+            return Err(problem(
+                format!("{key}.p1"),
+                "p0 and p1 must be finite with p0 < p1 componentwise",
+            ));
+        }
+        for (k, v) in [
+            ("density", self.density),
+            ("wispiness", self.wispiness),
+            ("frequency", self.frequency),
+        ] {
+            if !v.is_finite() {
+                return Err(problem(format!("{key}.{k}"), "must be finite"));
+            }
+        }
+        non_negative_rgb(&format!("{key}.sigma_a"), &self.sigma_a)?;
+        non_negative_rgb(&format!("{key}.sigma_s"), &self.sigma_s)?;
+        self.phase.check(&format!("{key}.phase"))?;
+        if !finite(&self.translate) {
+            return Err(problem(format!("{key}.translate"), "must be finite"));
+        }
+        if !self.stretch.iter().all(|x| x.is_finite() && *x > 0.0) {
+            return Err(problem(format!("{key}.stretch"), "must be finite and > 0"));
+        }
+        Ok(())
     }
 }
 

@@ -28,7 +28,11 @@
 
 use super::{PointProperties, Segment};
 use crate::math::{Ray, Rgb, Vec3};
+use crate::param::{non_negative_rgb, one, one_rgb, positive, problem, zero_rgb};
+use crate::param::{Problem, RgbDesc};
 use crate::phase::Phase;
+use crate::phase::PhaseDesc;
+use serde::Deserialize;
 
 /// Heights above h0 beyond which the fog is cut (density < 1e-12·a).
 pub(super) const TOP_FALLOFFS: f64 = 28.0;
@@ -211,6 +215,38 @@ impl HeightFog {
                 sigma_min: st * smin,
             });
         }
+    }
+}
+
+/// `[[medium]] type = "height_fog"`: the scene file's description (parameters above).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeightFogDesc {
+    #[serde(default = "one")]
+    pub density: f64,
+    #[serde(default = "one")]
+    pub falloff: f64,
+    #[serde(default)]
+    pub ground: f64,
+    #[serde(default = "zero_rgb")]
+    pub sigma_a: RgbDesc,
+    #[serde(default = "one_rgb")]
+    pub sigma_s: RgbDesc,
+    #[serde(default)]
+    pub phase: PhaseDesc,
+}
+
+impl HeightFogDesc {
+    /// Ranges, with `key` the medium's key path (`medium[0]`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        positive(&format!("{key}.density"), self.density)?;
+        positive(&format!("{key}.falloff"), self.falloff)?;
+        if !self.ground.is_finite() {
+            return Err(problem(format!("{key}.ground"), "must be finite"));
+        }
+        non_negative_rgb(&format!("{key}.sigma_a"), &self.sigma_a)?;
+        non_negative_rgb(&format!("{key}.sigma_s"), &self.sigma_s)?;
+        self.phase.check(&format!("{key}.phase"))
     }
 }
 

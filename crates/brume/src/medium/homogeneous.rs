@@ -22,8 +22,12 @@
 
 use super::{Coefficients, ConstantSpan, PointProperties, Segment};
 use crate::math::{Ray, Rgb, Vec3};
+use crate::param::{non_negative_rgb, zero_rgb, Problem, RgbDesc};
 use crate::phase::Phase;
+use crate::phase::PhaseDesc;
 use crate::shape::Shape;
+use crate::shape::ShapeDesc;
+use serde::Deserialize;
 
 /// Constant coefficients inside a shape.
 #[derive(Clone, Debug, PartialEq)]
@@ -83,5 +87,34 @@ impl Homogeneous {
             Some((a, b)) => crate::tracking::tau(self.coeffs.sigma_t(), b - a),
             None => Rgb::ZERO,
         }
+    }
+}
+
+/// `[[medium]] type = "homogeneous"`: the scene file's description (parameters above).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HomogeneousDesc {
+    pub shape: ShapeDesc,
+    /// Absorption coefficient, per unit length.
+    #[serde(default = "zero_rgb")]
+    pub sigma_a: RgbDesc,
+    /// Scattering coefficient, per unit length.
+    #[serde(default = "zero_rgb")]
+    pub sigma_s: RgbDesc,
+    /// Emitted radiance Le; the source term is σa·Le.
+    #[serde(default = "zero_rgb")]
+    pub emission: RgbDesc,
+    #[serde(default)]
+    pub phase: PhaseDesc,
+}
+
+impl HomogeneousDesc {
+    /// Ranges, with `key` the medium's key path (`medium[0]`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        self.shape.check(&format!("{key}.shape"))?;
+        non_negative_rgb(&format!("{key}.sigma_a"), &self.sigma_a)?;
+        non_negative_rgb(&format!("{key}.sigma_s"), &self.sigma_s)?;
+        non_negative_rgb(&format!("{key}.emission"), &self.emission)?;
+        self.phase.check(&format!("{key}.phase"))
     }
 }

@@ -8,21 +8,27 @@
 
 mod cloud;
 mod grid;
+mod grid_desc;
 mod height_fog;
 mod homogeneous;
 mod opacity;
 mod rgb_grid;
 
-pub use cloud::{noise as cloud_noise, CloudMedium, NOISE_BOUND as CLOUD_NOISE_BOUND};
+pub use cloud::{
+    noise as cloud_noise, CloudMedium, PbrtCloudDesc, NOISE_BOUND as CLOUD_NOISE_BOUND,
+};
 pub use grid::{BlackbodyTable, GridEmission, GridMedium};
-pub use height_fog::HeightFog;
-pub use homogeneous::Homogeneous;
+pub use grid_desc::{EmissionDesc, GridDesc, VelocityDesc, VelocityUnits};
+pub use height_fog::{HeightFog, HeightFogDesc};
+pub use homogeneous::{Homogeneous, HomogeneousDesc};
 pub use opacity::{unresolvable, MAX_OPTICAL_EXTENT};
-pub use rgb_grid::{Channel, ClipBox, RgbEmission, RgbGridMedium};
+pub use rgb_grid::{Channel, ClipBox, RgbEmission, RgbEmissionDesc, RgbGridDesc, RgbGridMedium};
 
 use crate::majorant::Depth;
 use crate::math::{Ray, Rgb, Vec3};
-use crate::phase::Phase;
+use crate::param::{GridNames, Problem};
+use crate::phase::{Phase, PhaseDesc};
+use serde::Deserialize;
 
 /// Coefficients at a point.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -360,6 +366,44 @@ impl crate::tracking::Media for [Medium] {
             tau += m.optical_depth(ray, tmin, tmax)?;
         }
         Some(tau)
+    }
+}
+
+/// `[[medium]]`: the scene file's description of a medium, one variant per medium type; each
+/// variant's file holds its parameters and checks (`homogeneous.rs`, `grid_desc.rs`,
+/// `height_fog.rs`, `rgb_grid.rs`, `cloud.rs`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum MediumDesc {
+    Homogeneous(HomogeneousDesc),
+    Grid(GridDesc),
+    HeightFog(HeightFogDesc),
+    RgbGrid(RgbGridDesc),
+    PbrtCloud(PbrtCloudDesc),
+}
+
+impl MediumDesc {
+    /// Ranges, with `key` the medium's key path (`medium[0]`); `grid` checks that a grid of
+    /// that name exists.
+    pub fn check(&self, key: &str, grid: GridNames) -> Result<(), Problem> {
+        match self {
+            MediumDesc::Homogeneous(m) => m.check(key),
+            MediumDesc::Grid(m) => m.check(key, grid),
+            MediumDesc::HeightFog(m) => m.check(key),
+            MediumDesc::RgbGrid(m) => m.check(key, grid),
+            MediumDesc::PbrtCloud(m) => m.check(key),
+        }
+    }
+
+    /// The medium's phase function.
+    pub fn phase(&self) -> &PhaseDesc {
+        match self {
+            MediumDesc::Homogeneous(m) => &m.phase,
+            MediumDesc::Grid(m) => &m.phase,
+            MediumDesc::HeightFog(m) => &m.phase,
+            MediumDesc::RgbGrid(m) => &m.phase,
+            MediumDesc::PbrtCloud(m) => &m.phase,
+        }
     }
 }
 

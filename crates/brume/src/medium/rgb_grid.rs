@@ -38,8 +38,12 @@ use super::{merge_segments, PointProperties, Segment};
 use crate::grid::{Grid, Transform};
 use crate::majorant::{RangeGrid, RangeParams};
 use crate::math::{Aabb, Ray, Rgb, Vec3};
+use crate::param::{exact_array, non_negative_rgb, one, one_rgb, problem};
+use crate::param::{GridNames, Problem, RgbDesc};
 use crate::phase::Phase;
+use crate::phase::PhaseDesc;
 use crate::shape::Shape;
+use serde::Deserialize;
 use std::sync::Arc;
 
 /// One colour channel of a coefficient.
@@ -367,5 +371,66 @@ impl RgbGridMedium {
                 merge_segments(&refs, out);
             }
         }
+    }
+}
+
+/// Emission of an `rgb_grid` medium: Le = scale ⊙ (r, g, b) grids.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RgbEmissionDesc {
+    #[serde(deserialize_with = "exact_array::grids::deserialize")]
+    pub grids: [String; 3],
+    #[serde(default = "one_rgb")]
+    pub scale: RgbDesc,
+}
+
+/// Per-voxel RGB σa, σs (three grids each, `[r, g, b]`), optional RGB emission grids.
+/// `[[medium]] type = "rgb_grid"`: the scene file's description (parameters above).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RgbGridDesc {
+    #[serde(default, deserialize_with = "exact_array::sigma_a::option")]
+    pub sigma_a: Option<[String; 3]>,
+    #[serde(default, deserialize_with = "exact_array::sigma_s::option")]
+    pub sigma_s: Option<[String; 3]>,
+    #[serde(default = "one")]
+    pub scale: f64,
+    pub emission: Option<RgbEmissionDesc>,
+    #[serde(default)]
+    pub phase: PhaseDesc,
+    #[serde(default)]
+    pub majorant: crate::majorant::RangeParams,
+}
+
+impl RgbGridDesc {
+    /// Ranges, with `key` the medium's key path (`medium[0]`); `grid` checks that a grid of
+    /// that name exists (`grid(key, name)`).
+    pub fn check(&self, key: &str, grid: GridNames) -> Result<(), Problem> {
+        if self.sigma_a.is_none() && self.sigma_s.is_none() {
+            return Err(problem(
+                format!("{key}.type"),
+                "rgb_grid needs sigma_a and/or sigma_s (three grid names each)",
+            ));
+        }
+        for (k, names) in [("sigma_a", &self.sigma_a), ("sigma_s", &self.sigma_s)] {
+            for n in names.iter().flatten() {
+                grid(&format!("{key}.{k}"), n)?;
+            }
+        }
+        let scale = self.scale;
+        if !(scale.is_finite() && scale >= 0.0) {
+            return Err(problem(
+                format!("{key}.scale"),
+                format!("must be finite and ≥ 0, got {scale}"),
+            ));
+        }
+        if let Some(e) = &self.emission {
+            for n in &e.grids {
+                grid(&format!("{key}.emission.grids"), n)?;
+            }
+            non_negative_rgb(&format!("{key}.emission.scale"), &e.scale)?;
+        }
+        self.phase.check(&format!("{key}.phase"))?;
+        self.majorant.check(&format!("{key}.majorant"))
     }
 }

@@ -11,6 +11,7 @@
 //! - [`lerp`], [`lerp3`]: keyframe interpolation of numbers (`[[animate]]`).
 
 pub mod exact_array;
+pub mod keyed;
 
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -72,6 +73,21 @@ pub fn half_rgb() -> RgbDesc {
 /// `0` as an [`RgbDesc`] (a serde default).
 pub fn zero_rgb() -> RgbDesc {
     RgbDesc([0.0; 3])
+}
+
+/// `1` (a serde default).
+pub fn one() -> f64 {
+    1.0
+}
+
+/// `[1, 1, 1]` (a serde default).
+pub fn ones3() -> [f64; 3] {
+    [1.0; 3]
+}
+
+/// `true` (a serde default).
+pub fn default_true() -> bool {
+    true
 }
 
 /// 24 frames per second (a serde default).
@@ -151,6 +167,10 @@ pub fn nonzero_direction(key: &str, v: &[f64; 3]) -> Result<(), Problem> {
     }
     Ok(())
 }
+
+/// A check that a grid of a name exists, for descriptions that name grids:
+/// `grid(key, name)` is `Err` naming `key` when the scene has no `[grids.NAME]` table.
+pub type GridNames<'a> = &'a dyn Fn(&str, &str) -> Result<(), Problem>;
 
 /// `a + (b − a)·f`.
 pub fn lerp(a: f64, b: f64, f: f64) -> f64 {

@@ -16,7 +16,7 @@ use crate::medium::{
     BlackbodyTable, Coefficients, GridEmission, GridMedium, HeightFog, Homogeneous, Medium,
 };
 use crate::phase::Phase;
-use crate::shape::{Cuboid, Shape, Sphere};
+use crate::shape::Sphere;
 use crate::surface::{Geometry, Surface};
 use crate::tracking::TransmittanceOptions;
 use crate::{Error, Result};
@@ -26,19 +26,6 @@ use std::sync::Arc;
 
 fn v3(a: [f64; 3]) -> Vec3 {
     Vec3::from_array(a)
-}
-
-fn shape(s: &ShapeDesc) -> Shape {
-    match s {
-        ShapeDesc::Cuboid { min, max } => Shape::Cuboid(Cuboid {
-            aabb: Aabb::new(v3(*min), v3(*max)),
-        }),
-        ShapeDesc::Sphere { center, radius } => Shape::Sphere(Sphere {
-            center: v3(*center),
-            radius: *radius,
-        }),
-        ShapeDesc::Everywhere {} => Shape::Everywhere,
-    }
 }
 
 /// Read an equirectangular environment map from an EXR file (R, G, B channels, or Y).
@@ -229,12 +216,12 @@ fn grid_uses(d: &SceneDesc) -> HashMap<String, (Requirement, String)> {
         };
     };
     for (i, m) in d.media.iter().enumerate() {
-        if let MediumDesc::Grid {
+        if let MediumDesc::Grid(GridDesc {
             density,
             emission,
             velocity,
             ..
-        } = m
+        }) = m
         {
             if let Some(VelocityDesc::Split(names)) = velocity {
                 for n in names {
@@ -626,14 +613,14 @@ fn build_inner(
                 .map_err(|e| scene_err(format!("medium[{i}].phase"), e.to_string()))
         };
         media.push(match m {
-            MediumDesc::Homogeneous {
+            MediumDesc::Homogeneous(HomogeneousDesc {
                 shape: s,
                 sigma_a,
                 sigma_s,
                 emission,
                 phase: p,
-            } => Medium::Homogeneous(Homogeneous {
-                shape: shape(s),
+            }) => Medium::Homogeneous(Homogeneous {
+                shape: s.build(),
                 coeffs: Coefficients {
                     sigma_a: Rgb::from(*sigma_a),
                     sigma_s: Rgb::from(*sigma_s),
@@ -641,7 +628,7 @@ fn build_inner(
                 },
                 phase: ph(p)?,
             }),
-            MediumDesc::Grid {
+            MediumDesc::Grid(GridDesc {
                 density,
                 sigma_a,
                 sigma_s,
@@ -650,7 +637,7 @@ fn build_inner(
                 emission,
                 majorant,
                 ..
-            } => {
+            }) => {
                 let grid = loader.get(density, format!("medium[{i}].density"))?;
                 let emission = match emission {
                     None => GridEmission::None,
@@ -688,14 +675,14 @@ fn build_inner(
                     ph(p)?,
                 ))
             }
-            MediumDesc::HeightFog {
+            MediumDesc::HeightFog(HeightFogDesc {
                 density,
                 falloff,
                 ground,
                 sigma_a,
                 sigma_s,
                 phase: p,
-            } => Medium::HeightFog(HeightFog {
+            }) => Medium::HeightFog(HeightFog {
                 density: *density,
                 falloff: *falloff,
                 ground: *ground,
@@ -703,10 +690,11 @@ fn build_inner(
                 sigma_s: Rgb::from(*sigma_s),
                 phase: ph(p)?,
             }),
-            MediumDesc::RgbGrid { .. } | MediumDesc::PbrtCloud { .. } => build_pbrt_medium(
+            MediumDesc::RgbGrid(RgbGridDesc { .. })
+            | MediumDesc::PbrtCloud(PbrtCloudDesc { .. }) => build_pbrt_medium(
                 i,
                 m,
-                ph(m_phase(m))?,
+                ph(m.phase())?,
                 &mut |n: &str, k: String| loader.get(n, k),
                 file,
             )?,
@@ -893,17 +881,17 @@ fn check_resolvable(d: &SceneDesc, media: &[Medium], file: &Path) -> Result<()> 
             }
         };
         let key = match desc {
-            MediumDesc::Homogeneous {
+            MediumDesc::Homogeneous(HomogeneousDesc {
                 sigma_a, sigma_s, ..
-            }
-            | MediumDesc::HeightFog {
+            })
+            | MediumDesc::HeightFog(HeightFogDesc {
                 sigma_a, sigma_s, ..
-            }
-            | MediumDesc::PbrtCloud {
+            })
+            | MediumDesc::PbrtCloud(PbrtCloudDesc {
                 sigma_a, sigma_s, ..
-            } => larger(sigma_a, sigma_s),
-            MediumDesc::Grid { .. } => "density",
-            MediumDesc::RgbGrid { .. } => "scale",
+            }) => larger(sigma_a, sigma_s),
+            MediumDesc::Grid(GridDesc { .. }) => "density",
+            MediumDesc::RgbGrid(RgbGridDesc { .. }) => "scale",
         };
         return Err(Error::Scene {
             file: file.to_path_buf(),
@@ -916,16 +904,6 @@ fn check_resolvable(d: &SceneDesc, media: &[Medium], file: &Path) -> Result<()> 
 }
 
 /// The phase description of the media built by [`build_pbrt_medium`].
-fn m_phase(m: &MediumDesc) -> &PhaseDesc {
-    match m {
-        MediumDesc::Homogeneous { phase, .. }
-        | MediumDesc::Grid { phase, .. }
-        | MediumDesc::HeightFog { phase, .. }
-        | MediumDesc::RgbGrid { phase, .. }
-        | MediumDesc::PbrtCloud { phase, .. } => phase,
-    }
-}
-
 /// `rgb_grid` and `pbrt_cloud` media (the pbrt-v4 kinds).
 fn build_pbrt_medium(
     i: usize,
@@ -942,14 +920,14 @@ fn build_pbrt_medium(
         message: e.to_string(),
     };
     match m {
-        MediumDesc::RgbGrid {
+        MediumDesc::RgbGrid(RgbGridDesc {
             sigma_a,
             sigma_s,
             scale,
             emission,
             majorant,
             ..
-        } => {
+        }) => {
             let mut grids3 = |names: &[String; 3], key: &str| -> Result<[Arc<Grid>; 3]> {
                 Ok([
                     get_grid(&names[0], format!("medium[{i}].{key}"))?,
@@ -976,7 +954,7 @@ fn build_pbrt_medium(
                 .map(Medium::RgbGrid)
                 .map_err(|e| err("type", e))
         }
-        MediumDesc::PbrtCloud {
+        MediumDesc::PbrtCloud(PbrtCloudDesc {
             p0,
             p1,
             density,
@@ -987,7 +965,7 @@ fn build_pbrt_medium(
             translate,
             stretch,
             ..
-        } => {
+        }) => {
             let to_world = glam::DAffine3::from_scale_rotation_translation(
                 v3(*stretch),
                 glam::DQuat::IDENTITY,

@@ -4,9 +4,15 @@
 
 pub use crate::camera::CameraDesc;
 pub use crate::light::LightDesc;
+pub use crate::medium::{
+    EmissionDesc, GridDesc, HeightFogDesc, HomogeneousDesc, MediumDesc, PbrtCloudDesc,
+    RgbEmissionDesc, RgbGridDesc, VelocityDesc, VelocityUnits,
+};
+pub use crate::param::keyed;
+use crate::param::{default_true, half_rgb, one, one_rgb, ones3, zero_rgb};
 pub use crate::param::{exact_array, RgbDesc};
-use crate::param::{half_rgb, one_rgb, zero_rgb};
 pub use crate::phase::PhaseDesc;
+pub use crate::shape::ShapeDesc;
 use serde::de::Deserializer;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -318,10 +324,6 @@ fn default_rr_threshold() -> f64 {
     crate::integrator::PathTracer::default().rr_threshold
 }
 
-fn default_true() -> bool {
-    true
-}
-
 impl Default for IntegratorDesc {
     fn default() -> Self {
         IntegratorDesc::EmissionAbsorption {
@@ -375,137 +377,6 @@ impl Default for BackgroundDesc {
     fn default() -> Self {
         BackgroundDesc { color: zero_rgb() }
     }
-}
-
-/// A region of space.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ShapeDesc {
-    #[serde(rename = "box")]
-    Cuboid {
-        #[serde(deserialize_with = "exact_array::min::deserialize")]
-        min: [f64; 3],
-        #[serde(deserialize_with = "exact_array::max::deserialize")]
-        max: [f64; 3],
-    },
-    Sphere {
-        #[serde(deserialize_with = "exact_array::center::deserialize")]
-        center: [f64; 3],
-        radius: f64,
-    },
-    Everywhere {},
-}
-
-/// `[[medium]]`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum MediumDesc {
-    Homogeneous {
-        shape: ShapeDesc,
-        /// Absorption coefficient, per unit length.
-        #[serde(default = "zero_rgb")]
-        sigma_a: RgbDesc,
-        /// Scattering coefficient, per unit length.
-        #[serde(default = "zero_rgb")]
-        sigma_s: RgbDesc,
-        /// Emitted radiance Le; the source term is σa·Le.
-        #[serde(default = "zero_rgb")]
-        emission: RgbDesc,
-        #[serde(default)]
-        phase: PhaseDesc,
-    },
-    Grid {
-        density: String,
-        #[serde(default = "zero_rgb")]
-        sigma_a: RgbDesc,
-        #[serde(default = "one_rgb")]
-        sigma_s: RgbDesc,
-        #[serde(default = "one")]
-        scale: f64,
-        #[serde(default)]
-        phase: PhaseDesc,
-        emission: Option<EmissionDesc>,
-        #[serde(default)]
-        majorant: crate::majorant::RangeParams,
-        /// Velocity for motion blur (see `scene::motion`).
-        velocity: Option<VelocityDesc>,
-        #[serde(default = "one")]
-        velocity_scale: f64,
-        #[serde(default)]
-        velocity_units: VelocityUnits,
-    },
-    HeightFog {
-        #[serde(default = "one")]
-        density: f64,
-        #[serde(default = "one")]
-        falloff: f64,
-        #[serde(default)]
-        ground: f64,
-        #[serde(default = "zero_rgb")]
-        sigma_a: RgbDesc,
-        #[serde(default = "one_rgb")]
-        sigma_s: RgbDesc,
-        #[serde(default)]
-        phase: PhaseDesc,
-    },
-    /// Per-voxel RGB σa, σs (three grids each, `[r, g, b]`), optional RGB emission grids.
-    RgbGrid {
-        #[serde(default, deserialize_with = "exact_array::sigma_a::option")]
-        sigma_a: Option<[String; 3]>,
-        #[serde(default, deserialize_with = "exact_array::sigma_s::option")]
-        sigma_s: Option<[String; 3]>,
-        #[serde(default = "one")]
-        scale: f64,
-        emission: Option<RgbEmissionDesc>,
-        #[serde(default)]
-        phase: PhaseDesc,
-        #[serde(default)]
-        majorant: crate::majorant::RangeParams,
-    },
-    /// pbrt-v4's procedural cloud in the box `[p0, p1]`, placed by `p ↦ stretch ⊙ p + translate`.
-    PbrtCloud {
-        #[serde(default, deserialize_with = "exact_array::p0::deserialize")]
-        p0: [f64; 3],
-        #[serde(default = "ones3", deserialize_with = "exact_array::p1::deserialize")]
-        p1: [f64; 3],
-        #[serde(default = "one")]
-        density: f64,
-        #[serde(default = "one")]
-        wispiness: f64,
-        #[serde(default = "five")]
-        frequency: f64,
-        #[serde(default = "one_rgb")]
-        sigma_a: RgbDesc,
-        #[serde(default = "one_rgb")]
-        sigma_s: RgbDesc,
-        #[serde(default)]
-        phase: PhaseDesc,
-        #[serde(default, deserialize_with = "exact_array::translate::deserialize")]
-        translate: [f64; 3],
-        #[serde(
-            default = "ones3",
-            deserialize_with = "exact_array::stretch::deserialize"
-        )]
-        stretch: [f64; 3],
-    },
-}
-
-/// Emission of an `rgb_grid` medium: Le = scale ⊙ (r, g, b) grids.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RgbEmissionDesc {
-    #[serde(deserialize_with = "exact_array::grids::deserialize")]
-    pub grids: [String; 3],
-    #[serde(default = "one_rgb")]
-    pub scale: RgbDesc,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-fn five() -> f64 {
-    5.0
 }
 
 /// A named grid source. Every variant takes `sanitize` (default false): see
@@ -736,105 +607,6 @@ impl<'de> Deserialize<'de> for ScaleDesc {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         RgbDesc::deserialize(d).map(|c| ScaleDesc(c.0))
     }
-}
-
-/// A grid medium's velocity: one vector grid table, or three scalar component tables.
-#[derive(Clone, Debug, PartialEq)]
-pub enum VelocityDesc {
-    One(String),
-    Split([String; 3]),
-}
-
-/// A string or exactly three strings; anything else is an error naming the key and saying what
-/// `velocity` takes (a vector such as `[1, 0, 0]` is the likely mistake).
-impl<'de> Deserialize<'de> for VelocityDesc {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        use serde::de::Error;
-        const WHAT: &str = "expected the name of a grid table holding the velocity (\"vel\") or \
-                            the names of three scalar grid tables, one per component \
-                            ([\"vx\", \"vy\", \"vz\"]); velocity names grids, not a vector";
-        let bad = |found: &str| {
-            D::Error::custom(keyed::message(
-                "velocity",
-                &format!("{WHAT}; found {found}"),
-            ))
-        };
-        match toml::Value::deserialize(d)? {
-            toml::Value::String(s) => Ok(VelocityDesc::One(s)),
-            toml::Value::Array(a) => {
-                if let Some(x) = a.iter().find(|x| !x.is_str()) {
-                    return Err(bad(&format!("an array holding {} {x}", x.type_str())));
-                }
-                let names: Vec<String> = a
-                    .into_iter()
-                    .filter_map(|x| x.as_str().map(str::to_owned))
-                    .collect();
-                let n = names.len();
-                names
-                    .try_into()
-                    .map(VelocityDesc::Split)
-                    .map_err(|_| D::Error::custom(exact_array::message("velocity", 3, n)))
-            }
-            other => Err(bad(&format!("{} {other}", other.type_str()))),
-        }
-    }
-}
-
-/// Errors about one key inside a table that serde reports at the table (tagged enums buffer
-/// their content and lose the inner key): the message carries the key's name, so
-/// [`crate::scene::parse_toml`] can point at it, and shows the rest.
-pub mod keyed {
-    /// The error for key `key` with text `shown`.
-    pub fn message(key: &str, shown: &str) -> String {
-        format!("key `{key}`: {shown}")
-    }
-
-    /// A [`message`] taken apart: the key's name and the text to show.
-    pub fn parse_message(m: &str) -> Option<(&str, &str)> {
-        m.strip_prefix("key `")?.split_once("`: ")
-    }
-}
-
-/// Units of a velocity grid's values.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum VelocityUnits {
-    /// World units per second (Houdini, Blender, EmberGen); needs `[camera] fps`.
-    #[default]
-    Second,
-    /// World units per frame.
-    Frame,
-}
-
-fn ones3() -> [f64; 3] {
-    [1.0; 3]
-}
-
-/// Emission of a grid medium.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum EmissionDesc {
-    Constant {
-        radiance: RgbDesc,
-    },
-    Grid {
-        grid: String,
-        #[serde(default = "one_rgb")]
-        scale: RgbDesc,
-    },
-    Blackbody {
-        temperature: String,
-        #[serde(default = "one")]
-        scale: f64,
-        #[serde(default)]
-        offset: f64,
-        #[serde(default = "one")]
-        temperature_scale: f64,
-        #[serde(default)]
-        cutoff: f64,
-        #[serde(default = "default_true")]
-        normalized: bool,
-    },
 }
 
 fn origin() -> [f64; 3] {

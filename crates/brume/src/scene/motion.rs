@@ -51,8 +51,8 @@
 
 use super::build::{resolve, GridLoader};
 use super::desc::{
-    CameraDesc, EmissionDesc, GridSourceDesc, LightDesc, MediumDesc, RgbDesc, SceneDesc,
-    VelocityDesc, VelocityUnits,
+    CameraDesc, EmissionDesc, GridDesc, GridSourceDesc, HeightFogDesc, HomogeneousDesc, LightDesc,
+    MediumDesc, PbrtCloudDesc, RgbDesc, RgbGridDesc, SceneDesc, VelocityDesc, VelocityUnits,
 };
 use super::Scene;
 use crate::camera::Camera;
@@ -133,13 +133,13 @@ impl MediumValues {
     /// the shutter: `rgb_grid`, `pbrt_cloud`).
     fn of(m: &MediumDesc) -> Option<MediumValues> {
         Some(match m {
-            MediumDesc::Grid {
+            MediumDesc::Grid(GridDesc {
                 sigma_a,
                 sigma_s,
                 scale,
                 emission,
                 ..
-            } => MediumValues::Grid {
+            }) => MediumValues::Grid {
                 sigma_a: mul3(sigma_a.0, *scale),
                 sigma_s: mul3(sigma_s.0, *scale),
                 emission: match emission {
@@ -155,29 +155,30 @@ impl MediumValues {
                     }) => [*scale, *offset, *temperature_scale, *cutoff],
                 },
             },
-            MediumDesc::Homogeneous {
+            MediumDesc::Homogeneous(HomogeneousDesc {
                 sigma_a,
                 sigma_s,
                 emission,
                 ..
-            } => MediumValues::Homogeneous {
+            }) => MediumValues::Homogeneous {
                 sigma_a: sigma_a.0,
                 sigma_s: sigma_s.0,
                 emission: emission.0,
             },
-            MediumDesc::HeightFog {
+            MediumDesc::HeightFog(HeightFogDesc {
                 density,
                 falloff,
                 ground,
                 sigma_a,
                 sigma_s,
                 ..
-            } => MediumValues::HeightFog {
+            }) => MediumValues::HeightFog {
                 shape: [*density, *falloff, *ground],
                 sigma_a: sigma_a.0,
                 sigma_s: sigma_s.0,
             },
-            MediumDesc::RgbGrid { .. } | MediumDesc::PbrtCloud { .. } => return None,
+            MediumDesc::RgbGrid(RgbGridDesc { .. })
+            | MediumDesc::PbrtCloud(PbrtCloudDesc { .. }) => return None,
         })
     }
 
@@ -401,12 +402,12 @@ impl ShutterValues {
             for v in table {
                 match (&mut *m, v) {
                     (
-                        MediumDesc::Grid {
+                        MediumDesc::Grid(GridDesc {
                             sigma_a: a,
                             sigma_s: s,
                             scale,
                             ..
-                        },
+                        }),
                         MediumValues::Grid {
                             sigma_a, sigma_s, ..
                         },
@@ -419,11 +420,11 @@ impl ShutterValues {
                         max3(s, *sigma_s);
                     }
                     (
-                        MediumDesc::Homogeneous {
+                        MediumDesc::Homogeneous(HomogeneousDesc {
                             sigma_a: a,
                             sigma_s: s,
                             ..
-                        },
+                        }),
                         MediumValues::Homogeneous {
                             sigma_a, sigma_s, ..
                         },
@@ -432,12 +433,12 @@ impl ShutterValues {
                         max3(s, *sigma_s);
                     }
                     (
-                        MediumDesc::HeightFog {
+                        MediumDesc::HeightFog(HeightFogDesc {
                             density,
                             sigma_a: a,
                             sigma_s: s,
                             ..
-                        },
+                        }),
                         MediumValues::HeightFog {
                             shape,
                             sigma_a,
@@ -551,14 +552,14 @@ pub(crate) fn attach(
         }
     }
     for (i, m) in d.media.iter().enumerate() {
-        let MediumDesc::Grid {
+        let MediumDesc::Grid(GridDesc {
             density,
             velocity,
             velocity_scale,
             velocity_units,
             majorant,
             ..
-        } = m
+        }) = m
         else {
             continue;
         };

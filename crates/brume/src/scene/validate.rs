@@ -6,63 +6,6 @@ use crate::param::{
     finite, finite3, non_negative_rgb, nonzero_direction, positive, problem, unit_rgb,
 };
 
-fn validate_shape(key: &str, s: &ShapeDesc) -> Result<(), Problem> {
-    match s {
-        ShapeDesc::Cuboid { min, max } => {
-            finite3(&format!("{key}.min"), min)?;
-            finite3(&format!("{key}.max"), max)?;
-            if (0..3).any(|i| min[i] > max[i]) {
-                return Err(problem(
-                    format!("{key}.max"),
-                    format!("must be ≥ min on every axis (min {min:?}, max {max:?})"),
-                ));
-            }
-        }
-        ShapeDesc::Sphere { center, radius } => {
-            finite3(&format!("{key}.center"), center)?;
-            if !(radius.is_finite() && *radius > 0.0) {
-                return Err(problem(
-                    format!("{key}.radius"),
-                    format!("must be finite and > 0, got {radius}"),
-                ));
-            }
-        }
-        ShapeDesc::Everywhere {} => {}
-    }
-    Ok(())
-}
-
-/// Majorant build parameters: `tight` and `merge` finite and ≥ 0, `slack` and `fine_slack` > 0, `resolution`
-/// (uniform mode only) in 1..=256.
-fn validate_majorant(key: &str, m: &crate::majorant::RangeParams) -> Result<(), Problem> {
-    for (name, v) in [("tight", m.tight), ("merge", m.merge)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(problem(format!("{key}.{name}"), "must be finite and ≥ 0"));
-        }
-    }
-    for (name, v) in [("slack", m.slack), ("fine_slack", m.fine_slack)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(problem(format!("{key}.{name}"), "must be finite and > 0"));
-        }
-    }
-    if let Some(r) = m.resolution {
-        use crate::majorant::{uniform::MAX_RESOLUTION, DdaMode};
-        if m.mode != DdaMode::Uniform {
-            return Err(problem(
-                format!("{key}.resolution"),
-                "applies to mode = \"uniform\" only",
-            ));
-        }
-        if !(1..=MAX_RESOLUTION).contains(&r) {
-            return Err(problem(
-                format!("{key}.resolution"),
-                format!("must be in 1..={MAX_RESOLUTION}, got {r}"),
-            ));
-        }
-    }
-    Ok(())
-}
-
 fn grid_name(d: &SceneDesc, key: &str, name: &str) -> Result<(), Problem> {
     if d.grids.contains_key(name) {
         return Ok(());
@@ -147,192 +90,17 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
         ));
     }
     non_negative_rgb("background.color", &d.background.color)?;
+    let grid = |key: &str, name: &str| grid_name(d, key, name);
     for (i, m) in d.media.iter().enumerate() {
         let k = format!("medium[{i}]");
-        match m {
-            MediumDesc::Homogeneous {
-                shape,
-                sigma_a,
-                sigma_s,
-                emission,
-                phase,
-            } => {
-                validate_shape(&format!("{k}.shape"), shape)?;
-                non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
-                non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
-                non_negative_rgb(&format!("{k}.emission"), emission)?;
-                phase.check(&format!("{k}.phase"))?;
-            }
-            MediumDesc::Grid {
-                density,
-                sigma_a,
-                sigma_s,
-                scale,
-                phase,
-                emission,
-                majorant,
-                velocity,
-                velocity_scale,
-                ..
-            } => {
-                grid_name(d, &format!("{k}.density"), density)?;
-                match velocity {
-                    None => {}
-                    Some(VelocityDesc::One(v)) => grid_name(d, &format!("{k}.velocity"), v)?,
-                    Some(VelocityDesc::Split(vs)) => {
-                        for (c, v) in vs.iter().enumerate() {
-                            grid_name(d, &format!("{k}.velocity[{c}]"), v)?;
-                        }
-                    }
-                }
-                if !velocity_scale.is_finite() {
-                    return Err(problem(
-                        format!("{k}.velocity_scale"),
-                        format!("must be finite, got {velocity_scale}"),
-                    ));
-                }
-                non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
-                non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
-                if !(scale.is_finite() && *scale >= 0.0) {
-                    return Err(problem(
-                        format!("{k}.scale"),
-                        format!("must be finite and ≥ 0, got {scale}"),
-                    ));
-                }
-                phase.check(&format!("{k}.phase"))?;
-                validate_majorant(&format!("{k}.majorant"), majorant)?;
-                match emission {
-                    None => {}
-                    Some(EmissionDesc::Constant { radiance }) => {
-                        non_negative_rgb(&format!("{k}.emission.radiance"), radiance)?
-                    }
-                    Some(EmissionDesc::Grid { grid, scale }) => {
-                        grid_name(d, &format!("{k}.emission.grid"), grid)?;
-                        non_negative_rgb(&format!("{k}.emission.scale"), scale)?;
-                    }
-                    Some(EmissionDesc::Blackbody {
-                        temperature,
-                        scale,
-                        offset,
-                        temperature_scale,
-                        cutoff,
-                        ..
-                    }) => {
-                        grid_name(d, &format!("{k}.emission.temperature"), temperature)?;
-                        for (name, v) in [
-                            ("scale", scale),
-                            ("offset", offset),
-                            ("temperature_scale", temperature_scale),
-                            ("cutoff", cutoff),
-                        ] {
-                            if !v.is_finite() {
-                                return Err(problem(
-                                    format!("{k}.emission.{name}"),
-                                    "must be finite",
-                                ));
-                            }
-                        }
-                        if *scale < 0.0 {
-                            return Err(problem(format!("{k}.emission.scale"), "must be ≥ 0"));
-                        }
-                    }
-                }
-            }
-            MediumDesc::HeightFog {
-                density,
-                falloff,
-                ground,
-                sigma_a,
-                sigma_s,
-                phase,
-            } => {
-                positive(&format!("{k}.density"), *density)?;
-                positive(&format!("{k}.falloff"), *falloff)?;
-                if !ground.is_finite() {
-                    return Err(problem(format!("{k}.ground"), "must be finite"));
-                }
-                non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
-                non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
-                phase.check(&format!("{k}.phase"))?;
-                if matches!(d.integrator, IntegratorDesc::EmissionAbsorption { .. }) {
-                    return Err(problem(
-                        format!("{k}.type"),
-                        "height_fog needs integrator type = \"path\" (emission_absorption handles homogeneous media only so far)",
-                    ));
-                }
-            }
-            MediumDesc::RgbGrid {
-                sigma_a,
-                sigma_s,
-                scale,
-                emission,
-                phase,
-                majorant,
-            } => {
-                if sigma_a.is_none() && sigma_s.is_none() {
-                    return Err(problem(
-                        format!("{k}.type"),
-                        "rgb_grid needs sigma_a and/or sigma_s (three grid names each)",
-                    ));
-                }
-                for (key, names) in [("sigma_a", sigma_a), ("sigma_s", sigma_s)] {
-                    for n in names.iter().flatten() {
-                        grid_name(d, &format!("{k}.{key}"), n)?;
-                    }
-                }
-                if !(scale.is_finite() && *scale >= 0.0) {
-                    return Err(problem(
-                        format!("{k}.scale"),
-                        format!("must be finite and ≥ 0, got {scale}"),
-                    ));
-                }
-                if let Some(e) = emission {
-                    for n in &e.grids {
-                        grid_name(d, &format!("{k}.emission.grids"), n)?;
-                    }
-                    non_negative_rgb(&format!("{k}.emission.scale"), &e.scale)?;
-                }
-                phase.check(&format!("{k}.phase"))?;
-                validate_majorant(&format!("{k}.majorant"), majorant)?;
-            }
-            MediumDesc::PbrtCloud {
-                p0,
-                p1,
-                density,
-                wispiness,
-                frequency,
-                sigma_a,
-                sigma_s,
-                phase,
-                translate,
-                stretch,
-            } => {
-                let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-                if !(finite(p0) && finite(p1) && (0..3).all(|a| p0[a] < p1[a])) {
-                    return Err(problem(
-                        format!("{k}.p1"),
-                        "p0 and p1 must be finite with p0 < p1 componentwise",
-                    ));
-                }
-                for (key, v) in [
-                    ("density", density),
-                    ("wispiness", wispiness),
-                    ("frequency", frequency),
-                ] {
-                    if !v.is_finite() {
-                        return Err(problem(format!("{k}.{key}"), "must be finite"));
-                    }
-                }
-                non_negative_rgb(&format!("{k}.sigma_a"), sigma_a)?;
-                non_negative_rgb(&format!("{k}.sigma_s"), sigma_s)?;
-                phase.check(&format!("{k}.phase"))?;
-                if !finite(translate) {
-                    return Err(problem(format!("{k}.translate"), "must be finite"));
-                }
-                if !stretch.iter().all(|x| x.is_finite() && *x > 0.0) {
-                    return Err(problem(format!("{k}.stretch"), "must be finite and > 0"));
-                }
-            }
+        m.check(&k, &grid)?;
+        if matches!(m, MediumDesc::HeightFog(_))
+            && matches!(d.integrator, IntegratorDesc::EmissionAbsorption { .. })
+        {
+            return Err(problem(
+                format!("{k}.type"),
+                "height_fog needs integrator type = \"path\" (emission_absorption handles homogeneous media only so far)",
+            ));
         }
     }
     if let IntegratorDesc::Path {
@@ -382,13 +150,11 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 unit_rgb(&format!("{k}.albedo"), albedo)?;
             }
             SurfaceDesc::Cuboid { min, max, albedo } => {
-                validate_shape(
-                    &k,
-                    &ShapeDesc::Cuboid {
-                        min: *min,
-                        max: *max,
-                    },
-                )?;
+                ShapeDesc::Cuboid {
+                    min: *min,
+                    max: *max,
+                }
+                .check(&k)?;
                 unit_rgb(&format!("{k}.albedo"), albedo)?;
             }
             SurfaceDesc::Sphere {
@@ -396,13 +162,11 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
                 radius,
                 albedo,
             } => {
-                validate_shape(
-                    &k,
-                    &ShapeDesc::Sphere {
-                        center: *center,
-                        radius: *radius,
-                    },
-                )?;
+                ShapeDesc::Sphere {
+                    center: *center,
+                    radius: *radius,
+                }
+                .check(&k)?;
                 unit_rgb(&format!("{k}.albedo"), albedo)?;
             }
         }

@@ -15,7 +15,9 @@ pub use cuboid::Cuboid;
 pub use mesh::ConvexMesh;
 pub use sphere::Sphere;
 
-use crate::math::{Aabb, Ray};
+use crate::math::{Aabb, Ray, Vec3};
+use crate::param::{exact_array, finite3, problem, Problem};
+use serde::Deserialize;
 
 /// A closed set of shapes.
 #[derive(Clone, Debug, PartialEq)]
@@ -63,6 +65,70 @@ impl Shape {
                 min: crate::math::Vec3::splat(f64::NEG_INFINITY),
                 max: crate::math::Vec3::splat(f64::INFINITY),
             },
+        }
+    }
+}
+
+/// A region of space in the scene file (`shape = { type = "box", min = [..], max = [..] }`,
+/// `"sphere"` with `center` and `radius`, or `"everywhere"`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ShapeDesc {
+    #[serde(rename = "box")]
+    Cuboid {
+        #[serde(deserialize_with = "exact_array::min::deserialize")]
+        min: [f64; 3],
+        #[serde(deserialize_with = "exact_array::max::deserialize")]
+        max: [f64; 3],
+    },
+    Sphere {
+        #[serde(deserialize_with = "exact_array::center::deserialize")]
+        center: [f64; 3],
+        radius: f64,
+    },
+    Everywhere {},
+}
+
+impl ShapeDesc {
+    /// Finite corners with `min ≤ max`, a finite centre and a radius > 0; `key` is the table's key
+    /// path (`medium[0].shape`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        match self {
+            ShapeDesc::Cuboid { min, max } => {
+                finite3(&format!("{key}.min"), min)?;
+                finite3(&format!("{key}.max"), max)?;
+                if (0..3).any(|i| min[i] > max[i]) {
+                    return Err(problem(
+                        format!("{key}.max"),
+                        format!("must be ≥ min on every axis (min {min:?}, max {max:?})"),
+                    ));
+                }
+            }
+            ShapeDesc::Sphere { center, radius } => {
+                finite3(&format!("{key}.center"), center)?;
+                if !(radius.is_finite() && *radius > 0.0) {
+                    return Err(problem(
+                        format!("{key}.radius"),
+                        format!("must be finite and > 0, got {radius}"),
+                    ));
+                }
+            }
+            ShapeDesc::Everywhere {} => {}
+        }
+        Ok(())
+    }
+
+    /// The runtime region.
+    pub fn build(&self) -> Shape {
+        match self {
+            ShapeDesc::Cuboid { min, max } => Shape::Cuboid(Cuboid {
+                aabb: Aabb::new(Vec3::from_array(*min), Vec3::from_array(*max)),
+            }),
+            ShapeDesc::Sphere { center, radius } => Shape::Sphere(Sphere {
+                center: Vec3::from_array(*center),
+                radius: *radius,
+            }),
+            ShapeDesc::Everywhere {} => Shape::Everywhere,
         }
     }
 }
