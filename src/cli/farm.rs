@@ -127,7 +127,7 @@ fn plan_cmd(args: PlanArgs) -> Result<()> {
     let is_pbrt = scene_path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"));
-    let (scene, inputs) = brume::inputs::record(|| {
+    let (scene, inputs) = brume::input::record(|| {
         if is_pbrt {
             brume::scene::Scene::load_pbrt(&scene_path, false).map(|l| l.scene)
         } else {

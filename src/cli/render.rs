@@ -176,10 +176,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
             args.frames.is_none() && args.set.is_empty() && args.resolution.is_none(),
             "--frames, --set and --resolution apply to brume TOML scenes, not pbrt-v4 files"
         );
-        let (loaded, files) = brume::inputs::record(|| load_pbrt(&args));
+        let (loaded, files) = brume::input::record(|| load_pbrt(&args));
         let (scene, budget) = loaded?;
         let inputs =
-            brume::inputs::hash_files(&files).context("hashing the scene's input files")?;
+            brume::input::hash_files(&files).context("hashing the scene's input files")?;
         let output = args
             .output
             .clone()
@@ -200,7 +200,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         run_scene(&args, scene, budget, inputs, shot, stop)?;
         return Ok(());
     }
-    let (template, scene_files) = brume::inputs::record(|| -> Result<SceneTemplate> {
+    let (template, scene_files) = brume::input::record(|| -> Result<SceneTemplate> {
         let mut template = SceneTemplate::load(&args.scene)?;
         for s in &args.set {
             template.set(s)?;
@@ -297,13 +297,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
         let r = (|| -> Result<bool> {
             let (built, files) =
-                brume::inputs::record(|| template.build_at(frame, &opts, &mut cache));
+                brume::input::record(|| template.build_at(frame, &opts, &mut cache));
             let (scene, report) = built?;
             let budget = toml_budget(&args, &scene, &report)?;
             let mut all = scene_files.clone();
             all.extend(files.into_iter().filter(|f| !scene_files.contains(f)));
             let inputs =
-                brume::inputs::hash_files(&all).context("hashing the scene's input files")?;
+                brume::input::hash_files(&all).context("hashing the scene's input files")?;
             let text = template.text_at(frame, 0.0)?;
             let shot = Shot {
                 frame: (sequence || args.frames.is_some()).then_some(frame),
@@ -511,7 +511,7 @@ fn run_scene(
     args: &RenderArgs,
     scene: Scene,
     budget: brume::grid::budget::MemoryBudget,
-    inputs: Vec<brume::inputs::InputFile>,
+    inputs: Vec<brume::input::InputFile>,
     shot: Shot,
     stop: Arc<AtomicBool>,
 ) -> Result<bool> {
@@ -639,7 +639,7 @@ fn run_scene(
             "--checkpoint must be a number of seconds ≥ 0, got {c}"
         );
     }
-    let scene_hash = brume::inputs::scene_hash(
+    let scene_hash = brume::input::scene_hash(
         &inputs,
         &format!("{} document={document:016x}", settings(args)),
     );
@@ -678,7 +678,7 @@ fn run_scene(
                 show(window, frame_size)
             );
         }
-        if let Some(why) = brume::inputs::changed(&meta.inputs, &inputs) {
+        if let Some(why) = brume::input::changed(&meta.inputs, &inputs) {
             anyhow::bail!(
                 "{}: the checkpoint does not belong to this scene: {why}",
                 ckpt_path.display()
@@ -831,7 +831,7 @@ fn write_part(
     args: &RenderArgs,
     scene: &Scene,
     opts: &RenderOptions,
-    inputs: Vec<brume::inputs::InputFile>,
+    inputs: Vec<brume::input::InputFile>,
     part: &std::path::Path,
     frame: Option<i64>,
 ) -> Result<bool> {

@@ -126,7 +126,7 @@ fn wu_line(img: &mut image::RgbImage, a: (f64, f64), b: (f64, f64), c: [u8; 3]) 
 
 pub fn run(args: SliceArgs) -> Result<()> {
     // The output is checked against every file the load read (a scene's grid files too).
-    let (grid, mut read) = brume::inputs::record(|| load(&args.file, args.grid.as_deref()));
+    let (grid, mut read) = brume::input::record(|| load(&args.file, args.grid.as_deref()));
     let grid = grid?;
     read.push(args.file.clone());
     super::outputs::check_files(&read, &[("-o", &args.output, "png")])?;

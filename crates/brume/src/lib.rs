@@ -21,7 +21,6 @@ pub mod grid;
 pub mod guide;
 pub mod hash;
 pub mod input;
-pub mod inputs;
 pub mod integrator;
 pub mod light;
 pub mod majorant;

@@ -88,7 +88,7 @@ fn mismatch(a: &FilmHeader, b: &FilmHeader) -> Option<String> {
         ));
     }
     if a.scene_hash != b.scene_hash {
-        return Some(match crate::inputs::changed(&a.inputs, &b.inputs) {
+        return Some(match crate::input::changed(&a.inputs, &b.inputs) {
             Some(why) => format!("a different scene: {why}"),
             None => "a different scene (same input files, other options)".into(),
         });

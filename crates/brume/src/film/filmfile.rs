@@ -16,7 +16,7 @@
 //! file.
 
 use super::{exact, AovSum, ExactPixel, Film, BATCHES};
-use crate::inputs::InputFile;
+use crate::input::InputFile;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
@@ -88,7 +88,7 @@ pub struct FilmHeader {
     /// Passes done (a checkpoint's progress; the mean spp of an adaptive render).
     pub done: u32,
     /// The render's identity: input contents and image-changing options
-    /// ([`crate::inputs::scene_hash`]).
+    /// ([`crate::input::scene_hash`]).
     pub scene_hash: u64,
     /// Every file the scene read, with content hashes.
     pub inputs: Vec<InputFile>,

@@ -299,7 +299,7 @@ pub fn load_checked(
     let len = file_len(path)?;
     let head_len = len.min(MAX_HEADER_BYTES);
     budget.check(&what, head_len.saturating_add(GRID_FIXED_BYTES))?;
-    crate::inputs::note(path);
+    crate::input::note(path);
     let head = read_prefix(path, head_len)?;
     if len > head_len && !header_ends(&head) {
         return Err(Error::format(
@@ -345,7 +345,7 @@ pub fn load_checked(
         Some(f) => {
             let p = path.parent().unwrap_or(Path::new(".")).join(f);
             let end = file_len(&p)?;
-            crate::inputs::note(&p);
+            crate::input::note(&p);
             (p, 0, end)
         }
         None => (path.to_path_buf(), h.data_start as u64, len),

@@ -140,7 +140,7 @@ impl RawDesc {
                 self.dims, self.kind, self.header_bytes
             )));
         }
-        crate::inputs::note(path);
+        crate::input::note(path);
         let data = crate::input::read_regular(path, expected)?;
         let payload = data
             .get(self.header_bytes as usize..)

@@ -312,7 +312,7 @@ pub fn estimated_bytes(path: &Path) -> Result<u64> {
 pub const ENV_BYTES_PER_PIXEL: u64 = 96;
 
 pub fn read_rgb_exr(path: &Path) -> Result<(usize, usize, Vec<Rgb>)> {
-    crate::inputs::note(path);
+    crate::input::note(path);
     let img = crate::film::read_exr(path)?;
     let n = img.width * img.height;
     let get = |name: &str| img.channel(name).filter(|c| c.len() == n);

@@ -50,7 +50,7 @@ pub fn parse_file_within(
     lenient: bool,
     budget: Option<&crate::grid::budget::MemoryBudget>,
 ) -> Result<PbrtScene> {
-    crate::inputs::note(path);
+    crate::input::note(path);
     let mut p = parser::Parser::new(lenient);
     p.budget = budget.cloned();
     if let Ok(m) = std::fs::metadata(path) {

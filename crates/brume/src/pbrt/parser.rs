@@ -351,7 +351,7 @@ impl Parser {
             )));
         }
         let path = self.resolve(loc, file);
-        crate::inputs::note(&path);
+        crate::input::note(&path);
         // Before reading it: the text so far and this file's size against the budget.
         if let Ok(m) = std::fs::metadata(&path) {
             self.check_budget(&path, m.len())

@@ -78,7 +78,7 @@ pub struct RenderOptions {
     /// resumed to a higher `spp` keeps its checkpoint's layout.
     pub strata_spp: Option<u32>,
     /// The files the scene read, with content hashes (recorded in checkpoints).
-    pub inputs: Vec<crate::inputs::InputFile>,
+    pub inputs: Vec<crate::input::InputFile>,
 }
 
 /// The pixel window `[x0, x1) × [y0, y1)` that `crop` asks of a `width × height` image.

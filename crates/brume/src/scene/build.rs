@@ -11,13 +11,11 @@ use crate::grid::Grid;
 use crate::integrator::{EmissionAbsorption, Integrator, PathTracer};
 use crate::light::environment::EnvMap;
 use crate::light::Light;
-use crate::math::{Aabb, Rgb, Vec3};
+use crate::math::{Rgb, Vec3};
 use crate::medium::{
     BlackbodyTable, Coefficients, GridEmission, GridMedium, HeightFog, Homogeneous, Medium,
 };
 use crate::phase::Phase;
-use crate::shape::Sphere;
-use crate::surface::{Geometry, Surface};
 use crate::tracking::TransmittanceOptions;
 use crate::{Error, Result};
 use std::collections::HashMap;
@@ -265,7 +263,7 @@ pub fn resolve(scene_file: &Path, p: &Path) -> std::path::PathBuf {
 
 /// Read, validate and build the scene in `path` with `opts`; also returns what loading did.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, LoadReport)> {
-    crate::inputs::note(path);
+    crate::input::note(path);
     let text = crate::input::read_regular_text(path, super::MAX_SCENE_BYTES)?;
     load_str_with(&text, path, opts)
 }
@@ -335,7 +333,7 @@ pub fn with_line(e: Error, text: &str) -> Error {
 #[derive(Debug, Default)]
 pub struct GridCache {
     /// Each grid with its report and the files its load read (noted again when it is reused,
-    /// so every frame records its inputs, see [`crate::inputs`]).
+    /// so every frame records its inputs, see [`crate::input`]).
     grids: HashMap<String, (Arc<Grid>, GridReport, Vec<std::path::PathBuf>)>,
     used: std::collections::HashSet<String>,
     /// Grids loaded (not taken from the cache) so far.
@@ -410,7 +408,7 @@ impl<'a> GridLoader<'a> {
             return Ok(None);
         };
         for f in files {
-            crate::inputs::note(f);
+            crate::input::note(f);
         }
         // Kept from the previous frame: it still counts against this frame's budget.
         let (g, report) = (g.clone(), report.clone());
@@ -457,7 +455,7 @@ impl<'a> GridLoader<'a> {
         }
         let (file, sanitize) = (self.file, self.opts.sanitize);
         let budget = &mut self.budget;
-        let (loaded, files) = crate::inputs::record(|| {
+        let (loaded, files) = crate::input::record(|| {
             load_grid_checked(name, src, file, req, sanitize, &purpose, budget)
         });
         let loaded = loaded.map_err(|e| match e {
@@ -494,7 +492,7 @@ impl<'a> GridLoader<'a> {
         }
         let sanitize = self.opts.sanitize;
         let budget = &mut self.budget;
-        let (loaded, files) = crate::inputs::record(|| read(src, sanitize, budget));
+        let (loaded, files) = crate::input::record(|| read(src, sanitize, budget));
         let loaded = loaded.map_err(|e| match e {
             e @ Error::Io { .. } => self.scene_err(format!("grids.{name}.file"), e.to_string()),
             e @ Error::Format { .. } | e @ Error::Scene { .. } => e,
@@ -753,38 +751,8 @@ fn build_inner(
             Light::Environment(env.build(map))
         });
     }
-    let surfaces: Vec<crate::surface::Surface> = d
-        .surfaces
-        .iter()
-        .map(|s| match s {
-            SurfaceDesc::Plane {
-                point,
-                normal,
-                albedo,
-            } => Surface {
-                geometry: Geometry::Plane {
-                    point: v3(*point),
-                    normal: v3(*normal).normalize(),
-                },
-                albedo: Rgb::from(*albedo),
-            },
-            SurfaceDesc::Cuboid { min, max, albedo } => Surface {
-                geometry: Geometry::Cuboid(Aabb::new(v3(*min), v3(*max))),
-                albedo: Rgb::from(*albedo),
-            },
-            SurfaceDesc::Sphere {
-                center,
-                radius,
-                albedo,
-            } => Surface {
-                geometry: Geometry::Sphere(Sphere {
-                    center: v3(*center),
-                    radius: *radius,
-                }),
-                albedo: Rgb::from(*albedo),
-            },
-        })
-        .collect();
+    let surfaces: Vec<crate::surface::Surface> =
+        d.surfaces.iter().map(SurfaceDesc::build).collect();
     let name = d.name.clone().unwrap_or_else(|| {
         file.file_stem()
             .map(|s| s.to_string_lossy().into_owned())

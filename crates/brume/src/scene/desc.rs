@@ -9,10 +9,11 @@ pub use crate::medium::{
     RgbEmissionDesc, RgbGridDesc, VelocityDesc, VelocityUnits,
 };
 pub use crate::param::keyed;
-use crate::param::{default_true, half_rgb, one, one_rgb, ones3, zero_rgb};
+use crate::param::{default_true, one, one_rgb, ones3, zero_rgb};
 pub use crate::param::{exact_array, RgbDesc};
 pub use crate::phase::PhaseDesc;
 pub use crate::shape::ShapeDesc;
+pub use crate::surface::SurfaceDesc;
 use serde::de::Deserializer;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -607,45 +608,4 @@ impl<'de> Deserialize<'de> for ScaleDesc {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         RgbDesc::deserialize(d).map(|c| ScaleDesc(c.0))
     }
-}
-
-fn origin() -> [f64; 3] {
-    [0.0; 3]
-}
-
-fn up() -> [f64; 3] {
-    [0.0, 1.0, 0.0]
-}
-
-/// `[[surface]]`: an opaque Lambertian surface.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum SurfaceDesc {
-    Plane {
-        #[serde(
-            default = "origin",
-            deserialize_with = "exact_array::point::deserialize"
-        )]
-        point: [f64; 3],
-        #[serde(default = "up", deserialize_with = "exact_array::normal::deserialize")]
-        normal: [f64; 3],
-        #[serde(default = "half_rgb")]
-        albedo: RgbDesc,
-    },
-    #[serde(rename = "box")]
-    Cuboid {
-        #[serde(deserialize_with = "exact_array::min::deserialize")]
-        min: [f64; 3],
-        #[serde(deserialize_with = "exact_array::max::deserialize")]
-        max: [f64; 3],
-        #[serde(default = "half_rgb")]
-        albedo: RgbDesc,
-    },
-    Sphere {
-        #[serde(deserialize_with = "exact_array::center::deserialize")]
-        center: [f64; 3],
-        radius: f64,
-        #[serde(default = "half_rgb")]
-        albedo: RgbDesc,
-    },
 }

@@ -72,7 +72,7 @@ pub struct Scene {
 impl Scene {
     /// Read, validate and build the scene in `path`.
     pub fn load(path: &Path) -> Result<Scene> {
-        crate::inputs::note(path);
+        crate::input::note(path);
         let text = crate::input::read_regular_text(path, MAX_SCENE_BYTES)?;
         Scene::from_str(&text, path)
     }

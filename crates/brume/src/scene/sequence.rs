@@ -50,7 +50,7 @@ pub struct SceneTemplate {
 impl SceneTemplate {
     /// Read the scene file `path` (its keys are checked here; values when a frame is built).
     pub fn load(path: &Path) -> Result<SceneTemplate> {
-        crate::inputs::note(path);
+        crate::input::note(path);
         let text = crate::input::read_regular_text(path, super::MAX_SCENE_BYTES)?;
         SceneTemplate::from_str(&text, path)
     }

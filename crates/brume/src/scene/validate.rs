@@ -2,9 +2,7 @@
 
 use super::desc::*;
 pub use crate::param::Problem;
-use crate::param::{
-    finite, finite3, non_negative_rgb, nonzero_direction, positive, problem, unit_rgb,
-};
+use crate::param::{finite, finite3, non_negative_rgb, positive, problem};
 
 fn grid_name(d: &SceneDesc, key: &str, name: &str) -> Result<(), Problem> {
     if d.grids.contains_key(name) {
@@ -138,38 +136,7 @@ pub fn validate(d: &SceneDesc) -> Result<(), Problem> {
         l.check(&format!("light[{i}]"))?;
     }
     for (i, s) in d.surfaces.iter().enumerate() {
-        let k = format!("surface[{i}]");
-        match s {
-            SurfaceDesc::Plane {
-                point,
-                normal,
-                albedo,
-            } => {
-                finite3(&format!("{k}.point"), point)?;
-                nonzero_direction(&format!("{k}.normal"), normal)?;
-                unit_rgb(&format!("{k}.albedo"), albedo)?;
-            }
-            SurfaceDesc::Cuboid { min, max, albedo } => {
-                ShapeDesc::Cuboid {
-                    min: *min,
-                    max: *max,
-                }
-                .check(&k)?;
-                unit_rgb(&format!("{k}.albedo"), albedo)?;
-            }
-            SurfaceDesc::Sphere {
-                center,
-                radius,
-                albedo,
-            } => {
-                ShapeDesc::Sphere {
-                    center: *center,
-                    radius: *radius,
-                }
-                .check(&k)?;
-                unit_rgb(&format!("{k}.albedo"), albedo)?;
-            }
-        }
+        s.check(&format!("surface[{i}]"))?;
     }
     let shaded_volume = d.volume.is_some()
         && matches!(

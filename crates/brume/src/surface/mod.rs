@@ -19,7 +19,10 @@
 //! ```
 
 use crate::math::{Aabb, Ray, Rgb, Vec3};
-use crate::shape::Sphere;
+use crate::param::RgbDesc;
+use crate::param::{exact_array, finite3, half_rgb, nonzero_direction, unit_rgb, Problem};
+use crate::shape::{ShapeDesc, Sphere};
+use serde::Deserialize;
 
 /// The geometry of a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -217,6 +220,121 @@ pub fn occluded(surfaces: &[Surface], groups: &[Group], ray: &Ray, tmin: f64, tm
                 .iter()
                 .any(|s| s.geometry.intersect(ray, tmin, tmax).is_some())
     })
+}
+
+fn origin() -> [f64; 3] {
+    [0.0; 3]
+}
+
+fn up() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+/// `[[surface]]`: an opaque Lambertian surface.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SurfaceDesc {
+    Plane {
+        #[serde(
+            default = "origin",
+            deserialize_with = "exact_array::point::deserialize"
+        )]
+        point: [f64; 3],
+        #[serde(default = "up", deserialize_with = "exact_array::normal::deserialize")]
+        normal: [f64; 3],
+        #[serde(default = "half_rgb")]
+        albedo: RgbDesc,
+    },
+    #[serde(rename = "box")]
+    Cuboid {
+        #[serde(deserialize_with = "exact_array::min::deserialize")]
+        min: [f64; 3],
+        #[serde(deserialize_with = "exact_array::max::deserialize")]
+        max: [f64; 3],
+        #[serde(default = "half_rgb")]
+        albedo: RgbDesc,
+    },
+    Sphere {
+        #[serde(deserialize_with = "exact_array::center::deserialize")]
+        center: [f64; 3],
+        radius: f64,
+        #[serde(default = "half_rgb")]
+        albedo: RgbDesc,
+    },
+}
+
+impl SurfaceDesc {
+    /// Ranges, with `key` the surface's key path (`surface[0]`).
+    pub fn check(&self, key: &str) -> Result<(), Problem> {
+        let k = key;
+        match self {
+            SurfaceDesc::Plane {
+                point,
+                normal,
+                albedo,
+            } => {
+                finite3(&format!("{k}.point"), point)?;
+                nonzero_direction(&format!("{k}.normal"), normal)?;
+                unit_rgb(&format!("{k}.albedo"), albedo)?;
+            }
+            SurfaceDesc::Cuboid { min, max, albedo } => {
+                ShapeDesc::Cuboid {
+                    min: *min,
+                    max: *max,
+                }
+                .check(k)?;
+                unit_rgb(&format!("{k}.albedo"), albedo)?;
+            }
+            SurfaceDesc::Sphere {
+                center,
+                radius,
+                albedo,
+            } => {
+                ShapeDesc::Sphere {
+                    center: *center,
+                    radius: *radius,
+                }
+                .check(k)?;
+                unit_rgb(&format!("{k}.albedo"), albedo)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The runtime surface.
+    pub fn build(&self) -> Surface {
+        match self {
+            SurfaceDesc::Plane {
+                point,
+                normal,
+                albedo,
+            } => Surface {
+                geometry: Geometry::Plane {
+                    point: Vec3::from_array(*point),
+                    normal: Vec3::from_array(*normal).normalize(),
+                },
+                albedo: Rgb::from(*albedo),
+            },
+            SurfaceDesc::Cuboid { min, max, albedo } => Surface {
+                geometry: Geometry::Cuboid(Aabb::new(
+                    Vec3::from_array(*min),
+                    Vec3::from_array(*max),
+                )),
+                albedo: Rgb::from(*albedo),
+            },
+            SurfaceDesc::Sphere {
+                center,
+                radius,
+                albedo,
+            } => Surface {
+                geometry: Geometry::Sphere(Sphere {
+                    center: Vec3::from_array(*center),
+                    radius: *radius,
+                }),
+                albedo: Rgb::from(*albedo),
+            },
+        }
+    }
 }
 
 #[cfg(test)]

@@ -69,7 +69,7 @@ pub fn load(path: &Path) -> Result<TransferFunction> {
             format!("{} bytes is more than a transfer function needs", len),
         ));
     }
-    crate::inputs::note(path);
+    crate::input::note(path);
     let text = crate::input::read_regular_text(path, MAX_BYTES)?;
     let rows = if path.extension().is_some_and(|e| e == "toml") {
         // Errors name the file, the line and the key (`points[3]`), as for scene files.

@@ -57,7 +57,7 @@ pub struct VdbFile {
 impl VdbFile {
     /// Opens `path` and reads its header, metadata and grid descriptors (no grid data).
     pub fn open(path: &Path) -> Result<VdbFile> {
-        crate::inputs::note(path);
+        crate::input::note(path);
         let len = crate::input::regular_len(path)?;
         Self::build(path, Source::File(len))
     }
