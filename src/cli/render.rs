@@ -178,8 +178,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         );
         let (loaded, files) = brume::input::record(|| load_pbrt(&args));
         let (scene, budget) = loaded?;
-        let inputs =
-            brume::input::hash_files(&files).context("hashing the scene's input files")?;
+        let inputs = brume::input::hash_files(&files).context("hashing the scene's input files")?;
         let output = args
             .output
             .clone()

@@ -115,15 +115,14 @@ pub fn target(path: &Path) -> Result<Target> {
 
 /// The error for an output `path` whose target `p` cannot be written.
 fn refused(path: &Path, p: &Path, why: &str) -> Error {
-    if path == p {
-        Error::Invalid(format!("{}: {why}", path.display()))
+    // An I/O error, so callers (Python: `OSError`) see it as what it is: a path that cannot be
+    // written as a file.
+    let why = if path == p {
+        why.to_string()
     } else {
-        Error::Invalid(format!(
-            "{} (a symbolic link to {}): {why}",
-            path.display(),
-            p.display()
-        ))
-    }
+        format!("a symbolic link to {}: {why}", p.display())
+    };
+    Error::io(path, std::io::Error::other(why))
 }
 
 /// The writer [`write_with`] hands out: a buffered temporary file, or memory for a device or
