@@ -231,7 +231,7 @@ pub fn render(
             seed: seed.unwrap_or(s.seed),
             threads,
             time_limit,
-            progress: false,
+            progress: None,
             stop: Some(stop.clone()),
             target_error,
             checkpoint: None,

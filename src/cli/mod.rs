@@ -14,6 +14,7 @@ pub mod info;
 pub mod merge;
 pub mod outputs;
 pub mod probe;
+pub mod progress;
 pub mod render;
 pub mod slice;
 

@@ -729,7 +729,7 @@ fn run_scene(
         seed,
         threads,
         time_limit: args.time_limit,
-        progress: !args.quiet && std::io::stderr().is_terminal(),
+        progress: (!args.quiet && std::io::stderr().is_terminal()).then(super::progress::bar),
         stop: Some(stop),
         target_error: args.target_error,
         // Resuming keeps checkpointing to the same file (when stopped again, and every

@@ -32,6 +32,29 @@ pub const MAX_THREADS: usize = 256;
 pub const TILE: u32 = 8;
 
 /// How to render.
+/// What a progress display hears while a render runs: the samples per pixel it is heading for,
+/// after every pass the samples per pixel done (the mean, for adaptive passes) with a status
+/// line (speed, estimated error and time to the target), and the end. The library draws
+/// nothing itself; the CLI draws a bar on stderr.
+pub trait Progress: Send + Sync {
+    /// The render starts; it will take `total_spp` samples per pixel at most.
+    fn start(&self, total_spp: u32);
+    /// After a pass: `spp` samples per pixel done, and a status line.
+    fn update(&self, spp: u64, status: &str);
+    /// The render's passes are over (the display may clear itself).
+    fn finish(&self);
+}
+
+/// A shared [`Progress`] display (in [`RenderOptions::progress`]).
+#[derive(Clone)]
+pub struct ProgressSink(pub Arc<dyn Progress>);
+
+impl std::fmt::Debug for ProgressSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("ProgressSink")
+    }
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct RenderOptions {
     /// Samples per pixel to reach.
@@ -42,8 +65,9 @@ pub struct RenderOptions {
     /// Stop before a pass that would end after this many seconds; a pass still running when
     /// they have passed is cut (within one tile) and discarded, so the image may have 0 spp.
     pub time_limit: Option<f64>,
-    /// Show a progress bar on stderr (hidden when stderr is not a terminal).
-    pub progress: bool,
+    /// Told the samples per pixel done and a status line after every pass (the CLI draws a
+    /// progress bar from it; `None`: nothing is shown).
+    pub progress: Option<ProgressSink>,
     /// Set from outside (Ctrl-C) to stop within one tile; the pass it cuts is discarded.
     pub stop: Option<Arc<AtomicBool>>,
     /// Stop once the estimated relative RMSE over the pixels that see something

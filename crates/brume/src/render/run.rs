@@ -134,20 +134,6 @@ fn thread_pool(threads: Option<usize>) -> crate::Result<rayon::ThreadPool> {
         .map_err(|e| crate::Error::Invalid(format!("cannot start worker threads: {e}")))
 }
 
-fn progress_bar(passes: u32, show: bool) -> indicatif::ProgressBar {
-    if !show {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new(passes as u64);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} spp  {msg}  ETA {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    b
-}
-
 /// The film the render starts from and the passes it already holds: a checkpoint's (checked
 /// against the render) or a new one.
 fn starting_film(opts: &RenderOptions, plan: &Plan) -> crate::Result<(Film, u32)> {
@@ -282,7 +268,6 @@ struct Run<'a> {
     plan: &'a Plan,
     limits: Limits<'a>,
     checkpoints: Checkpoints<'a>,
-    bar: indicatif::ProgressBar,
     film: Film,
     /// Medium lookups per pixel, summed over its samples (adaptive sampling only).
     cost: Vec<u64>,
@@ -298,6 +283,13 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
+    /// Tell the progress display (if any) the samples per pixel done and a status line.
+    fn show(&self, spp: u64, status: &str) {
+        if let Some(p) = &self.opts.progress {
+            p.0.update(spp, status);
+        }
+    }
+
     fn report_progress(&self, spp: u32) {
         if let Some(p) = &self.opts.progress_spp {
             p.store(spp, Ordering::Relaxed);
@@ -365,7 +357,6 @@ impl Run<'_> {
             self.checkpoints
                 .periodic(&self.film, self.done, &self.cost)?;
             let secs = self.limits.seconds().max(1e-9);
-            self.bar.set_position(self.done as u64);
             self.report_progress(self.done);
             let mut msg = format!(
                 "{:.2} Msamples/s",
@@ -379,12 +370,12 @@ impl Run<'_> {
                     msg = format!("{msg}  rel. RMSE {est:.4} → {target} in ~{eta:.0} s");
                     if est <= target {
                         self.reached_target = true;
-                        self.bar.set_message(msg);
+                        self.show(self.done as u64, &msg);
                         break;
                     }
                 }
             }
-            self.bar.set_message(msg);
+            self.show(self.done as u64, &msg);
         }
         Ok(())
     }
@@ -459,7 +450,6 @@ impl Run<'_> {
             }
             self.taken += chosen;
             let mean_spp = self.taken / pixels.max(1);
-            self.bar.set_position(mean_spp);
             self.report_progress(mean_spp as u32);
             let secs = self.limits.seconds().max(1e-9);
             let since = (self.taken - self.taken0) as f64;
@@ -472,7 +462,7 @@ impl Run<'_> {
                     self.reached_target = true;
                 }
             }
-            self.bar.set_message(msg);
+            self.show(mean_spp, &msg);
             let at = (mean_spp as u32).max(self.done);
             self.checkpoints.periodic(&self.film, at, &self.cost)?;
         }
@@ -487,7 +477,9 @@ impl Run<'_> {
 pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<RenderOutput> {
     let pool = thread_pool(opts.threads)?;
     let plan = Plan::new(scene, opts)?;
-    let bar = progress_bar(plan.passes(), opts.progress);
+    if let Some(p) = &opts.progress {
+        p.0.start(plan.passes());
+    }
     let start = Instant::now();
     // The guide (if the scene asks for one) is trained first; its time counts as the render's,
     // its work counters do not. A stop or the time limit during training leaves no guide and
@@ -527,7 +519,6 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
             plan: &plan,
             last: Instant::now(),
         },
-        bar,
         film,
         cost,
         taken,
@@ -545,7 +536,9 @@ pub(super) fn render(scene: &Scene, opts: &RenderOptions) -> crate::Result<Rende
         run.uniform_passes()?;
         run.adaptive_passes()
     });
-    run.bar.finish_and_clear();
+    if let Some(p) = &opts.progress {
+        p.0.finish();
+    }
     passes?;
     // Stopped, on target or complete: the checkpoint holds the final state (a complete one
     // lets the render be continued to more samples).
